@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.22)
+# ITK's CMake config runs a C compile check for HDF5, so C is enabled as well as CXX.
+project(vcnav VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VCNAV_BUILD_TESTS "Build the unit and integration tests" ON)
+option(VCNAV_BUILD_GUI "Build the Qt desktop application" ON)
+option(VCNAV_BUILD_BENCHMARKS "Build the Google Benchmark programs (opt-in)" OFF)
+option(VCNAV_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
+option(VCNAV_WERROR "Treat warnings as errors on vcnav's own targets" ON)
+option(VCNAV_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+include(cmake/VcnavTargets.cmake)
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(glm REQUIRED)
+find_package(Threads REQUIRED)
+
+if(VCNAV_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_subdirectory(engine)
+add_subdirectory(camera)
+add_subdirectory(io)
+add_subdirectory(app)
+
+if(VCNAV_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

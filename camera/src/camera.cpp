@@ -1,0 +1,1 @@
+#include "vcnav/camera/camera.hpp"

@@ -1,0 +1,23 @@
+#pragma once
+// Exact Euclidean distance transform on cubic, regular and rectilinear grids.
+//
+// Separable lower-envelope method (Saito-Toriwaki's idea as formulated by Felzenszwalb and
+// Huttenlocher): one 1-D pass per axis over squared distances, each pass exact for arbitrary
+// (strictly increasing) grid-line coordinates, so all three grid kinds share one code path.
+// Lines are processed in parallel with OpenMP.
+#include "vcnav/engine/progress.hpp"
+#include "vcnav/engine/volume.hpp"
+
+namespace vcnav {
+
+// Distance in mm from each voxel centre to the nearest voxel whose mask value is non-zero
+// ("feature" voxels have distance 0). If the mask has no feature voxel, every value is +inf.
+// Values are rounded toward zero (never above the exact distance): a renderer that jumps by
+// them never jumps too far. Throws Cancelled if progress says so between passes.
+[[nodiscard]] FloatField distanceTransform(const Mask& feature, Progress* progress = nullptr);
+
+// Same, but squared distances in mm^2 (rounded toward zero). Exact for integer coordinates
+// while the squared distance stays below 2^24.
+[[nodiscard]] FloatField squaredDistanceTransform(const Mask& feature, Progress* progress = nullptr);
+
+} // namespace vcnav

@@ -1,0 +1,47 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(VCNAV_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Real CT data beside the project (tests that need it skip when absent)")
+
+# tests/support: helpers shared by the unit tests (temporary folders, small generated scenes).
+file(GLOB _support_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+add_library(vcnav_test_support STATIC ${_support_srcs} ${CMAKE_CURRENT_SOURCE_DIR}/support/support.hpp)
+target_include_directories(vcnav_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vcnav_test_support PUBLIC vcnav_engine GTest::gtest)
+target_compile_definitions(vcnav_test_support PUBLIC
+  VCNAV_SHARED_DATA_DIR="${VCNAV_SHARED_DATA_DIR}"
+  VCNAV_CLI_PATH="$<TARGET_FILE:vcnav-cli>")
+
+# One GoogleTest executable per module: tests/<module>/*.cpp -> test_<module>.
+function(vcnav_unit_tests module)
+  file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  if(NOT _srcs)
+    return()
+  endif()
+  add_executable(test_${module} ${_srcs})
+  target_link_libraries(test_${module} PRIVATE vcnav_test_support GTest::gtest_main ${ARGN})
+  vcnav_strict_warnings(test_${module})
+  add_dependencies(test_${module} vcnav-cli)
+  gtest_discover_tests(test_${module} PROPERTIES LABELS unit TIMEOUT 600 DISCOVERY_TIMEOUT 120)
+endfunction()
+
+vcnav_unit_tests(engine vcnav_engine)
+vcnav_unit_tests(camera vcnav_camera)
+vcnav_unit_tests(io vcnav_io)
+
+# CLI integration tests: tests/cli/*.sh, each run with VCNAV_CLI and VCNAV_SHARED_DATA set.
+file(GLOB _cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+foreach(_t ${_cli_tests})
+  get_filename_component(_name ${_t} NAME_WE)
+  add_test(NAME cli.${_name} COMMAND bash ${_t})
+  set_tests_properties(cli.${_name} PROPERTIES LABELS integration TIMEOUT 900
+    ENVIRONMENT "VCNAV_CLI=$<TARGET_FILE:vcnav-cli>;VCNAV_SHARED_DATA=${VCNAV_SHARED_DATA_DIR};VCNAV_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/gui/CMakeLists.txt AND TARGET vcnav)
+  add_subdirectory(gui)
+endif()
+if(VCNAV_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
+  add_subdirectory(benchmarks)
+endif()

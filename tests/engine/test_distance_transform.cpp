@@ -1,0 +1,79 @@
+#include "vcnav/engine/distance_transform.hpp"
+
+#include <cmath>
+#include <gtest/gtest.h>
+#include <random>
+
+using namespace vcnav;
+
+namespace {
+// Brute force: squared distance in local mm to the nearest feature voxel.
+double bruteSquared(const Mask& m, int i, int j, int k) {
+    const Grid& g = m.grid();
+    double best = INFINITY;
+    for (int z = 0; z < g.dim(2); ++z)
+        for (int y = 0; y < g.dim(1); ++y)
+            for (int x = 0; x < g.dim(0); ++x) {
+                if (!m.at(x, y, z)) continue;
+                const double dx = g.coord(0, x) - g.coord(0, i), dy = g.coord(1, y) - g.coord(1, j),
+                             dz = g.coord(2, z) - g.coord(2, k);
+                best = std::min(best, dx * dx + dy * dy + dz * dz);
+            }
+    return best;
+}
+
+void expectExact(const Mask& m) {
+    const FloatField sq = squaredDistanceTransform(m);
+    const FloatField d = distanceTransform(m);
+    const Grid& g = m.grid();
+    for (int k = 0; k < g.dim(2); ++k)
+        for (int j = 0; j < g.dim(1); ++j)
+            for (int i = 0; i < g.dim(0); ++i) {
+                const double b = bruteSquared(m, i, j, k);
+                ASSERT_EQ(static_cast<double>(sq.at(i, j, k)), b) << i << "," << j << "," << k;
+                if (std::isinf(b)) {
+                    ASSERT_TRUE(std::isinf(d.at(i, j, k)));
+                    continue;
+                }
+                ASSERT_LE(static_cast<double>(d.at(i, j, k)), std::sqrt(b));
+                ASSERT_NEAR(static_cast<double>(d.at(i, j, k)), std::sqrt(b), 1e-5 * (1 + std::sqrt(b)));
+            }
+}
+} // namespace
+
+TEST(DistanceTransform, ExactOnRandomMasksWithIntegerSpacings) {
+    std::mt19937 rng(7);
+    for (int trial = 0; trial < 20; ++trial) {
+        std::uniform_int_distribution<int> dim(1, 12), sp(1, 3);
+        const Grid g = Grid::uniform({dim(rng), dim(rng), dim(rng)}, glm::dvec3(sp(rng), sp(rng), sp(rng)));
+        Mask m(g);
+        std::bernoulli_distribution on(trial % 2 ? 0.02 : 0.2);
+        for (auto& v : m.values()) v = on(rng) ? 1 : 0;
+        expectExact(m);
+    }
+}
+
+TEST(DistanceTransform, ExactOnRectilinearIntegerCoordinates) {
+    std::mt19937 rng(11);
+    for (int trial = 0; trial < 10; ++trial) {
+        std::array<std::vector<double>, 3> c;
+        for (auto& axis : c) {
+            const int n = std::uniform_int_distribution<int>(2, 10)(rng);
+            double x = 0;
+            for (int i = 0; i < n; ++i) {
+                axis.push_back(x);
+                x += std::uniform_int_distribution<int>(1, 5)(rng);
+            }
+        }
+        Mask m(Grid::rectilinear(c));
+        std::bernoulli_distribution on(0.05);
+        for (auto& v : m.values()) v = on(rng) ? 1 : 0;
+        expectExact(m);
+    }
+}
+
+TEST(DistanceTransform, NoFeatureGivesInfinity) {
+    Mask m(Grid::uniform({4, 4, 4}, glm::dvec3(1.0)));
+    const FloatField d = distanceTransform(m);
+    for (float v : d.values()) EXPECT_TRUE(std::isinf(v));
+}
