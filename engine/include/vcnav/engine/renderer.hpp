@@ -1,0 +1,102 @@
+#pragma once
+// The CPU ray caster (DESIGN.md sec. 3, 4, 7): PRC, DFB, LEAP and ORACLE share one code path.
+// One Renderer per view stream: LEAP keeps the previous frame's cell buffer between calls.
+// The render loop never throws; configuration errors are reported when a Scene is built.
+#include "vcnav/engine/path.hpp"
+#include "vcnav/engine/transfer_function.hpp"
+#include "vcnav/engine/volume.hpp"
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace vcnav {
+
+enum class RenderMode { PRC, DFB, LEAP, ORACLE };
+[[nodiscard]] const char* toString(RenderMode mode);
+// "prc", "dfb", "leap", "oracle" (throws InputError otherwise).
+[[nodiscard]] RenderMode parseRenderMode(const std::string& name);
+
+struct ViewParams {
+    CameraPose pose;
+    double fovDeg = 90.0; // vertical
+    int width = 256;
+    int height = 256;
+};
+
+// Options of the LEAP scheme; every approximation of the paper can be switched (issue 5).
+struct LeapOptions {
+    bool paperDepth = true;         // l = d - r/2 (paper eq. 3); false: conservative l = d - r
+    bool useEpsilon = true;         // eq. 2 with epsilon where d >= (r^2 + eps^2) / (2 eps)
+    double epsilonVoxels = 1.0;     // epsilon in voxel widths
+    bool holeCheck = true;          // artificial-hole order check (sec. 3.3)
+    bool newObjectDetection = true; // sec. 5
+    bool square = true;             // 4*s2 square (true) or the 2*s2 circle (false)
+};
+
+struct RenderSettings {
+    RenderMode mode = RenderMode::LEAP;
+    double stepMm = 0.5;                 // sample spacing along rays
+    double earlyTermination = 0.98;      // accumulated opacity that ends a ray
+    int threads = 0;                     // 0: OpenMP default
+    int tileSize = 16;                   // pixels per screen tile side
+    LeapOptions leap;
+};
+
+// Per-frame statistics (means are per ray).
+struct FrameStats {
+    double renderMs = 0.0;           // wall time of the render call (ORACLE: its timed pass only)
+    std::uint64_t rays = 0;
+    std::uint64_t samples = 0;       // samples evaluated (trilinear + transfer function)
+    std::uint64_t shadedSamples = 0; // samples with opacity > 0 (gradient + shading)
+    std::uint64_t jumps = 0;         // DFB jumps taken
+    bool leapFellBack = false;       // LEAP rendered this frame with DFB only
+    std::uint64_t reprojectedCells = 0; // unique cells reprojected (LEAP)
+    std::uint64_t holePixels = 0;       // pixels with no reprojected depth (LEAP)
+    std::uint64_t newObjectPixels = 0;  // pixels marked by new-object detection (LEAP)
+    bool cancelled = false;
+};
+
+// Outputs of one frame. Buffers are reused between frames (no per-frame allocation once sized).
+struct Frame {
+    int width = 0, height = 0;
+    std::vector<std::uint8_t> rgba;  // row-major, top row first
+    std::vector<float> depth;        // first-hit t in mm, -1 where the ray hits nothing
+    std::vector<std::int64_t> cells; // first non-empty cell (linear cell index), -1 if none
+    FrameStats stats;
+};
+
+// What a renderer needs of a study. Volume is the HU volume used for rendering (cleansed if
+// electronic cleansing ran); renderDistance is the render field (mm to the nearest voxel the
+// renderer may not skip) on the same grid. Both are borrowed: they must outlive the Scene.
+struct Scene {
+    const Volume* volume = nullptr;
+    const FloatField* renderDistance = nullptr; // required by DFB and LEAP
+    TransferFunction tf = TransferFunction::colonDefault();
+};
+
+class Renderer {
+public:
+    explicit Renderer(const Scene& scene); // validates the scene (InputError)
+    ~Renderer();
+    Renderer(const Renderer&) = delete;
+    Renderer& operator=(const Renderer&) = delete;
+
+    // Renders one frame into out. cancel may be set from another thread; the call then returns
+    // early with out.stats.cancelled = true. Never throws.
+    void render(const ViewParams& view, const RenderSettings& settings, Frame& out,
+                const std::atomic<bool>* cancel = nullptr) noexcept;
+    // Forget the previous frame (the next LEAP frame falls back to DFB): a cut in the path.
+    void resetHistory() noexcept;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// The voxels the renderer may skip for a transfer function: a voxel is empty when every
+// trilinear sample in the cells around it has opacity 0 (DESIGN.md sec. 3/4). 1 = empty.
+[[nodiscard]] Mask computeEmptyMask(const Volume& volume, const TransferFunction& tf);
+
+} // namespace vcnav
