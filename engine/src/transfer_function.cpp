@@ -48,6 +48,13 @@ void TransferFunction::validate() const {
 double TransferFunction::opacityAt(double hu) const { return lerpAt(opacity, hu); }
 glm::dvec3 TransferFunction::colorAt(double hu) const { return lerpAt(color, hu); }
 
+bool TransferFunction::anyOpacityIn(double lo, double hi) const {
+    if (opacityAt(lo) > 0.0 || opacityAt(hi) > 0.0) return true;
+    for (const auto& [hu, alpha] : opacity)
+        if (hu > lo && hu < hi && alpha > 0.0) return true;
+    return false;
+}
+
 TransferFunction TransferFunction::colonDefault() {
     TransferFunction tf;
     tf.opacityUnitMm = 1.0;

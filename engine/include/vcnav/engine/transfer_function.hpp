@@ -18,6 +18,10 @@ struct TransferFunction {
     // Piecewise linear; clamped to the first/last point outside the range.
     [[nodiscard]] double opacityAt(double hu) const;
     [[nodiscard]] glm::dvec3 colorAt(double hu) const;
+    // True when opacity > 0 somewhere in [lo, hi]. Exact for the piecewise linear function:
+    // between two points whose opacity is 0 it is 0, so only the interval's ends and the
+    // breakpoints inside it need testing.
+    [[nodiscard]] bool anyOpacityIn(double lo, double hi) const;
 
     // The default for CT colonography: air transparent, soft tissue (the colon wall) opaque.
     [[nodiscard]] static TransferFunction colonDefault();
