@@ -12,14 +12,10 @@ JOBS=${VCNAV_JOBS:-$(nproc)}
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DVCNAV_BUILD_TESTS=ON
 cmake --build "$BUILD_DIR" -j "$JOBS"
 
-run_ctest() {
-  ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS" "$@"
-}
+CTEST=(ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS" "$@")
 if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null 2>&1; then
   # One virtual display for the whole suite (GUI tests need it; others ignore it).
-  export -f run_ctest
-  export BUILD_DIR JOBS
-  xvfb-run -a -s "-screen 0 1600x1000x24" bash -c 'run_ctest "$@"' _ "$@"
+  xvfb-run -a -s "-screen 0 1600x1000x24" "${CTEST[@]}"
 else
-  run_ctest "$@"
+  "${CTEST[@]}"
 fi
