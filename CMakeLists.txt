@@ -33,6 +33,13 @@ if(VCNAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(VCNAV_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VCNAV_BUILD_FUZZERS needs clang (libFuzzer): configure with CXX=clang++")
+  endif()
+  # Coverage instrumentation for everything the fuzzers link; the fuzzer targets add the driver.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 add_subdirectory(engine)
 add_subdirectory(camera)
