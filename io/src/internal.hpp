@@ -1,0 +1,49 @@
+#pragma once
+// Internals of vcnav_io shared between its source files (not installed, not a contract).
+#include "vcnav/io/volume_io.hpp"
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <streambuf>
+#include <string>
+
+namespace vcnav::io::detail {
+
+// Name of the extra MetaImage header field that carries the exact coordinates of a rectilinear
+// axis (MetaImage itself only knows uniform spacing): "VcnavCoordinatesX = c0 c1 ...".
+inline const char* rectilinearFieldName(int axis) {
+    static const char* names[3] = {"VcnavCoordinatesX", "VcnavCoordinatesY", "VcnavCoordinatesZ"};
+    return names[axis];
+}
+
+// Readers behind loadVolume (one per family of formats).
+LoadedVolume loadItkVolume(const std::filesystem::path& path, const std::string& format);
+LoadedVolume loadRawVolume(const std::filesystem::path& data, const std::filesystem::path& sidecar);
+LoadedVolume loadDicomFolder(const std::filesystem::path& dir, const LoadOptions& options);
+
+// Lower-case file extension including the dot, ".nii.gz" recognised as one.
+std::string lowerExtension(const std::filesystem::path& path);
+
+// Size of a regular file, FileError (naming the file) when it cannot be read.
+std::uintmax_t fileSizeOrThrow(const std::filesystem::path& path);
+
+// Third-party readers (MetaIO, niftilib, GDCM) print their own diagnostics to stderr; the CLI
+// promises one line per error, so those are silenced while they run and our exception carries
+// the message instead. Process-wide (it redirects fd 2), so only around short reader calls.
+class StderrSilencer {
+public:
+    StderrSilencer();
+    ~StderrSilencer();
+    StderrSilencer(const StderrSilencer&) = delete;
+    StderrSilencer& operator=(const StderrSilencer&) = delete;
+
+private:
+    int saved_ = -1;
+    std::streambuf* savedCerr_ = nullptr;
+};
+
+// "12.5" style number formatting with round-trip precision.
+std::string formatDouble(double v);
+
+} // namespace vcnav::io::detail

@@ -1,0 +1,393 @@
+// loadVolume: dispatch on what the path is, and the ITK readers (.mha/.mhd, .nrrd/.nhdr,
+// .nii/.nii.gz). Pixels are read in the file's own type and converted to int16 HU here, with a
+// clear error when they do not fit.
+#include "internal.hpp"
+#include "vcnav/io/errors.hpp"
+
+#include <itkImage.h>
+#include <itkImageFileReader.h>
+#include <itkImageIOBase.h>
+#include <itkMetaImageIO.h>
+#include <itkNiftiImageIO.h>
+#include <itkNrrdImageIO.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fcntl.h>
+#include <fstream>
+#include <iostream>
+#include <unistd.h>
+#include <limits>
+#include <sstream>
+
+namespace vcnav::io {
+namespace fs = std::filesystem;
+
+namespace detail {
+
+std::string lowerExtension(const fs::path& path) {
+    std::string name = path.filename().string();
+    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
+    if (name.size() > 7 && name.compare(name.size() - 7, 7, ".nii.gz") == 0) return ".nii.gz";
+    const auto dot = name.rfind('.');
+    return dot == std::string::npos ? std::string() : name.substr(dot);
+}
+
+std::uintmax_t fileSizeOrThrow(const fs::path& path) {
+    std::error_code ec;
+    const auto st = fs::status(path, ec);
+    if (ec || !fs::exists(st)) throw FileError("cannot read " + path.string() + ": no such file");
+    if (!fs::is_regular_file(st)) throw FileError("cannot read " + path.string() + ": not a regular file");
+    const auto size = fs::file_size(path, ec);
+    if (ec) throw FileError("cannot read " + path.string() + ": " + ec.message());
+    std::ifstream probe(path, std::ios::binary);
+    if (!probe) throw FileError("cannot read " + path.string() + ": permission denied");
+    return size;
+}
+
+StderrSilencer::StderrSilencer() {
+    std::fflush(stderr);
+    std::cerr.flush();
+    saved_ = ::dup(2);
+    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
+    if (null >= 0) ::close(null);
+    static std::ostringstream sink;
+    sink.str({});
+    savedCerr_ = std::cerr.rdbuf(sink.rdbuf());
+}
+StderrSilencer::~StderrSilencer() {
+    std::cerr.rdbuf(savedCerr_);
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+        ::dup2(saved_, 2);
+        ::close(saved_);
+    }
+}
+
+} // namespace detail
+
+namespace {
+
+// ITK's exception text spans lines and starts with "ITK ERROR: Class(0x...): "; one line for the CLI.
+std::string oneLine(const char* text) {
+    std::string s = text ? text : "";
+    for (const char* prefix : {"ITK ERROR: ", "itk::ERROR: "}) {
+        if (s.rfind(prefix, 0) == 0) {
+            const auto p = s.find("): ");
+            if (p != std::string::npos) s = s.substr(p + 3);
+        }
+    }
+    std::string out;
+    bool space = false;
+    for (char c : s) {
+        if (c == '\n' || c == '\r' || c == '\t' || c == ' ') {
+            space = !out.empty();
+            continue;
+        }
+        if (space) out += ' ';
+        space = false;
+        out += c;
+    }
+    return out;
+}
+
+// What we check in a MetaImage header ourselves before ITK reads it: MetaIO accepts short data
+// files silently and reports malformed headers as "file cannot be read", so the fields that
+// decide the memory and the file size are validated here with messages that name them.
+struct MetaHeader {
+    std::size_t headerBytes = 0; // offset of the voxel data in a LOCAL file
+    bool local = false;
+    bool compressed = false;
+    std::string dataFile;
+    std::int64_t headerSize = 0; // MetaIO's HeaderSize (bytes to skip in an external file, -1: data at the end)
+    std::array<std::vector<double>, 3> rect; // our exact rectilinear coordinates (empty: uniform axis)
+};
+
+std::vector<std::string> words(const std::string& v) {
+    std::vector<std::string> w;
+    std::istringstream in(v);
+    for (std::string x; in >> x;) w.push_back(x);
+    return w;
+}
+bool parseDoubles(const std::string& v, std::vector<double>& out) {
+    out.clear();
+    for (const auto& w : words(v)) {
+        char* end = nullptr;
+        errno = 0;
+        const double d = std::strtod(w.c_str(), &end);
+        if (end != w.c_str() + w.size() || errno == ERANGE || !std::isfinite(d)) return false;
+        out.push_back(d);
+    }
+    return true;
+}
+
+MetaHeader readMetaHeader(const fs::path& path) {
+    MetaHeader h;
+    std::ifstream in(path, std::ios::binary);
+    std::string line;
+    std::size_t total = 0;
+    constexpr std::size_t kMaxHeader = 64u << 20;
+    std::vector<std::pair<std::string, std::string>> fields;
+    bool sawData = false;
+    while (std::getline(in, line)) {
+        total += line.size() + 1;
+        if (total > kMaxHeader) throw FormatError(path.string() + ": MetaImage header is absurdly long");
+        const auto eq = line.find('=');
+        if (eq == std::string::npos) continue;
+        std::string key = line.substr(0, eq);
+        while (!key.empty() && std::isspace(static_cast<unsigned char>(key.back()))) key.pop_back();
+        while (!key.empty() && std::isspace(static_cast<unsigned char>(key.front()))) key.erase(key.begin());
+        std::string value = line.substr(eq + 1);
+        while (!value.empty() && std::isspace(static_cast<unsigned char>(value.back()))) value.pop_back();
+        while (!value.empty() && std::isspace(static_cast<unsigned char>(value.front()))) value.erase(value.begin());
+        fields.emplace_back(key, value);
+        if (key == "ElementDataFile") {
+            sawData = true;
+            break;
+        }
+    }
+    if (!sawData) throw FormatError(path.string() + ": MetaImage header has no ElementDataFile field (truncated?)");
+    h.headerBytes = total;
+    auto find = [&](const char* k) -> const std::string* {
+        for (const auto& [key, v] : fields)
+            if (key == k) return &v;
+        return nullptr;
+    };
+    const std::string* nd = find("NDims");
+    if (!nd) throw FormatError(path.string() + ": MetaImage header has no NDims field");
+    const int ndims = std::atoi(nd->c_str());
+    if (ndims < 2 || ndims > 4 || words(*nd).size() != 1)
+        throw FormatError(path.string() + ": NDims = " + *nd + " is not 2, 3 or 4");
+    const std::string* ds = find("DimSize");
+    if (!ds) throw FormatError(path.string() + ": MetaImage header has no DimSize field");
+    const auto dw = words(*ds);
+    if (dw.size() != static_cast<std::size_t>(ndims))
+        throw FormatError(path.string() + ": DimSize must list " + std::to_string(ndims) + " sizes");
+    std::array<std::int64_t, 3> dims{1, 1, 1};
+    for (std::size_t a = 0; a < dw.size(); ++a) {
+        char* end = nullptr;
+        errno = 0;
+        const long long d = std::strtoll(dw[a].c_str(), &end, 10);
+        if (end != dw[a].c_str() + dw[a].size() || errno == ERANGE || d <= 0)
+            throw FormatError(path.string() + ": DimSize '" + *ds + "' must be positive integers");
+        if (a < 3) dims[a] = d;
+        else if (d != 1) throw FormatError(path.string() + ": a 4-D image with more than one volume");
+    }
+    try {
+        checkVolumeSize(dims, sizeof(std::int16_t));
+    } catch (const InputError& e) {
+        throw FormatError(path.string() + ": " + e.what());
+    }
+    std::vector<double> nums;
+    for (const char* k : {"ElementSpacing", "ElementSize"}) {
+        if (const std::string* v = find(k)) {
+            if (!parseDoubles(*v, nums) || nums.size() != static_cast<std::size_t>(ndims))
+                throw FormatError(path.string() + ": " + k + " '" + *v + "' must be " + std::to_string(ndims) +
+                                  " finite numbers");
+            for (double x : nums)
+                if (!(x > 0.0)) throw FormatError(path.string() + ": " + k + " '" + *v + "' must be positive");
+        }
+    }
+    for (const char* k : {"Offset", "Origin", "Position", "TransformMatrix", "Rotation", "Orientation"}) {
+        if (const std::string* v = find(k))
+            if (!parseDoubles(*v, nums))
+                throw FormatError(path.string() + ": " + k + " '" + *v + "' holds a value that is not a finite number");
+    }
+    if (const std::string* c = find("CompressedData")) h.compressed = (*c == "True" || *c == "true" || *c == "1");
+    if (const std::string* c = find("HeaderSize")) h.headerSize = std::atoll(c->c_str());
+    h.dataFile = *find("ElementDataFile");
+    h.local = h.dataFile == "LOCAL" || h.dataFile == "Local" || h.dataFile == "local";
+    for (int a = 0; a < 3; ++a) {
+        const std::string* v = find(detail::rectilinearFieldName(a));
+        if (!v) continue;
+        if (!parseDoubles(*v, nums))
+            throw FormatError(path.string() + ": " + detail::rectilinearFieldName(a) +
+                              " holds a value that is not a finite number");
+        if (nums.size() != static_cast<std::size_t>(dims[static_cast<std::size_t>(a)]))
+            throw FormatError(path.string() + ": " + detail::rectilinearFieldName(a) + " must list exactly " +
+                              std::to_string(dims[static_cast<std::size_t>(a)]) + " coordinates");
+        h.rect[static_cast<std::size_t>(a)] = nums;
+    }
+    return h;
+}
+
+template <class T>
+void convertToHu(const fs::path& path, const itk::ImageIOBase::Pointer& io, std::size_t count, std::int16_t* dst) {
+    using Image = itk::Image<T, 3>;
+    auto reader = itk::ImageFileReader<Image>::New();
+    reader->SetImageIO(io);
+    reader->SetFileName(path.string());
+    reader->Update();
+    const T* src = reader->GetOutput()->GetBufferPointer();
+    if (reader->GetOutput()->GetBufferedRegion().GetNumberOfPixels() != count)
+        throw FormatError(path.string() + ": the pixel data does not match the header's dimensions");
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::size_t i = 0; i < count; ++i) {
+        const double v = static_cast<double>(src[i]);
+        if constexpr (std::is_floating_point_v<T>) {
+            if (!std::isfinite(v)) throw FormatError(path.string() + ": voxel " + std::to_string(i) + " is not finite");
+        }
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+        const double r = std::is_floating_point_v<T> ? std::nearbyint(v) : v;
+        dst[i] = static_cast<std::int16_t>(std::clamp(r, -32768.0, 32767.0));
+    }
+    if (lo < -32768.0 || hi > 32767.0) {
+        std::ostringstream s;
+        s << path.string() << ": values range from " << lo << " to " << hi
+          << ", which does not fit int16 HU (is this a CT volume in HU?)";
+        throw FormatError(s.str());
+    }
+}
+
+} // namespace
+
+namespace detail {
+
+LoadedVolume loadItkVolume(const fs::path& path, const std::string& format) {
+    const auto bytes = fileSizeOrThrow(path);
+    if (bytes == 0) throw FormatError(path.string() + ": the file is empty");
+    itk::ImageIOBase::Pointer io;
+    if (format == "mha") io = itk::MetaImageIO::New();
+    else if (format == "nrrd") io = itk::NrrdImageIO::New();
+    else io = itk::NiftiImageIO::New();
+    MetaHeader meta;
+    if (format == "mha") meta = readMetaHeader(path);
+    StderrSilencer quiet;
+    itk::Object::GlobalWarningDisplayOff();
+    try {
+        if (!io->CanReadFile(path.string().c_str()))
+            throw FormatError(path.string() + ": not a readable " + format + " file (bad or truncated header)");
+        io->SetFileName(path.string());
+        io->ReadImageInformation();
+    } catch (const itk::ExceptionObject& e) {
+        throw FormatError(path.string() + ": cannot read the header: " + oneLine(e.GetDescription()));
+    }
+    const unsigned nd = io->GetNumberOfDimensions();
+    if (nd < 2) throw FormatError(path.string() + ": a volume needs 3 dimensions, the file has " + std::to_string(nd));
+    if (io->GetNumberOfComponents() != 1)
+        throw FormatError(path.string() + ": pixels have " + std::to_string(io->GetNumberOfComponents()) +
+                          " components; a CT volume has one");
+    std::array<std::int64_t, 3> dims64{1, 1, 1};
+    for (unsigned a = 0; a < nd; ++a) {
+        const auto d = static_cast<std::int64_t>(io->GetDimensions(a));
+        if (a < 3) dims64[a] = d;
+        else if (d != 1)
+            throw FormatError(path.string() + ": a " + std::to_string(nd) + "-D image with more than one volume");
+    }
+    try {
+        checkVolumeSize(dims64, sizeof(std::int16_t));
+    } catch (const InputError& e) {
+        throw FormatError(path.string() + ": " + e.what());
+    }
+    const std::array<int, 3> dims{static_cast<int>(dims64[0]), static_cast<int>(dims64[1]), static_cast<int>(dims64[2])};
+    glm::dvec3 spacing(1.0), origin(0.0);
+    glm::dmat3 dir(1.0);
+    for (unsigned a = 0; a < std::min(nd, 3u); ++a) {
+        spacing[static_cast<int>(a)] = io->GetSpacing(a);
+        origin[static_cast<int>(a)] = io->GetOrigin(a);
+        const auto d = io->GetDirection(a); // direction of axis a
+        for (unsigned r = 0; r < std::min(nd, 3u); ++r) dir[static_cast<int>(a)][static_cast<int>(r)] = d[r];
+    }
+    for (int a = 0; a < 3; ++a) {
+        if (!(std::isfinite(spacing[a]) && spacing[a] > 0.0))
+            throw FormatError(path.string() + ": spacing of axis " + std::to_string(a) + " is not a positive finite number");
+        if (!std::isfinite(origin[a])) throw FormatError(path.string() + ": origin is not finite");
+    }
+    // Uncompressed MetaImage data must be as large as the header says (MetaIO itself accepts
+    // a short file); checked before the voxel buffer is allocated.
+    const std::size_t count = static_cast<std::size_t>(dims64[0] * dims64[1] * dims64[2]);
+    if (format == "mha" && !meta.compressed) {
+        const auto need = static_cast<std::uintmax_t>(count) * io->GetComponentSize();
+        std::uintmax_t have = 0;
+        std::string dataName = path.string();
+        if (meta.local) {
+            have = bytes - std::min<std::uintmax_t>(bytes, meta.headerBytes);
+        } else if (meta.dataFile.find('%') == std::string::npos && meta.dataFile.rfind("LIST", 0) != 0) {
+            const fs::path data = path.parent_path() / meta.dataFile;
+            dataName = data.string();
+            have = fileSizeOrThrow(data);
+            if (meta.headerSize > 0) have -= std::min<std::uintmax_t>(have, static_cast<std::uintmax_t>(meta.headerSize));
+        } else {
+            have = need; // a list of slice files: ITK checks each
+        }
+        if (have < need)
+            throw FormatError(dataName + ": the header promises " + std::to_string(dims[0]) + "x" +
+                              std::to_string(dims[1]) + "x" + std::to_string(dims[2]) + " voxels of " +
+                              std::to_string(io->GetComponentSize()) + " bytes (" + std::to_string(need) +
+                              " bytes) but the file holds " + std::to_string(have) + " (truncated or lying header)");
+    }
+
+    Grid grid;
+    try {
+        std::array<std::vector<double>, 3> rect = meta.rect;
+        if (!rect[0].empty() || !rect[1].empty() || !rect[2].empty()) {
+            for (int a = 0; a < 3; ++a) {
+                auto& c = rect[static_cast<std::size_t>(a)];
+                if (c.empty()) {
+                    c.resize(static_cast<std::size_t>(dims[static_cast<std::size_t>(a)]));
+                    for (std::size_t i = 0; i < c.size(); ++i) c[i] = static_cast<double>(i) * spacing[a];
+                }
+            }
+            grid = Grid::rectilinear(std::move(rect), origin, dir);
+        } else {
+            grid = Grid::uniform(dims, spacing, origin, dir);
+        }
+    } catch (const FormatError&) {
+        throw;
+    } catch (const InputError& e) {
+        throw FormatError(path.string() + ": " + e.what());
+    }
+
+    LoadedVolume out{Volume(grid), path.string(), format, std::nullopt, {}, {}};
+    std::int16_t* dst = out.volume.data();
+    using C = itk::IOComponentEnum;
+    try {
+        switch (io->GetComponentType()) {
+        case C::UCHAR: convertToHu<unsigned char>(path, io, count, dst); break;
+        case C::CHAR: convertToHu<signed char>(path, io, count, dst); break;
+        case C::USHORT: convertToHu<unsigned short>(path, io, count, dst); break;
+        case C::SHORT: convertToHu<short>(path, io, count, dst); break;
+        case C::UINT: convertToHu<unsigned int>(path, io, count, dst); break;
+        case C::INT: convertToHu<int>(path, io, count, dst); break;
+        case C::ULONG: convertToHu<unsigned long>(path, io, count, dst); break;
+        case C::LONG: convertToHu<long>(path, io, count, dst); break;
+        case C::ULONGLONG: convertToHu<unsigned long long>(path, io, count, dst); break;
+        case C::LONGLONG: convertToHu<long long>(path, io, count, dst); break;
+        case C::FLOAT: convertToHu<float>(path, io, count, dst); break;
+        case C::DOUBLE: convertToHu<double>(path, io, count, dst); break;
+        default: throw FormatError(path.string() + ": unsupported pixel type");
+        }
+    } catch (const itk::ExceptionObject& e) {
+        throw FormatError(path.string() + ": cannot read the voxels: " + oneLine(e.GetDescription()));
+    }
+    return out;
+}
+
+} // namespace detail
+
+LoadedVolume loadVolume(const fs::path& path, const LoadOptions& options) {
+    if (path.empty()) throw FileError("no volume path given");
+    std::error_code ec;
+    const auto st = fs::status(path, ec);
+    if (ec || !fs::exists(st)) throw FileError("cannot read " + path.string() + ": no such file or folder");
+    if (fs::is_directory(st)) return detail::loadDicomFolder(path, options);
+    const std::string ext = detail::lowerExtension(path);
+    if (ext == ".mha" || ext == ".mhd") return detail::loadItkVolume(path, "mha");
+    if (ext == ".nrrd" || ext == ".nhdr") return detail::loadItkVolume(path, "nrrd");
+    if (ext == ".nii" || ext == ".nii.gz") return detail::loadItkVolume(path, "nifti");
+    // Raw data with a JSON sidecar: X.raw + X.raw.json, or X.json.
+    fs::path sidecar = path;
+    sidecar += ".json";
+    if (!fs::exists(sidecar, ec)) sidecar = fs::path(path).replace_extension(".json");
+    if (ext != ".json" && fs::exists(sidecar, ec)) return detail::loadRawVolume(path, sidecar);
+    throw FormatError(path.string() + ": unknown volume format (expected a DICOM folder, .mha, .mhd, .nrrd, .nhdr, "
+                                      ".nii, .nii.gz, or raw data with a JSON sidecar " +
+                      path.filename().string() + ".json)");
+}
+
+} // namespace vcnav::io

@@ -1,0 +1,45 @@
+#pragma once
+// Small helpers shared by the io tests: volumes generated in code, file surgery.
+#include "vcnav/engine/volume.hpp"
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+namespace vcnav::test {
+
+inline std::string slurp(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+inline void spit(const std::filesystem::path& p, const std::string& bytes) {
+    std::ofstream out(p, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+// A small volume whose voxel values encode their index, so that any reordering shows.
+inline Volume patternVolume(const Grid& g) {
+    Volume v(g);
+    for (int k = 0; k < g.dim(2); ++k)
+        for (int j = 0; j < g.dim(1); ++j)
+            for (int i = 0; i < g.dim(0); ++i) v.at(i, j, k) = static_cast<std::int16_t>(-1000 + i + 7 * j + 31 * k);
+    return v;
+}
+
+// A rotated orthonormal direction (columns are axis directions).
+inline glm::dmat3 obliqueDirection() {
+    const double c = std::cos(0.3), s = std::sin(0.3);
+    glm::dmat3 rz(1.0);
+    rz[0] = {c, s, 0};
+    rz[1] = {-s, c, 0};
+    glm::dmat3 rx(1.0);
+    const double c2 = std::cos(-0.2), s2 = std::sin(-0.2);
+    rx[1] = {0, c2, s2};
+    rx[2] = {0, -s2, c2};
+    return rz * rx;
+}
+
+} // namespace vcnav::test

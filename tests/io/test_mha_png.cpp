@@ -1,0 +1,277 @@
+// MetaImage and PNG writers, the ITK-based readers, and their behaviour on broken files.
+#include "io_test_util.hpp"
+#include "support/support.hpp"
+#include "vcnav/io/errors.hpp"
+#include "vcnav/io/volume_io.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <algorithm>
+#include <cstring>
+
+using namespace vcnav;
+using namespace vcnav::io;
+using vcnav::test::TempDir;
+
+namespace {
+
+void expectSameGeometry(const Grid& a, const Grid& b) {
+    ASSERT_EQ(a.dims(), b.dims());
+    EXPECT_EQ(a.kind(), b.kind());
+    for (int ax = 0; ax < 3; ++ax) {
+        EXPECT_EQ(a.axisUniform(ax), b.axisUniform(ax));
+        EXPECT_DOUBLE_EQ(a.spacing(ax), b.spacing(ax));
+        for (int i = 0; i < a.dim(ax); ++i) EXPECT_DOUBLE_EQ(a.coord(ax, i), b.coord(ax, i)) << "axis " << ax << " i " << i;
+        EXPECT_DOUBLE_EQ(a.origin()[ax], b.origin()[ax]);
+        for (int r = 0; r < 3; ++r) EXPECT_DOUBLE_EQ(a.direction()[ax][r], b.direction()[ax][r]);
+    }
+}
+
+// The bytes after the MetaImage header.
+std::string mhaPayload(const std::string& file) {
+    const std::string key = "ElementDataFile = LOCAL\n";
+    const auto p = file.find(key);
+    EXPECT_NE(p, std::string::npos);
+    return file.substr(p + key.size());
+}
+
+} // namespace
+
+TEST(Mha, RoundTripRegularObliqueExact) {
+    TempDir dir;
+    const Grid g = Grid::uniform({7, 5, 4}, {0.7, 0.8, 2.5}, {-120.25, 33.5, 1001.125}, test::obliqueDirection());
+    const Volume v = test::patternVolume(g);
+    writeMha(dir / "v.mha", v);
+    const LoadedVolume l = loadVolume(dir / "v.mha");
+    EXPECT_EQ(l.format, "mha");
+    expectSameGeometry(l.volume.grid(), g);
+    EXPECT_EQ(l.volume.values(), v.values());
+}
+
+TEST(Mha, RoundTripRectilinearExact) {
+    TempDir dir;
+    std::vector<double> z = {0.0, 1.0, 2.5, 3.0, 7.125, 8.0};
+    const Grid g = Grid::rectilinear({std::vector<double>{0, 0.5, 1.0, 1.5}, std::vector<double>{0, 0.5, 1.0}, z},
+                                     {10, 20, -30});
+    ASSERT_EQ(g.kind(), GridKind::Rectilinear);
+    const Volume v = test::patternVolume(g);
+    writeMha(dir / "r.mha", v);
+    const LoadedVolume l = loadVolume(dir / "r.mha");
+    expectSameGeometry(l.volume.grid(), g);
+    EXPECT_EQ(l.volume.values(), v.values());
+}
+
+TEST(Mha, RectilinearLongAxisRoundTrip) {
+    // Many coordinates in one header line: MetaIO must skip the long extra field.
+    TempDir dir;
+    std::vector<double> z;
+    double c = -400.0;
+    for (int i = 0; i < 700; ++i) z.push_back(c += (i % 3 == 0 ? 0.625 : 1.25) + i * 1e-7);
+    const Grid g = Grid::rectilinear({std::vector<double>{0, 1}, std::vector<double>{0, 1}, z});
+    const Volume v = test::patternVolume(g);
+    writeMha(dir / "long.mha", v);
+    const LoadedVolume l = loadVolume(dir / "long.mha");
+    expectSameGeometry(l.volume.grid(), g);
+    EXPECT_EQ(l.volume.values(), v.values());
+}
+
+TEST(Mha, MaskAndFloatFieldPayload) {
+    TempDir dir;
+    const Grid g = Grid::uniform({3, 2, 2}, {1, 1, 1});
+    Mask m(g);
+    m.at(1, 1, 1) = 1;
+    writeMha(dir / "m.mha", m);
+    const std::string mfile = test::slurp(dir / "m.mha");
+    EXPECT_NE(mfile.find("ElementType = MET_UCHAR"), std::string::npos);
+    EXPECT_EQ(mhaPayload(mfile), std::string(reinterpret_cast<const char*>(m.data()), m.size()));
+    const LoadedVolume lm = loadVolume(dir / "m.mha");
+    EXPECT_EQ(lm.volume.at(1, 1, 1), 1);
+    EXPECT_EQ(lm.volume.at(0, 1, 1), 0);
+
+    FloatField f(g);
+    for (std::size_t i = 0; i < f.size(); ++i) f.values()[i] = 0.25f * static_cast<float>(i) - 1.0f;
+    writeMha(dir / "f.mha", f);
+    const std::string ffile = test::slurp(dir / "f.mha");
+    EXPECT_NE(ffile.find("ElementType = MET_FLOAT"), std::string::npos);
+    const std::string payload = mhaPayload(ffile);
+    ASSERT_EQ(payload.size(), f.size() * sizeof(float));
+    std::vector<float> back(f.size());
+    std::memcpy(back.data(), payload.data(), payload.size());
+    EXPECT_EQ(back, f.values());
+}
+
+TEST(Mha, Depth2D) {
+    TempDir dir;
+    std::vector<float> px = {1.5f, -1.0f, 3.0f, 4.0f, 5.0f, 6.25f};
+    writeMha2D(dir / "d.mha", px, 3, 2);
+    const std::string file = test::slurp(dir / "d.mha");
+    EXPECT_NE(file.find("NDims = 2"), std::string::npos);
+    EXPECT_NE(file.find("DimSize = 3 2"), std::string::npos);
+    const std::string payload = mhaPayload(file);
+    ASSERT_EQ(payload.size(), px.size() * 4);
+    std::vector<float> back(px.size());
+    std::memcpy(back.data(), payload.data(), payload.size());
+    EXPECT_EQ(back, px);
+    EXPECT_THROW(writeMha2D(dir / "bad.mha", px, 4, 2), FileError);
+    EXPECT_FALSE(std::filesystem::exists(dir / "bad.mha"));
+}
+
+TEST(Mha, WriteIntoMissingFolderFailsAndLeavesNoTemporary) {
+    TempDir dir;
+    const Volume v = test::patternVolume(Grid::uniform({2, 2, 2}, {1, 1, 1}));
+    EXPECT_THROW(writeMha(dir / "nope" / "v.mha", v), FileError);
+    // Overwriting keeps the folder clean of temporaries.
+    writeMha(dir / "v.mha", v);
+    writeMha(dir / "v.mha", v);
+    int n = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir.path())) (void)e, ++n;
+    EXPECT_EQ(n, 1);
+}
+
+TEST(Png, HeaderAndSize) {
+    TempDir dir;
+    std::vector<std::uint8_t> rgba(5 * 3 * 4);
+    for (std::size_t i = 0; i < rgba.size(); ++i) rgba[i] = static_cast<std::uint8_t>(i * 7);
+    writePng(dir / "a.png", rgba, 5, 3);
+    const std::string f = test::slurp(dir / "a.png");
+    ASSERT_GT(f.size(), 33u);
+    EXPECT_EQ(f.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+    EXPECT_EQ(f.substr(12, 4), "IHDR");
+    auto be32 = [&](std::size_t o) {
+        return (static_cast<unsigned>(static_cast<unsigned char>(f[o])) << 24) |
+               (static_cast<unsigned>(static_cast<unsigned char>(f[o + 1])) << 16) |
+               (static_cast<unsigned>(static_cast<unsigned char>(f[o + 2])) << 8) |
+               static_cast<unsigned>(static_cast<unsigned char>(f[o + 3]));
+    };
+    EXPECT_EQ(be32(16), 5u);
+    EXPECT_EQ(be32(20), 3u);
+    EXPECT_EQ(static_cast<int>(f[24]), 8); // bit depth
+    EXPECT_EQ(static_cast<int>(f[25]), 6); // colour type RGBA
+    EXPECT_THROW(writePng(dir / "b.png", rgba, 5, 4), FileError);
+    EXPECT_THROW(writePng(dir / "c.png", {}, 0, 0), FileError);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Broken MetaImage files: each must give a typed error (InputError), never a crash.
+
+namespace {
+std::string header(const std::string& dims, const std::string& spacing, const std::string& type = "MET_SHORT") {
+    return "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+           "ElementSpacing = " + spacing + "\nDimSize = " + dims + "\nElementType = " + type +
+           "\nElementDataFile = LOCAL\n";
+}
+void expectInputError(const std::filesystem::path& p, const std::string& fragment = "") {
+    try {
+        (void)loadVolume(p);
+        ADD_FAILURE() << "no error for " << p;
+    } catch (const InputError& e) {
+        const std::string msg = e.what();
+        EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+        if (!fragment.empty()) {
+            EXPECT_NE(msg.find(fragment), std::string::npos) << msg;
+        }
+    }
+}
+} // namespace
+
+TEST(MhaBroken, ZeroLengthAndMissing) {
+    TempDir dir;
+    test::spit(dir / "empty.mha", "");
+    expectInputError(dir / "empty.mha", "empty");
+    expectInputError(dir / "missing.mha", "no such");
+    test::spit(dir / "garbage.nii", std::string(500, '\x7f'));
+    expectInputError(dir / "garbage.nii");
+    test::spit(dir / "garbage.nrrd", "NRRD0004\nthis is not a header\n");
+    expectInputError(dir / "garbage.nrrd");
+}
+
+TEST(MhaBroken, TruncatedAndLyingHeaders) {
+    TempDir dir;
+    const Volume v = test::patternVolume(Grid::uniform({8, 8, 8}, {1, 1, 1}));
+    writeMha(dir / "ok.mha", v);
+    const std::string good = test::slurp(dir / "ok.mha");
+    test::spit(dir / "trunc.mha", good.substr(0, good.size() - 100));
+    expectInputError(dir / "trunc.mha");
+    test::spit(dir / "trunc_header.mha", good.substr(0, 40));
+    expectInputError(dir / "trunc_header.mha");
+    const std::string payload(8 * 8 * 8 * 2, '\0');
+    test::spit(dir / "liedims.mha", header("8 8 80", "1 1 1") + payload);
+    expectInputError(dir / "liedims.mha");
+    test::spit(dir / "lietype.mha", header("8 8 8", "1 1 1", "MET_DOUBLE") + payload);
+    expectInputError(dir / "lietype.mha");
+    test::spit(dir / "nanspacing.mha", header("8 8 8", "nan 1 1") + payload);
+    expectInputError(dir / "nanspacing.mha");
+    test::spit(dir / "negspacing.mha", header("8 8 8", "-1 0 1") + payload);
+    expectInputError(dir / "negspacing.mha");
+    test::spit(dir / "overflow.mha", header("4294967295 4294967295 4294967295", "1 1 1") + payload);
+    expectInputError(dir / "overflow.mha");
+    test::spit(dir / "huge.mha", header("60000 60000 60000", "1 1 1") + payload);
+    expectInputError(dir / "huge.mha");
+    test::spit(dir / "zero.mha", header("0 8 8", "1 1 1") + payload);
+    expectInputError(dir / "zero.mha");
+    // Values that do not fit int16 HU.
+    std::string big(8 * 8 * 8 * 4, '\0');
+    const std::int32_t huge = 100000;
+    std::memcpy(big.data(), &huge, 4);
+    test::spit(dir / "int32.mha", header("8 8 8", "1 1 1", "MET_INT") + big);
+    expectInputError(dir / "int32.mha", "int16");
+    // A broken rectilinear field.
+    std::string rect = good;
+    rect.insert(rect.find("ElementType"), "VcnavCoordinatesZ = 0 1 2\n");
+    test::spit(dir / "rect.mha", rect);
+    expectInputError(dir / "rect.mha", "VcnavCoordinatesZ");
+    std::string rect2 = good;
+    rect2.insert(rect2.find("ElementType"), "VcnavCoordinatesZ = 0 1 2 3 3 4 5 6\n");
+    test::spit(dir / "rect2.mha", rect2);
+    expectInputError(dir / "rect2.mha");
+}
+
+TEST(MhaBroken, UnknownExtension) {
+    TempDir dir;
+    test::spit(dir / "a.xyz", "hello");
+    expectInputError(dir / "a.xyz", "unknown volume format");
+}
+
+TEST(Nrrd, HandWrittenHeaderGeometryAndVoxels) {
+    TempDir dir;
+    // NRRD stores space directions as the vectors of each axis (LPS here): axis 0 along -x.
+    std::string hdr = "NRRD0004\ntype: short\ndimension: 3\nspace: left-posterior-superior\nsizes: 3 2 2\n"
+                      "space directions: (-0.5,0,0) (0,0.75,0) (0,0,2)\nspace origin: (10,20,30)\n"
+                      "endian: little\nencoding: raw\n\n";
+    std::vector<std::int16_t> vox(12);
+    for (std::size_t i = 0; i < vox.size(); ++i) vox[i] = static_cast<std::int16_t>(-1000 + 10 * static_cast<int>(i));
+    test::spit(dir / "a.nrrd", hdr + std::string(reinterpret_cast<const char*>(vox.data()), vox.size() * 2));
+    const LoadedVolume l = loadVolume(dir / "a.nrrd");
+    EXPECT_EQ(l.format, "nrrd");
+    const Grid& g = l.volume.grid();
+    EXPECT_EQ(g.dims(), (std::array<int, 3>{3, 2, 2}));
+    EXPECT_DOUBLE_EQ(g.spacing(0), 0.5);
+    EXPECT_DOUBLE_EQ(g.spacing(1), 0.75);
+    EXPECT_DOUBLE_EQ(g.spacing(2), 2.0);
+    EXPECT_DOUBLE_EQ(g.direction()[0][0], -1.0);
+    EXPECT_DOUBLE_EQ(g.origin().y, 20.0);
+    EXPECT_EQ(l.volume.values(), vox);
+    // Truncated data.
+    test::spit(dir / "t.nrrd", hdr + std::string(reinterpret_cast<const char*>(vox.data()), 10));
+    expectInputError(dir / "t.nrrd");
+}
+
+TEST(RealData, AbdomenNifti) {
+    const auto p = test::sharedData("abdomen-ct-totalseg/example_ct.nii.gz");
+    if (!p) GTEST_SKIP() << "shared data abdomen-ct-totalseg absent";
+    const LoadedVolume l = loadVolume(*p);
+    EXPECT_EQ(l.format, "nifti");
+    // The data README lists the sizes in another order; ITK reports the file's axes as 122 x 101 x 112.
+    EXPECT_EQ(l.volume.dims(), (std::array<int, 3>{122, 101, 112}));
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(l.volume.grid().spacing(a), 3.0, 0.05);
+    const auto [lo, hi] = std::minmax_element(l.volume.values().begin(), l.volume.values().end());
+    EXPECT_LE(*lo, -900); // air
+    EXPECT_GE(*hi, 200);  // bone
+    // mha round trip of real data is exact.
+    TempDir dir;
+    writeMha(dir / "x.mha", l.volume);
+    const LoadedVolume m = loadVolume(dir / "x.mha");
+    EXPECT_TRUE(m.volume.grid().sameGeometry(l.volume.grid()));
+    EXPECT_EQ(m.volume.values(), l.volume.values());
+}
