@@ -1,5 +1,7 @@
 #include "vcnav/engine/renderer.hpp"
 
+#include "vcnav/engine/distance_transform.hpp"
+
 #include <algorithm>
 #include <vector>
 
@@ -69,6 +71,15 @@ Mask computeEmptyMask(const Volume& volume, const TransferFunction& tf) {
         }
     }
     return empty;
+}
+
+FloatField computeRenderDistance(const Volume& volume, const TransferFunction& tf) {
+    const Mask empty = computeEmptyMask(volume, tf);
+    Mask feature(empty.grid(), 0);
+    auto& f = feature.values();
+    const auto& e = empty.values();
+    for (std::size_t i = 0; i < e.size(); ++i) f[i] = e[i] ? 0 : 1;
+    return distanceTransform(feature);
 }
 
 } // namespace vcnav

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace vcnav {
@@ -33,6 +34,11 @@ struct LeapOptions {
     bool holeCheck = true;          // artificial-hole order check (sec. 3.3)
     bool newObjectDetection = true; // sec. 5
     bool square = true;             // 4*s2 square (true) or the 2*s2 circle (false)
+    // Coherence rule: a frame whose view turned by more than this angle (forward vectors), or
+    // whose eye moved by more than this distance, since the previous frame is rendered by DFB
+    // alone (leapFellBack), as are the first frame and the frame after resetHistory().
+    double fallbackAngleDeg = 30.0;
+    double fallbackTranslationMm = 10.0;
 };
 
 struct RenderSettings {
@@ -41,6 +47,7 @@ struct RenderSettings {
     double earlyTermination = 0.98;      // accumulated opacity that ends a ray
     int threads = 0;                     // 0: OpenMP default
     int tileSize = 16;                   // pixels per screen tile side
+    double depthCueMm = 60.0;            // shading falls to 1/2 at this distance from the eye
     LeapOptions leap;
 };
 
@@ -50,7 +57,7 @@ struct FrameStats {
     std::uint64_t rays = 0;
     std::uint64_t samples = 0;       // samples evaluated (trilinear + transfer function)
     std::uint64_t shadedSamples = 0; // samples with opacity > 0 (gradient + shading)
-    std::uint64_t jumps = 0;         // DFB jumps taken
+    std::uint64_t jumps = 0;         // DFB jumps taken (jumps over >= 2 sample positions)
     bool leapFellBack = false;       // LEAP rendered this frame with DFB only
     std::uint64_t reprojectedCells = 0; // unique cells reprojected (LEAP)
     std::uint64_t holePixels = 0;       // pixels with no reprojected depth (LEAP)
@@ -63,7 +70,9 @@ struct Frame {
     int width = 0, height = 0;
     std::vector<std::uint8_t> rgba;  // row-major, top row first
     std::vector<float> depth;        // first-hit t in mm, -1 where the ray hits nothing
-    std::vector<std::int64_t> cells; // first non-empty cell (linear cell index), -1 if none
+    // First non-empty cell of each ray, -1 if none. A cell is named by its lowest corner voxel:
+    // index i + nx * (j + ny * k), the same linear index as Image3::index(i, j, k).
+    std::vector<std::int64_t> cells;
     FrameStats stats;
 };
 
@@ -88,6 +97,8 @@ public:
     void render(const ViewParams& view, const RenderSettings& settings, Frame& out,
                 const std::atomic<bool>* cancel = nullptr) noexcept;
     // Forget the previous frame (the next LEAP frame falls back to DFB): a cut in the path.
+    // Every completed frame (any mode) becomes the history of the next LEAP frame, so use one
+    // Renderer per view stream and mode when comparing modes on the same path.
     void resetHistory() noexcept;
 
 private:
@@ -98,5 +109,8 @@ private:
 // The voxels the renderer may skip for a transfer function: a voxel is empty when every
 // trilinear sample in the cells around it has opacity 0 (DESIGN.md sec. 3/4). 1 = empty.
 [[nodiscard]] Mask computeEmptyMask(const Volume& volume, const TransferFunction& tf);
+// The render field for a transfer function: distanceTransform(!computeEmptyMask(volume, tf)),
+// mm from each voxel to the nearest voxel the renderer may not skip (rounded toward zero).
+[[nodiscard]] FloatField computeRenderDistance(const Volume& volume, const TransferFunction& tf);
 
 } // namespace vcnav

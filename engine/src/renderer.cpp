@@ -1,0 +1,324 @@
+// The ray caster: scene tables, PRC, DFB, ORACLE and the tile loop (DESIGN.md sec. 3, 4, 7).
+// LEAP lives in renderer_leap.cpp; the per-sample functions in renderer_impl.hpp.
+#include "renderer_impl.hpp"
+
+#include "vcnav/engine/errors.hpp"
+
+#include <chrono>
+#include <cstring>
+#include <omp.h>
+
+namespace vcnav {
+
+const char* toString(RenderMode mode) {
+    switch (mode) {
+    case RenderMode::PRC: return "prc";
+    case RenderMode::DFB: return "dfb";
+    case RenderMode::LEAP: return "leap";
+    case RenderMode::ORACLE: return "oracle";
+    }
+    return "unknown";
+}
+
+RenderMode parseRenderMode(const std::string& name) {
+    if (name == "prc") return RenderMode::PRC;
+    if (name == "dfb") return RenderMode::DFB;
+    if (name == "leap") return RenderMode::LEAP;
+    if (name == "oracle") return RenderMode::ORACLE;
+    throw InputError("unknown render mode '" + name + "' (expected prc, dfb, leap or oracle)");
+}
+
+namespace detail {
+
+void AxisLookup::build(const Grid& g, int axis) {
+    n = g.dim(axis);
+    uniform = g.axisUniform(axis);
+    coord = g.coords(axis);
+    extent = coord.back();
+    inv = 1.0 / g.spacing(axis);
+    const std::size_t cells = n > 1 ? static_cast<std::size_t>(n - 1) : 1;
+    gap.assign(cells, 0.0);
+    invGap.assign(cells, 0.0);
+    for (std::size_t i = 0; n > 1 && i < cells; ++i) {
+        gap[i] = coord[i + 1] - coord[i];
+        invGap[i] = 1.0 / gap[i];
+    }
+    bucket.clear();
+    if (!uniform && n > 1) {
+        const double minGap = g.minGap(axis);
+        const double want = std::ceil(extent / minGap) + 1.0;
+        const std::size_t nb = static_cast<std::size_t>(std::min(want, 4194304.0));
+        bucketInv = static_cast<double>(nb) / extent;
+        bucket.resize(nb);
+        int c = 0;
+        for (std::size_t b = 0; b < nb; ++b) {
+            const double x = static_cast<double>(b) / bucketInv;
+            while (c < n - 2 && coord[static_cast<std::size_t>(c) + 1] <= x) ++c;
+            bucket[b] = c;
+        }
+    }
+    const auto sn = static_cast<std::size_t>(n);
+    cdLo.assign(sn, 0);
+    cdHi.assign(sn, 0);
+    cdInv.assign(sn, 0.0f);
+    for (int i = 0; i < n && n > 1; ++i) {
+        const int lo = std::max(0, i - 1), hi = std::min(n - 1, i + 1);
+        cdLo[static_cast<std::size_t>(i)] = lo;
+        cdHi[static_cast<std::size_t>(i)] = hi;
+        cdInv[static_cast<std::size_t>(i)] = static_cast<float>(1.0 / (coord[static_cast<std::size_t>(hi)] - coord[static_cast<std::size_t>(lo)]));
+    }
+}
+
+} // namespace detail
+
+Renderer::Impl::Impl(const Scene& scene) {
+    if (!scene.volume || scene.volume->empty()) throw InputError("renderer: the scene has no volume");
+    vol = scene.volume;
+    tf = scene.tf;
+    tf.validate();
+    if (scene.renderDistance) {
+        if (scene.renderDistance->size() != vol->size() || !scene.renderDistance->grid().sameGeometry(vol->grid()))
+            throw InputError("renderer: the distance field is not on the volume's grid");
+        dist = scene.renderDistance;
+    }
+    const Grid& g = vol->grid();
+    for (int a = 0; a < 3; ++a) ax[a].build(g, a);
+    nx = g.dim(0);
+    ny = g.dim(1);
+    nz = g.dim(2);
+    ox = nx > 1 ? 1 : 0;
+    oy = ny > 1 ? static_cast<std::size_t>(nx) : 0;
+    oz = nz > 1 ? static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) : 0;
+    extent = g.extent();
+    // H of the DFB margin (see dfbJump): the largest cell half-diagonal, from the largest gap per
+    // axis (for a rectilinear grid these may come from different cells: an upper bound).
+    const double gx = nx > 1 ? g.maxGap(0) : 0.0, gy = ny > 1 ? g.maxGap(1) : 0.0, gz = nz > 1 ? g.maxGap(2) : 0.0;
+    halfDiagMax = 0.5 * std::sqrt(gx * gx + gy * gy + gz * gz);
+    // Float slack of a jump (see dfbJump): positions are doubles of magnitude <= the box size
+    // plus the eye's distance, rounded to ~1e-16 relative; fractions are floats (~6e-8 relative
+    // of a gap). 1e-3 mm plus 1e-7 of the largest extent dominates both by orders of magnitude.
+    slackMm = 1e-3 + 1e-7 * std::max({extent.x, extent.y, extent.z, g.maxVoxelWidth() * 1e3});
+
+    std::int16_t lo = 32767, hi = -32768;
+    for (std::int16_t v : vol->values()) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+    }
+    minHU = lo;
+    maxHU = hi;
+    const auto range = static_cast<std::size_t>(maxHU - minHU + 1);
+    lutA.assign(range + 1, 0.0f);
+    lutR.assign(range + 1, 0.0f);
+    lutG.assign(range + 1, 0.0f);
+    lutB.assign(range + 1, 0.0f);
+    lutClass.assign(range + 1, detail::kZero);
+    for (std::size_t h = 0; h <= range; ++h) {
+        const double hu = static_cast<double>(minHU) + static_cast<double>(h);
+        const glm::dvec3 col = tf.colorAt(hu);
+        lutR[h] = static_cast<float>(col.r);
+        lutG[h] = static_cast<float>(col.g);
+        lutB[h] = static_cast<float>(col.b);
+        // Classify the HU bucket [hu, hu + 1] against the exact piecewise-linear opacity:
+        // zero on all of it, positive on all of it (then the interpolated table is positive
+        // too: a blend of two positive floats), or mixed (evaluated exactly per sample).
+        if (!tf.anyOpacityIn(hu, hu + 1.0)) {
+            lutClass[h] = detail::kZero;
+        } else {
+            bool pos = tf.opacityAt(hu) > 0.0 && tf.opacityAt(hu + 1.0) > 0.0;
+            for (const auto& [x, alpha] : tf.opacity)
+                if (x > hu && x < hu + 1.0 && !(alpha > 0.0)) pos = false;
+            lutClass[h] = pos ? detail::kPositive : detail::kMixed;
+        }
+    }
+    buildLut(0.5);
+}
+
+float Renderer::Impl::correctedAlpha(double a) const {
+    // alpha_step = 1 - (1 - a)^(step/unit), written so that small a stays accurate, and kept
+    // strictly positive (at least FLT_MIN) whenever a > 0: the zero set must be exactly the
+    // transfer function's (empty-mask argument).
+    if (!(a > 0.0)) return 0.0f;
+    const double c = -std::expm1(alphaExponent * std::log1p(-std::min(a, 1.0)));
+    const float cf = static_cast<float>(std::min(1.0, c));
+    return std::max(cf, std::numeric_limits<float>::min());
+}
+
+void Renderer::Impl::buildLut(double step) {
+    if (step == lutStep) return;
+    lutStep = step;
+    alphaExponent = step / tf.opacityUnitMm;
+    for (std::size_t h = 0; h < lutA.size(); ++h)
+        lutA[h] = correctedAlpha(tf.opacityAt(static_cast<double>(minHU) + static_cast<double>(h)));
+}
+
+bool Renderer::Impl::makeCtx(const ViewParams& view, const RenderSettings& s, FrameCtx& c) const {
+    if (view.width <= 0 || view.height <= 0 || !(view.fovDeg > 0.0 && view.fovDeg < 180.0)) return false;
+    if (!(std::isfinite(s.stepMm) && s.stepMm > 0.0)) return false;
+    const CameraPose p = view.pose.orthonormalized();
+    for (int q = 0; q < 3; ++q)
+        if (!std::isfinite(p.eye[q])) return false;
+    const Grid& g = vol->grid();
+    const glm::dmat3 dt = glm::transpose(g.direction());
+    c.eye = g.worldToLocal(p.eye);
+    c.F = dt * p.forward;
+    c.U = dt * p.up;
+    c.R = dt * glm::cross(p.forward, p.up);
+    c.W = view.width;
+    c.H = view.height;
+    c.fovDeg = view.fovDeg;
+    c.f = (view.height * 0.5) / std::tan(view.fovDeg * 0.5 * 3.14159265358979323846 / 180.0);
+    c.step = s.stepMm;
+    c.et = static_cast<float>(std::clamp(s.earlyTermination, 0.0, 1.0));
+    if (c.et <= 0.0f) c.et = std::numeric_limits<float>::min();
+    const double cue = s.depthCueMm > 0.0 && std::isfinite(s.depthCueMm) ? s.depthCueMm : 0.0;
+    c.cueInv2 = cue > 0.0 ? static_cast<float>(1.0 / (cue * cue)) : 0.0f;
+    return true;
+}
+
+void Renderer::Impl::writePixel(Frame& out, std::size_t idx, const Accum& acc) const {
+    auto q = [](float v) {
+        const float x = std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f;
+        return static_cast<std::uint8_t>(x);
+    };
+    out.rgba[4 * idx + 0] = q(acc.r);
+    out.rgba[4 * idx + 1] = q(acc.g);
+    out.rgba[4 * idx + 2] = q(acc.b);
+    out.rgba[4 * idx + 3] = q(acc.a);
+    out.depth[idx] = acc.cell >= 0 ? acc.depth : -1.0f;
+    out.cells[idx] = acc.cell;
+}
+
+// PRC, DFB and ORACLE's timed pass: one ray per pixel, screen tiles taken dynamically.
+void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Frame& out,
+                                 const std::atomic<bool>* cancel, RenderMode mode) {
+    const int ts = std::max(1, s.tileSize);
+    const int tilesX = (c.W + ts - 1) / ts, tilesY = (c.H + ts - 1) / ts;
+    const int tiles = tilesX * tilesY;
+    const int threads = s.threads > 0 ? s.threads : omp_get_max_threads();
+    std::uint64_t samples = 0, shaded = 0, jumps = 0;
+    bool cancelled = false;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps) \
+    reduction(|| : cancelled)
+    for (int tile = 0; tile < tiles; ++tile) {
+        if (cancel && cancel->load(std::memory_order_relaxed)) {
+            cancelled = true;
+            continue;
+        }
+        const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
+        const int x1 = std::min(c.W, x0 + ts), y1 = std::min(c.H, y0 + ts);
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
+                const Ray ray = makeRay(c, x, y);
+                Accum acc;
+                if (mode == RenderMode::PRC) {
+                    march<false>(c, ray, 0, acc);
+                } else if (mode == RenderMode::DFB) {
+                    march<true>(c, ray, 0, acc);
+                } else { // ORACLE: exactly the visible samples PRC found
+                    const auto& ks = oracleK[static_cast<std::size_t>(tile)];
+                    const std::uint32_t b = oracleBegin[idx], e = b + oracleCount[idx];
+                    for (std::uint32_t q = b; q < e; ++q)
+                        if (visit(c, ray, ks[q], acc)) break;
+                }
+                samples += acc.samples;
+                shaded += acc.shaded;
+                jumps += acc.jumps;
+                writePixel(out, idx, acc);
+            }
+    }
+    out.stats.samples += samples;
+    out.stats.shadedSamples += shaded;
+    out.stats.jumps += jumps;
+    out.stats.cancelled = out.stats.cancelled || cancelled;
+}
+
+// ORACLE's untimed PRC pass: per ray, the k of every sample with opacity > 0 that PRC visits.
+void Renderer::Impl::oracleRecord(const FrameCtx& c, const RenderSettings& s, Frame& out,
+                                  const std::atomic<bool>* cancel) {
+    const int ts = std::max(1, s.tileSize);
+    const int tilesX = (c.W + ts - 1) / ts, tilesY = (c.H + ts - 1) / ts;
+    const int tiles = tilesX * tilesY;
+    const int threads = s.threads > 0 ? s.threads : omp_get_max_threads();
+    oracleK.resize(static_cast<std::size_t>(tiles));
+    const std::size_t pixels = static_cast<std::size_t>(c.W) * static_cast<std::size_t>(c.H);
+    oracleBegin.resize(pixels);
+    oracleCount.resize(pixels);
+    bool cancelled = false;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(|| : cancelled)
+    for (int tile = 0; tile < tiles; ++tile) {
+        if (cancel && cancel->load(std::memory_order_relaxed)) {
+            cancelled = true;
+            continue;
+        }
+        auto& ks = oracleK[static_cast<std::size_t>(tile)];
+        ks.clear();
+        const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
+        const int x1 = std::min(c.W, x0 + ts), y1 = std::min(c.H, y0 + ts);
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
+                const Ray ray = makeRay(c, x, y);
+                Accum acc;
+                oracleBegin[idx] = static_cast<std::uint32_t>(ks.size());
+                march<false>(c, ray, 0, acc, &ks);
+                oracleCount[idx] = static_cast<std::uint32_t>(ks.size()) - oracleBegin[idx];
+            }
+    }
+    out.stats.cancelled = out.stats.cancelled || cancelled;
+}
+
+void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Frame& out,
+                            const std::atomic<bool>* cancel) {
+    auto start = std::chrono::steady_clock::now();
+    out.stats = FrameStats{};
+    FrameCtx c;
+    const bool ok = makeCtx(view, s, c);
+    const int W = ok ? c.W : std::max(0, view.width), H = ok ? c.H : std::max(0, view.height);
+    const std::size_t pixels = static_cast<std::size_t>(W) * static_cast<std::size_t>(H);
+    out.width = W;
+    out.height = H;
+    out.rgba.resize(4 * pixels);
+    out.depth.resize(pixels);
+    out.cells.resize(pixels);
+    if (!ok) { // invalid view or settings: a blank frame, never a throw from the render call
+        std::fill(out.rgba.begin(), out.rgba.end(), std::uint8_t{0});
+        std::fill(out.depth.begin(), out.depth.end(), -1.0f);
+        std::fill(out.cells.begin(), out.cells.end(), std::int64_t{-1});
+        hasHistory = false;
+        return;
+    }
+    buildLut(c.step);
+    RenderMode mode = s.mode;
+    if ((mode == RenderMode::DFB || mode == RenderMode::LEAP) && !dist) mode = RenderMode::PRC;
+    out.stats.rays = pixels;
+    if (mode == RenderMode::ORACLE) {
+        oracleRecord(c, s, out, cancel);
+        start = std::chrono::steady_clock::now(); // renderMs excludes the untimed pass
+    }
+    if (!out.stats.cancelled) {
+        if (mode == RenderMode::LEAP) renderLeap(c, s, out, cancel);
+        else renderTiles(c, s, out, cancel, mode);
+    }
+    out.stats.renderMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (out.stats.cancelled) {
+        hasHistory = false;
+        return;
+    }
+    // This frame's cell buffer is the next LEAP frame's history (paper sec. 2).
+    prevCells.assign(out.cells.begin(), out.cells.end());
+    prevCtx = c;
+    hasHistory = true;
+}
+
+Renderer::Renderer(const Scene& scene) : impl_(std::make_unique<Impl>(scene)) {}
+Renderer::~Renderer() = default;
+
+void Renderer::render(const ViewParams& view, const RenderSettings& settings, Frame& out,
+                      const std::atomic<bool>* cancel) noexcept {
+    impl_->render(view, settings, out, cancel);
+}
+
+void Renderer::resetHistory() noexcept { impl_->hasHistory = false; }
+
+} // namespace vcnav

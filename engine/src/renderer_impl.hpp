@@ -1,0 +1,398 @@
+#pragma once
+// Internals of the ray caster shared by renderer.cpp (PRC, DFB, ORACLE, the tile loop) and
+// renderer_leap.cpp (LEAP). Not a public header.
+//
+// One rule holds everything together (DESIGN.md sec. 3): a sample is a function of (ray, k)
+// alone. Every mode computes t_k = t0 + k*step, p = o + t_k*d and evaluates p with the same
+// inline functions below, so equal k gives an equal sample, bit for bit, and a mode that skips
+// only samples of opacity exactly 0 composites exactly what PRC composites.
+#include "vcnav/engine/renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace vcnav::detail {
+
+// Local mm -> (cell index, fraction) along one axis. Uniform axes divide; rectilinear axes
+// look the cell up in a bucket table whose buckets are no wider than the smallest gap, so a
+// bucket holds at most one grid line and the lookup is a table read plus at most a step or two.
+struct AxisLookup {
+    int n = 1;
+    bool uniform = true;
+    double inv = 1.0; // 1 / spacing (uniform axes)
+    double extent = 0.0;
+    std::vector<double> coord;  // grid-line coordinates (mm, local)
+    std::vector<double> gap;    // coord[i+1] - coord[i]; {0} on a one-voxel axis
+    std::vector<double> invGap; // 1 / gap
+    std::vector<int> bucket;    // rectilinear: the cell holding the start of each bucket
+    double bucketInv = 0.0;
+    // Central differences at voxel i: (v[hi] - v[lo]) * cdInv, one-sided at the ends.
+    std::vector<int> cdLo, cdHi;
+    std::vector<float> cdInv;
+
+    void build(const Grid& g, int axis);
+
+    // Clamps x into [0, extent] first, so no sample is ever read outside the volume even when
+    // rounding puts a position a hair outside the box the ray was clipped to.
+    inline void locate(double x, int& i, float& f) const {
+        if (n < 2 || !(x > 0.0)) { // also catches NaN
+            i = 0;
+            f = 0.0f;
+            return;
+        }
+        if (x >= extent) {
+            i = n - 2;
+            f = 1.0f;
+            return;
+        }
+        if (uniform) {
+            const double xi = x * inv;
+            int c = static_cast<int>(xi);
+            if (c > n - 2) c = n - 2;
+            i = c;
+            f = std::min(1.0f, static_cast<float>(xi - c));
+            return;
+        }
+        int b = static_cast<int>(x * bucketInv);
+        if (b >= static_cast<int>(bucket.size())) b = static_cast<int>(bucket.size()) - 1;
+        int c = bucket[static_cast<std::size_t>(b)];
+        while (c < n - 2 && x >= coord[static_cast<std::size_t>(c) + 1]) ++c;
+        while (c > 0 && x < coord[static_cast<std::size_t>(c)]) --c;
+        i = c;
+        f = std::clamp(static_cast<float>((x - coord[static_cast<std::size_t>(c)]) * invGap[static_cast<std::size_t>(c)]),
+                       0.0f, 1.0f);
+    }
+};
+
+// The camera of one frame in grid-local space (DESIGN.md sec. 3).
+struct FrameCtx {
+    glm::dvec3 eye{0.0}, F{0.0, 0.0, 1.0}, U{0.0, -1.0, 0.0}, R{1.0, 0.0, 0.0}; // local
+    double f = 1.0; // focal length in pixels
+    int W = 0, H = 0;
+    double step = 0.5;
+    float et = 0.98f;
+    float cueInv2 = 0.0f; // 1 / depthCueMm^2
+    double fovDeg = 90.0;
+};
+
+struct Ray {
+    glm::dvec3 o{0.0}, d{0.0, 0.0, 1.0};
+    double t0 = 0.0;
+    std::int64_t kEnd = 0; // samples k = 0 .. kEnd-1; 0 when the ray misses the box
+};
+
+struct Sample {
+    int i = 0, j = 0, k = 0;
+    float fx = 0, fy = 0, fz = 0;
+    std::size_t base = 0; // linear index of the cell's lowest corner
+};
+
+struct Accum {
+    float r = 0, g = 0, b = 0, a = 0;
+    float depth = -1.0f;
+    std::int64_t cell = -1;
+    std::int64_t firstK = -1;
+    std::uint64_t samples = 0, shaded = 0, jumps = 0;
+    bool terminated = false;
+};
+
+enum LutClass : std::uint8_t { kZero = 0, kPositive = 1, kMixed = 2 };
+
+
+} // namespace vcnav::detail
+
+namespace vcnav {
+
+struct Renderer::Impl {
+    using Ray = detail::Ray;
+    using Sample = detail::Sample;
+    using Accum = detail::Accum;
+    using FrameCtx = detail::FrameCtx;
+
+    explicit Impl(const Scene& scene);
+
+    const Volume* vol = nullptr;
+    const FloatField* dist = nullptr;
+    TransferFunction tf;
+    detail::AxisLookup ax[3];
+    int nx = 1, ny = 1, nz = 1;
+    std::size_t ox = 0, oy = 0, oz = 0; // offsets to the +1 neighbour (0 on one-voxel axes)
+    glm::dvec3 extent{0.0};
+    double halfDiagMax = 0.0; // H: largest cell half-diagonal (mm)
+    double slackMm = 0.0;     // float-rounding slack of a DFB jump (see dfbJump)
+
+    // Transfer-function tables over integer HU (see buildLut).
+    int minHU = 0, maxHU = 0;
+    std::vector<float> lutA, lutR, lutG, lutB; // entries at HU = minHU + h, h in [0, range]
+    std::vector<std::uint8_t> lutClass;        // bucket [minHU + h, minHU + h + 1]
+    double lutStep = -1.0;
+    double alphaExponent = 1.0; // step / opacity unit
+
+    // ORACLE's record of visible samples (untimed pass), per tile.
+    std::vector<std::vector<std::int32_t>> oracleK;
+    std::vector<std::uint32_t> oracleBegin, oracleCount;
+
+    // LEAP history: the previous frame's cell buffer and camera.
+    bool hasHistory = false;
+    std::vector<std::int64_t> prevCells;
+    FrameCtx prevCtx;
+    // LEAP scratch (sized once per image size).
+    std::vector<float> depthBuf;            // reprojected depth, +inf = hole
+    std::vector<std::uint8_t> pixelDone;    // 1: final colour already written (detection)
+    std::vector<std::uint8_t> pixelVisited; // detection: probed
+    std::vector<std::int64_t> hashTable;    // unique-cell hash (open addressing)
+    std::vector<std::int32_t> hashSlotCell; // unique index per slot
+    std::vector<std::int32_t> pixelUnique;  // previous pixel -> unique cell index (-1 none)
+    struct CellProj {
+        std::int64_t cell;
+        double uPrev, vPrev, uCur, vCur, d, r;
+        bool zPos;
+        bool discard;
+    };
+    std::vector<CellProj> unique;
+    std::vector<std::vector<float>> threadDepth;
+    std::vector<std::int32_t> frontier, nextFrontier;
+
+    void buildLut(double step);
+    void render(const ViewParams& view, const RenderSettings& settings, Frame& out,
+                const std::atomic<bool>* cancel);
+    bool makeCtx(const ViewParams& view, const RenderSettings& settings, FrameCtx& c) const;
+    void renderTiles(const FrameCtx& c, const RenderSettings& s, Frame& out, const std::atomic<bool>* cancel,
+                     RenderMode mode);
+    void oracleRecord(const FrameCtx& c, const RenderSettings& s, Frame& out, const std::atomic<bool>* cancel);
+    void renderLeap(const FrameCtx& c, const RenderSettings& s, Frame& out, const std::atomic<bool>* cancel);
+    void writePixel(Frame& out, std::size_t idx, const Accum& acc) const;
+
+    // --- per-sample functions (inline: the hot loop) ---
+
+    inline Ray makeRay(const FrameCtx& c, int px, int py) const {
+        Ray ray;
+        const double a = ((px + 0.5) - c.W * 0.5) / c.f;
+        const double b = ((py + 0.5) - c.H * 0.5) / c.f;
+        ray.o = c.eye;
+        ray.d = glm::normalize(c.F + a * c.R - b * c.U);
+        // Slab clipping against the voxel-centre box [0, extent]. An axis the ray runs parallel
+        // to constrains nothing when the eye lies within the slab and rejects the ray otherwise.
+        double tNear = -std::numeric_limits<double>::infinity();
+        double tFar = std::numeric_limits<double>::infinity();
+        for (int q = 0; q < 3; ++q) {
+            if (ray.d[q] == 0.0) {
+                if (ray.o[q] < 0.0 || ray.o[q] > extent[q]) return ray;
+                continue;
+            }
+            const double inv = 1.0 / ray.d[q];
+            double ta = (0.0 - ray.o[q]) * inv, tb = (extent[q] - ray.o[q]) * inv;
+            if (ta > tb) std::swap(ta, tb);
+            tNear = std::max(tNear, ta);
+            tFar = std::min(tFar, tb);
+        }
+        const double t0 = std::max(0.0, tNear);
+        if (!(t0 <= tFar)) return ray;
+        ray.t0 = t0;
+        std::int64_t last = static_cast<std::int64_t>(std::floor((tFar - t0) / c.step));
+        while (last > 0 && t0 + static_cast<double>(last) * c.step > tFar) --last;
+        ray.kEnd = last + 1;
+        return ray;
+    }
+
+    inline void locate(const glm::dvec3& p, Sample& s) const {
+        ax[0].locate(p.x, s.i, s.fx);
+        ax[1].locate(p.y, s.j, s.fy);
+        ax[2].locate(p.z, s.k, s.fz);
+        s.base = static_cast<std::size_t>(s.i) +
+                 static_cast<std::size_t>(nx) * (static_cast<std::size_t>(s.j) +
+                                                  static_cast<std::size_t>(ny) * static_cast<std::size_t>(s.k));
+    }
+
+    // Trilinear HU in the lerp form a + f*(b - a): with exact int16 corners and f in [0, 1],
+    // rounding is monotone, so the result never leaves [min corner, max corner] (the empty-mask
+    // argument needs exactly that).
+    inline float huAt(const Sample& s) const {
+        const std::int16_t* v = vol->data() + s.base;
+        const float c000 = v[0], c100 = v[ox], c010 = v[oy], c110 = v[oy + ox];
+        const float c001 = v[oz], c101 = v[oz + ox], c011 = v[oz + oy], c111 = v[oz + oy + ox];
+        const float x00 = c000 + s.fx * (c100 - c000), x10 = c010 + s.fx * (c110 - c010);
+        const float x01 = c001 + s.fx * (c101 - c001), x11 = c011 + s.fx * (c111 - c011);
+        const float y0 = x00 + s.fy * (x10 - x00), y1 = x01 + s.fy * (x11 - x01);
+        return y0 + s.fz * (y1 - y0);
+    }
+
+    // Step-corrected opacity; exactly 0 precisely where tf.opacityAt(hu) is 0 (see buildLut).
+    inline float alphaOf(float hu, int& h, float& w) const {
+        const float fl = std::floor(hu);
+        h = static_cast<int>(fl) - minHU;
+        w = hu - fl; // exact in binary floating point
+        switch (lutClass[static_cast<std::size_t>(h)]) {
+        case detail::kZero: return 0.0f;
+        case detail::kPositive: {
+            const float a0 = lutA[static_cast<std::size_t>(h)], a1 = lutA[static_cast<std::size_t>(h) + 1];
+            return a0 + w * (a1 - a0);
+        }
+        default: return exactAlpha(hu);
+        }
+    }
+    [[nodiscard]] float correctedAlpha(double a) const;
+    float exactAlpha(float hu) const { return correctedAlpha(tf.opacityAt(static_cast<double>(hu))); }
+
+    // Gradient: central differences at the cell's 8 corners, trilinearly interpolated.
+    inline void gradientAt(const Sample& s, float g[3]) const {
+        const std::int16_t* base = vol->data();
+        const int ci[2] = {s.i, s.i + (ox ? 1 : 0)}, cj[2] = {s.j, s.j + (oy ? 1 : 0)},
+                  ck[2] = {s.k, s.k + (oz ? 1 : 0)};
+        float gx[8], gy[8], gz[8];
+        const std::size_t snx = static_cast<std::size_t>(nx), sxy = snx * static_cast<std::size_t>(ny);
+        for (int c = 0; c < 8; ++c) {
+            const int i = ci[c & 1], j = cj[(c >> 1) & 1], k = ck[c >> 2];
+            const std::size_t row = snx * (static_cast<std::size_t>(j) + static_cast<std::size_t>(ny) * static_cast<std::size_t>(k));
+            const std::size_t si = static_cast<std::size_t>(i), sj = static_cast<std::size_t>(j), sk = static_cast<std::size_t>(k);
+            gx[c] = static_cast<float>(base[row + static_cast<std::size_t>(ax[0].cdHi[si])] - base[row + static_cast<std::size_t>(ax[0].cdLo[si])]) * ax[0].cdInv[si];
+            const std::size_t colBase = si + sxy * sk;
+            gy[c] = static_cast<float>(base[colBase + snx * static_cast<std::size_t>(ax[1].cdHi[sj])] - base[colBase + snx * static_cast<std::size_t>(ax[1].cdLo[sj])]) * ax[1].cdInv[sj];
+            const std::size_t zBase = si + snx * sj;
+            gz[c] = static_cast<float>(base[zBase + sxy * static_cast<std::size_t>(ax[2].cdHi[sk])] - base[zBase + sxy * static_cast<std::size_t>(ax[2].cdLo[sk])]) * ax[2].cdInv[sk];
+        }
+        auto tri = [&](const float* q) {
+            const float x00 = q[0] + s.fx * (q[1] - q[0]), x10 = q[2] + s.fx * (q[3] - q[2]);
+            const float x01 = q[4] + s.fx * (q[5] - q[4]), x11 = q[6] + s.fx * (q[7] - q[6]);
+            const float y0 = x00 + s.fy * (x10 - x00), y1 = x01 + s.fy * (x11 - x01);
+            return y0 + s.fz * (y1 - y0);
+        };
+        g[0] = tri(gx);
+        g[1] = tri(gy);
+        g[2] = tri(gz);
+    }
+
+    // Headlight shading (light at the eye, diffuse + specular), depth cueing, front-to-back
+    // compositing. Returns true when the ray reached the early-termination opacity.
+    inline bool shadeComposite(const FrameCtx& c, const Ray& ray, const Sample& s, double t, float a, int h,
+                               float w, Accum& acc) const {
+        ++acc.shaded;
+        float g[3];
+        gradientAt(s, g);
+        const float len2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+        float ndl = 1.0f;
+        if (len2 > 0.0f) {
+            const float dot = g[0] * static_cast<float>(ray.d.x) + g[1] * static_cast<float>(ray.d.y) +
+                              g[2] * static_cast<float>(ray.d.z);
+            ndl = std::min(1.0f, std::abs(dot) / std::sqrt(len2)); // two-sided
+        }
+        const float n2 = ndl * ndl, n4 = n2 * n2, n8 = n4 * n4, n16 = n8 * n8;
+        const float spec = n16 * n4; // (N.H)^20 with H = L for a headlight
+        const float tf32 = static_cast<float>(t);
+        const float cue = 1.0f / (1.0f + tf32 * tf32 * c.cueInv2);
+        const std::size_t hh = static_cast<std::size_t>(h);
+        const float cr = lutR[hh] + w * (lutR[hh + 1] - lutR[hh]);
+        const float cg = lutG[hh] + w * (lutG[hh + 1] - lutG[hh]);
+        const float cb = lutB[hh] + w * (lutB[hh + 1] - lutB[hh]);
+        const float lit = (0.15f + 0.85f * ndl) * cue;
+        const float sp = 0.25f * spec * cue;
+        const float wgt = (1.0f - acc.a) * a;
+        acc.r += wgt * (cr * lit + sp);
+        acc.g += wgt * (cg * lit + sp);
+        acc.b += wgt * (cb * lit + sp);
+        acc.a += wgt;
+        return acc.a >= c.et;
+    }
+
+    // DFB jump at an empty sample: how many sample positions may be skipped (0 = none).
+    //
+    // Margin, derived. Let p be the empty sample we stand on and q any sample with opacity > 0.
+    //  (1) Footprint. q is evaluated in a cell C_q (the cell locate() picks) from its 8 corners,
+    //      and its HU lies in [min corner, max corner] (huAt). Opacity > 0 there means C_q is a
+    //      visible cell (TransferFunction::anyOpacityIn is exact, and alphaOf is 0 exactly where
+    //      the TF is 0), so all 8 corners of C_q are non-empty voxels (computeEmptyMask). The
+    //      point Q that q's trilinear weights describe lies in the box of C_q, hence within the
+    //      cell's half-diagonal of its nearest corner w: |Q - w| <= h(C_q) <= H, where H is the
+    //      largest half-diagonal of any cell (rectilinear grids: from the largest gap per axis).
+    //  (2) Offset. We read the field at the voxel v nearest to p (per axis the nearer grid line
+    //      of p's cell) and compute the offset |P - v| from p's own fractions and gaps (not a
+    //      bound: the actual distance, at most p's cell half-diagonal).
+    //  (3) Quantisation. D(v) is rounded toward zero (distanceTransform), so the true distance
+    //      from v to the nearest non-empty voxel is >= D(v); in particular |v - w| >= D(v).
+    //  Triangle inequality: |P - Q| >= |v - w| - |P - v| - |Q - w| >= D(v) - |P - v| - H.
+    //  (4) Float rounding. P and Q are where the double positions o + t*d land after locate();
+    //      they differ from the exact ray points by a rounding error (~1e-16 relative in the
+    //      positions, ~6e-8 relative of a gap in the float fractions, ~1e-16 in |d| = 1); slackMm
+    //      (>= 1e-3 mm) covers it by orders of magnitude. So every visible sample q on the ray
+    //      has t_q - t_p >= free := D(v) - |P - v| - H - slack.
+    //  Every sample strictly between p and the landing sample t_p + dk*step (dk = floor(free /
+    //  step), snapped down to the t_k grid) is nearer than free, so it has opacity 0: skipping
+    //  it changes nothing in compositing (adding a zero contribution is exact), and the landing
+    //  sample itself is evaluated. Hence DFB is bit-identical to PRC (tests/engine/test_renderer).
+    inline std::int64_t dfbJump(const Sample& s, std::int64_t kLeft, double step) const {
+        const int vi = s.i + ((ox && s.fx >= 0.5f) ? 1 : 0);
+        const int vj = s.j + ((oy && s.fy >= 0.5f) ? 1 : 0);
+        const int vk = s.k + ((oz && s.fz >= 0.5f) ? 1 : 0);
+        const double dx = std::min(s.fx, 1.0f - s.fx) * ax[0].gap[static_cast<std::size_t>(s.i)];
+        const double dy = std::min(s.fy, 1.0f - s.fy) * ax[1].gap[static_cast<std::size_t>(s.j)];
+        const double dz = std::min(s.fz, 1.0f - s.fz) * ax[2].gap[static_cast<std::size_t>(s.k)];
+        const float D = dist->data()[static_cast<std::size_t>(vi) +
+                                     static_cast<std::size_t>(nx) * (static_cast<std::size_t>(vj) +
+                                                                     static_cast<std::size_t>(ny) * static_cast<std::size_t>(vk))];
+        const double free = static_cast<double>(D) - std::sqrt(dx * dx + dy * dy + dz * dz) - halfDiagMax - slackMm;
+        if (!(free >= 2.0 * step)) return 0;
+        if (free >= static_cast<double>(kLeft) * step) return kLeft;
+        return static_cast<std::int64_t>(std::floor(free / step)); // snap down to the t_k grid
+    }
+
+    // March from sample k to the end of the ray (or early termination). kJump: DFB jumping at
+    // empty samples. record: ORACLE's list of visible k (nullptr otherwise).
+    template <bool kJump>
+    inline void march(const FrameCtx& c, const Ray& ray, std::int64_t k, Accum& acc,
+                      std::vector<std::int32_t>* record = nullptr) const {
+        Sample s;
+        while (k < ray.kEnd) {
+            const double t = ray.t0 + static_cast<double>(k) * c.step;
+            locate(ray.o + t * ray.d, s);
+            ++acc.samples;
+            int h;
+            float w;
+            const float a = alphaOf(huAt(s), h, w);
+            if (a == 0.0f) {
+                if constexpr (kJump) {
+                    const std::int64_t dk = dfbJump(s, ray.kEnd - k, c.step);
+                    if (dk > 0) {
+                        k += dk;
+                        ++acc.jumps;
+                        continue;
+                    }
+                }
+                ++k;
+                continue;
+            }
+            if (acc.cell < 0) {
+                acc.cell = static_cast<std::int64_t>(s.base);
+                acc.depth = static_cast<float>(t);
+                acc.firstK = k;
+            }
+            if (record) record->push_back(static_cast<std::int32_t>(k));
+            if (shadeComposite(c, ray, s, t, a, h, w, acc)) {
+                acc.terminated = true;
+                break;
+            }
+            ++k;
+        }
+    }
+
+    // ORACLE: visit exactly sample k, known to be visible.
+    inline bool visit(const FrameCtx& c, const Ray& ray, std::int64_t k, Accum& acc) const {
+        Sample s;
+        const double t = ray.t0 + static_cast<double>(k) * c.step;
+        locate(ray.o + t * ray.d, s);
+        ++acc.samples;
+        int h;
+        float w;
+        const float a = alphaOf(huAt(s), h, w);
+        if (acc.cell < 0) {
+            acc.cell = static_cast<std::int64_t>(s.base);
+            acc.depth = static_cast<float>(t);
+            acc.firstK = k;
+        }
+        return shadeComposite(c, ray, s, t, a, h, w, acc);
+    }
+};
+
+} // namespace vcnav

@@ -1,0 +1,107 @@
+#pragma once
+// Generated scenes for the renderer tests: random blobby volumes on all three grid kinds,
+// random transfer functions and cameras.
+#include "vcnav/engine/renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <random>
+
+namespace vcnav::test {
+
+enum class Kind { Cubic, Regular, Rectilinear };
+
+struct TestScene {
+    std::unique_ptr<Volume> volume;
+    std::unique_ptr<FloatField> distance;
+    TransferFunction tf;
+    [[nodiscard]] Scene scene() const { return Scene{volume.get(), distance.get(), tf}; }
+};
+
+inline glm::dmat3 randomRotation(std::mt19937& rng) {
+    std::normal_distribution<double> n(0.0, 1.0);
+    glm::dvec3 a(n(rng), n(rng), n(rng)), b(n(rng), n(rng), n(rng));
+    a = glm::normalize(a);
+    b = glm::normalize(b - glm::dot(a, b) * a);
+    return glm::dmat3(a, b, glm::cross(a, b));
+}
+
+inline Grid randomGrid(std::mt19937& rng, Kind kind, std::array<int, 3> dims, bool rotate) {
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const glm::dvec3 origin(-500.0 + 40.0 * u(rng), -500.0 + 40.0 * u(rng), -200.0 * u(rng));
+    const glm::dmat3 dir = rotate ? randomRotation(rng) : glm::dmat3(1.0);
+    if (kind == Kind::Cubic) return Grid::uniform(dims, glm::dvec3(0.5 + 1.5 * u(rng)), origin, dir);
+    if (kind == Kind::Regular) {
+        // Anisotropy up to 1:5.
+        const double s = 0.4 + 0.6 * u(rng);
+        glm::dvec3 sp(s, s * (1.0 + 4.0 * u(rng)), s * (1.0 + 4.0 * u(rng)));
+        return Grid::uniform(dims, sp, origin, dir);
+    }
+    std::array<std::vector<double>, 3> c;
+    for (int a = 0; a < 3; ++a) {
+        double x = 0.0;
+        for (int i = 0; i < dims[static_cast<std::size_t>(a)]; ++i) {
+            c[static_cast<std::size_t>(a)].push_back(x);
+            x += 0.5 + 4.5 * u(rng); // gaps 0.5 .. 5 mm
+        }
+    }
+    return Grid::rectilinear(c, origin, dir);
+}
+
+// Blobs of tissue in air with a partial-volume edge and noise.
+inline std::unique_ptr<Volume> randomVolume(std::mt19937& rng, const Grid& g) {
+    auto v = std::make_unique<Volume>(g, std::int16_t{-1000});
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const glm::dvec3 ext = g.extent();
+    const int blobs = 1 + static_cast<int>(u(rng) * 5);
+    std::vector<std::pair<glm::dvec3, double>> b;
+    for (int q = 0; q < blobs; ++q) {
+        glm::dvec3 c(u(rng) * ext.x, u(rng) * ext.y, u(rng) * ext.z);
+        const double r = (0.08 + 0.25 * u(rng)) * std::max({ext.x, ext.y, ext.z});
+        b.emplace_back(c, r);
+    }
+    const auto& d = g.dims();
+    for (int k = 0; k < d[2]; ++k)
+        for (int j = 0; j < d[1]; ++j)
+            for (int i = 0; i < d[0]; ++i) {
+                const glm::dvec3 p(g.coord(0, i), g.coord(1, j), g.coord(2, k));
+                double hu = -1000.0;
+                for (const auto& [c, r] : b) {
+                    const double e = std::clamp((r - glm::length(p - c)) / 2.0, 0.0, 1.0);
+                    hu = std::max(hu, -1000.0 + 1100.0 * e);
+                }
+                hu += 30.0 * (u(rng) - 0.5);
+                v->at(i, j, k) = static_cast<std::int16_t>(std::lround(hu));
+            }
+    return v;
+}
+
+inline TransferFunction randomTf(std::mt19937& rng) {
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    TransferFunction tf;
+    tf.opacityUnitMm = 0.5 + u(rng);
+    const double a = -900.0 + 850.0 * u(rng) + 0.37; // a non-integer breakpoint on purpose
+    const double w = 1.0 + 300.0 * u(rng);
+    if (u(rng) < 0.3) { // a band: transparent again above it
+        tf.opacity = {{-1024, 0.0}, {a, 0.0}, {a + w, 0.2 + 0.8 * u(rng)}, {a + 2 * w, 0.0}, {3071, 0.0}};
+    } else {
+        const double top = 0.05 + 0.95 * u(rng);
+        tf.opacity = {{-1024, 0.0}, {a, 0.0}, {a + w, top}, {3071, top}};
+    }
+    tf.color = {{-1024, {u(rng), u(rng), u(rng)}}, {a + w, {u(rng), u(rng), u(rng)}}, {3071, {u(rng), u(rng), u(rng)}}};
+    return tf;
+}
+
+inline TestScene makeScene(std::unique_ptr<Volume> v, TransferFunction tf) {
+    TestScene s;
+    s.volume = std::move(v);
+    s.tf = std::move(tf);
+    s.distance = std::make_unique<FloatField>(computeRenderDistance(*s.volume, s.tf));
+    return s;
+}
+
+// World position of a local point.
+inline glm::dvec3 worldOf(const Grid& g, glm::dvec3 local) { return g.localToWorld(local); }
+
+} // namespace vcnav::test
