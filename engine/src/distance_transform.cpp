@@ -2,6 +2,8 @@
 
 #include "vcnav/engine/errors.hpp"
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -10,6 +12,7 @@ namespace vcnav {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr float kInfF = std::numeric_limits<float>::infinity();
 
 // Float not above the double value (rounding toward zero for non-negative values).
 inline float floatDown(double v) {
@@ -18,112 +21,186 @@ inline float floatDown(double v) {
     return f;
 }
 
-// 1-D lower envelope of parabolas: out[i] = min_j (f[j] + (x[i]-x[j])^2) for arbitrary strictly
-// increasing x. Sites with f = inf are skipped. v, z are scratch arrays of size n and n+1.
-void envelope1d(const double* f, const double* x, int n, double* out, int* v, double* z) {
+// 1-D lower envelope of parabolas (Felzenszwalb-Huttenlocher): out[i] = min_j (f[j] + (x[i]-x[j])^2)
+// for arbitrary strictly increasing x, so uniform and rectilinear axes share the code. The
+// envelope is built in double from the float inputs (exact for the integer-valued squared
+// distances the tests use); results are rounded toward zero to float. out may alias f.
+//
+// Sites that cannot matter are left out, which is what makes the pass fast on CT masks (long
+// runs of feature voxels): f = inf sites, and f = 0 sites whose both neighbours are also 0. For
+// a query point outside a run of zeros [a, b], the run's end nearer to it is strictly closer than
+// any interior site, so the interior parabolas never reach the envelope there; a query point
+// inside the run has f = 0 and its answer is 0 directly.
+// v, z, fx, fs are scratch arrays of size n, n+1, n and n.
+void envelope1d(const float* f, const double* x, const double* x2, int n, float* out, int* v, double* z,
+                double* fx, float* fs) {
     int k = -1;
     for (int q = 0; q < n; ++q) {
-        if (f[q] == kInf) continue;
-        const double fq = f[q] + x[q] * x[q];
+        const float fqf = f[q];
+        if (fqf == kInfF) continue;
+        if (fqf == 0.0f && q > 0 && q + 1 < n && f[q - 1] == 0.0f && f[q + 1] == 0.0f) continue;
+        const double fq = static_cast<double>(fqf) + x2[q];
+        double s = -kInf;
         while (k >= 0) {
-            const int p = v[k];
-            const double s = (fq - (f[p] + x[p] * x[p])) / (2.0 * (x[q] - x[p]));
-            if (s <= z[k]) {
-                --k;
-                continue;
-            }
-            ++k;
-            v[k] = q;
-            z[k] = s;
-            z[k + 1] = kInf;
-            break;
+            s = (fq - fx[k]) / (2.0 * (x[q] - x[v[k]]));
+            if (s > z[k]) break;
+            --k;
+            s = -kInf;
         }
-        if (k < 0) {
-            k = 0;
-            v[0] = q;
-            z[0] = -kInf;
-            z[1] = kInf;
-        }
+        ++k;
+        v[k] = q;
+        fx[k] = fq;
+        fs[k] = fqf;
+        z[k] = s;
+        z[k + 1] = kInf;
     }
     if (k < 0) {
-        for (int i = 0; i < n; ++i) out[i] = kInf;
+        for (int i = 0; i < n; ++i) out[i] = kInfF;
         return;
     }
     int j = 0;
     for (int i = 0; i < n; ++i) {
         while (z[j + 1] < x[i]) ++j;
+        if (f[i] == 0.0f) {
+            out[i] = 0.0f;
+            continue;
+        }
         const double d = x[i] - x[v[j]];
-        out[i] = f[v[j]] + d * d;
+        out[i] = floatDown(static_cast<double>(fs[j]) + d * d);
     }
 }
 
-// One pass along `axis` over the squared field sq (in place).
-void passAxis(std::vector<float>& sq, const Grid& g, int axis, Progress* progress) {
+// First pass (x, the contiguous axis) straight from the mask: on a binary feature set the 1-D
+// squared distance is the distance to the nearest feature on the row to the left or right, found
+// by two scans; no envelope is needed.
+void passX(const Mask& feature, std::vector<float>& sq) {
+    const Grid& g = feature.grid();
+    const int nx = g.dim(0);
+    const long rows = static_cast<long>(g.dim(1)) * g.dim(2);
+    const std::vector<double>& x = g.coords(0);
+    const std::uint8_t* m = feature.data();
+    float* out = sq.data();
+#pragma omp parallel for schedule(static, 64)
+    for (long r = 0; r < rows; ++r) {
+        const std::uint8_t* mr = m + static_cast<std::size_t>(r) * static_cast<std::size_t>(nx);
+        float* o = out + static_cast<std::size_t>(r) * static_cast<std::size_t>(nx);
+        int last = -1;
+        for (int i = 0; i < nx; ++i) {
+            if (mr[i]) {
+                last = i;
+                o[i] = 0.0f;
+            } else if (last < 0) {
+                o[i] = kInfF;
+            } else {
+                const double d = x[static_cast<std::size_t>(i)] - x[static_cast<std::size_t>(last)];
+                o[i] = floatDown(d * d);
+            }
+        }
+        int next = -1;
+        for (int i = nx - 1; i >= 0; --i) {
+            if (mr[i]) {
+                next = i;
+            } else if (next >= 0) {
+                const double d = x[static_cast<std::size_t>(next)] - x[static_cast<std::size_t>(i)];
+                o[i] = std::min(o[i], floatDown(d * d));
+            }
+        }
+    }
+}
+
+// A pass along a strided axis (y or z). Lines are taken kBlock at a time, kBlock consecutive x
+// positions together: the gather and the scatter then read and write whole cache lines
+// (kBlock floats = 64 bytes) instead of one float per cache line, which is what makes these
+// passes memory-bound on bandwidth rather than on latency. finalSqrt fuses the square root of
+// distanceTransform into the last pass, saving one sweep over the field.
+void passStrided(std::vector<float>& sq, const Grid& g, int axis, bool finalSqrt, Progress* progress) {
+    constexpr int kBlock = 16;
     const auto& d = g.dims();
-    const int n = d[static_cast<std::size_t>(axis)];
-    const std::size_t stride = axis == 0 ? 1 : axis == 1 ? static_cast<std::size_t>(d[0])
-                                                        : static_cast<std::size_t>(d[0]) * d[1];
-    const int a1 = axis == 0 ? 1 : 0;
-    const int a2 = axis == 2 ? 1 : 2;
-    const int n1 = d[static_cast<std::size_t>(a1)], n2 = d[static_cast<std::size_t>(a2)];
-    const std::size_t s1 = a1 == 0 ? 1 : static_cast<std::size_t>(d[0]);
-    const std::size_t s2 = a2 == 1 ? static_cast<std::size_t>(d[0]) : static_cast<std::size_t>(d[0]) * d[1];
+    const int nx = d[0], ny = d[1], nz = d[2];
+    const int n = axis == 1 ? ny : nz;
+    const int nOther = axis == 1 ? nz : ny; // the third axis, looped over blocks
+    const std::size_t stride = axis == 1 ? static_cast<std::size_t>(nx)
+                                         : static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
+    const std::size_t otherStride = axis == 1 ? static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny)
+                                              : static_cast<std::size_t>(nx);
     const std::vector<double>& x = g.coords(axis);
-    const long lines = static_cast<long>(n1) * n2;
-    bool cancelled = false;
+    std::vector<double> x2(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) x2[i] = x[i] * x[i];
+    const int xBlocks = (nx + kBlock - 1) / kBlock;
+    const long tasks = static_cast<long>(xBlocks) * nOther;
+    std::atomic<bool> cancelled{false};
+    float* data = sq.data();
 #pragma omp parallel
     {
-        std::vector<double> f(static_cast<std::size_t>(n)), out(static_cast<std::size_t>(n)),
-            z(static_cast<std::size_t>(n) + 1);
-        std::vector<int> v(static_cast<std::size_t>(n));
-#pragma omp for schedule(dynamic, 64)
-        for (long line = 0; line < lines; ++line) {
-            if (cancelled) continue;
-            if ((line & 4095) == 0 && isCancelled(progress)) {
+        const std::size_t un = static_cast<std::size_t>(n);
+        std::vector<float> buf(un * kBlock), fs(un);
+        std::vector<double> z(un + 1), fx(un);
+        std::vector<int> v(un);
+#pragma omp for schedule(dynamic, 16)
+        for (long t = 0; t < tasks; ++t) {
+            if (cancelled.load(std::memory_order_relaxed)) continue;
+            if ((t & 1023) == 0 && isCancelled(progress)) {
                 cancelled = true;
                 continue;
             }
-            const int i1 = static_cast<int>(line % n1), i2 = static_cast<int>(line / n1);
-            const std::size_t base = static_cast<std::size_t>(i1) * s1 + static_cast<std::size_t>(i2) * s2;
+            const int xb = static_cast<int>(t % xBlocks);
+            const int o = static_cast<int>(t / xBlocks);
+            const int x0 = xb * kBlock;
+            const int w = std::min(kBlock, nx - x0);
+            float* base = data + static_cast<std::size_t>(x0) + static_cast<std::size_t>(o) * otherStride;
+            // Gather: buf[b * n + i] is line b (x = x0 + b) at position i along the axis.
             for (int i = 0; i < n; ++i) {
-                const float val = sq[base + static_cast<std::size_t>(i) * stride];
-                f[static_cast<std::size_t>(i)] = std::isinf(val) ? kInf : static_cast<double>(val);
+                const float* src = base + static_cast<std::size_t>(i) * stride;
+                for (int b = 0; b < w; ++b) buf[static_cast<std::size_t>(b) * un + static_cast<std::size_t>(i)] = src[b];
             }
-            envelope1d(f.data(), x.data(), n, out.data(), v.data(), z.data());
-            for (int i = 0; i < n; ++i)
-                sq[base + static_cast<std::size_t>(i) * stride] = floatDown(out[static_cast<std::size_t>(i)]);
+            for (int b = 0; b < w; ++b) {
+                float* lb = buf.data() + static_cast<std::size_t>(b) * un;
+                // Lines that are all feature (0) or hold no finite value are already final.
+                bool anyNonZero = false, anyFinite = false;
+                for (int i = 0; i < n; ++i) {
+                    anyNonZero |= lb[i] != 0.0f;
+                    anyFinite |= lb[i] != kInfF;
+                }
+                if (anyNonZero && anyFinite) {
+                    envelope1d(lb, x.data(), x2.data(), n, lb, v.data(), z.data(), fx.data(), fs.data());
+                }
+                if (finalSqrt)
+                    for (int i = 0; i < n; ++i)
+                        if (lb[i] != kInfF) lb[i] = floatDown(std::sqrt(static_cast<double>(lb[i])));
+            }
+            for (int i = 0; i < n; ++i) {
+                float* dst = base + static_cast<std::size_t>(i) * stride;
+                for (int b = 0; b < w; ++b) dst[b] = buf[static_cast<std::size_t>(b) * un + static_cast<std::size_t>(i)];
+            }
         }
     }
     if (cancelled) throw Cancelled();
 }
 
-} // namespace
-
-FloatField squaredDistanceTransform(const Mask& feature, Progress* progress) {
+FloatField transform(const Mask& feature, bool takeSqrt, Progress* progress) {
     FloatField out(feature.grid());
     auto& sq = out.values();
-    const auto& m = feature.values();
-    const float inf = std::numeric_limits<float>::infinity();
-    for (std::size_t i = 0; i < m.size(); ++i) sq[i] = m[i] ? 0.0f : inf;
+    if (sq.empty()) return out;
     static const char* kStage = "distance field";
-    for (int axis = 0; axis < 3; ++axis) {
-        if (isCancelled(progress)) throw Cancelled();
-        passAxis(sq, feature.grid(), axis, progress);
-        reportProgress(progress, kStage, (axis + 1) / 3.0);
-    }
+    passX(feature, sq);
+    reportProgress(progress, kStage, 1.0 / 3.0);
+    if (isCancelled(progress)) throw Cancelled();
+    passStrided(sq, feature.grid(), 1, false, progress);
+    reportProgress(progress, kStage, 2.0 / 3.0);
+    if (isCancelled(progress)) throw Cancelled();
+    passStrided(sq, feature.grid(), 2, takeSqrt, progress);
+    reportProgress(progress, kStage, 1.0);
     return out;
 }
 
+} // namespace
+
+FloatField squaredDistanceTransform(const Mask& feature, Progress* progress) {
+    return transform(feature, false, progress);
+}
+
 FloatField distanceTransform(const Mask& feature, Progress* progress) {
-    FloatField out = squaredDistanceTransform(feature, progress);
-    auto& v = out.values();
-#pragma omp parallel for schedule(static)
-    for (long i = 0; i < static_cast<long>(v.size()); ++i) {
-        const float s = v[static_cast<std::size_t>(i)];
-        if (std::isinf(s)) continue;
-        v[static_cast<std::size_t>(i)] = floatDown(std::sqrt(static_cast<double>(s)));
-    }
-    return out;
+    return transform(feature, true, progress);
 }
 
 } // namespace vcnav

@@ -72,6 +72,21 @@ TEST(DistanceTransform, ExactOnRectilinearIntegerCoordinates) {
     }
 }
 
+// Wider than one x block of the strided passes (16 lines), with a ragged last block, and lines
+// that are all feature, all background, or feature and background only.
+TEST(DistanceTransform, ExactAcrossLineBlocks) {
+    std::mt19937 rng(3);
+    for (int trial = 0; trial < 6; ++trial) {
+        std::uniform_int_distribution<int> dim(17, 37), sp(1, 2);
+        const Grid g = Grid::uniform({dim(rng), dim(rng) / 2, dim(rng) / 3}, glm::dvec3(sp(rng), sp(rng), sp(rng)));
+        Mask m(g);
+        std::bernoulli_distribution on(trial % 3 == 0 ? 0.001 : trial % 3 == 1 ? 0.01 : 0.5);
+        for (auto& v : m.values()) v = on(rng) ? 1 : 0;
+        for (int k = 0; k < g.dim(2); ++k) m.at(3, 2, k) = 1; // one all-feature z line
+        expectExact(m);
+    }
+}
+
 TEST(DistanceTransform, NoFeatureGivesInfinity) {
     Mask m(Grid::uniform({4, 4, 4}, glm::dvec3(1.0)));
     const FloatField d = distanceTransform(m);
