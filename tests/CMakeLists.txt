@@ -45,3 +45,11 @@ endif()
 if(VCNAV_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
   add_subdirectory(benchmarks)
 endif()
+
+# tests/itkref: engine results checked against ITK's reference filters. ITK is linked here only
+# (engine may not link it, DESIGN.md sec. 1).
+find_package(ITK QUIET COMPONENTS ITKCommon ITKDistanceMap)
+if(ITK_FOUND)
+  include(${ITK_USE_FILE})
+  vcnav_unit_tests(itkref vcnav_engine ${ITK_LIBRARIES})
+endif()
