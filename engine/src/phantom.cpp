@@ -212,6 +212,13 @@ void checkScale(double scale, double lo, double hi, const char* what) {
     }
 }
 
+// base / scale, rounded to 1e-9 mm so that scales like 0.4 give 1.75 mm, not 1.7499999999999998.
+glm::dvec3 scaledSpacing(glm::dvec3 base, double scale) {
+    glm::dvec3 s = base / scale;
+    for (int a = 0; a < 3; ++a) s[a] = std::round(s[a] * 1e9) / 1e9;
+    return s;
+}
+
 std::array<int, 3> dimsFor(glm::dvec3 extent, glm::dvec3 spacing) {
     std::array<int, 3> d{};
     for (int a = 0; a < 3; ++a) d[static_cast<std::size_t>(a)] = static_cast<int>(std::floor(extent[a] / spacing[a] + 1e-9)) + 1;
@@ -301,7 +308,7 @@ Phantom makePipePhantom(std::uint64_t seed) {
 
 Phantom makePipePhantom(const PipePhantomOptions& options) {
     checkScale(options.scale, 0.2, 2.0, "pipe");
-    const double sp = kPipeSpacing / options.scale;
+    const double sp = scaledSpacing(glm::dvec3(kPipeSpacing), options.scale).x;
     const auto dims = dimsFor({kPipeExtentXY, kPipeExtentXY, kPipeExtentZ}, glm::dvec3(sp));
     const PipeGeometry geo = pipeGeometry();
     Phantom ph;
@@ -683,7 +690,7 @@ private:
 
 Phantom makeColonPhantom(const ColonPhantomOptions& o) {
     checkScale(o.scale, 0.3, 2.0, "colon");
-    const glm::dvec3 spacing = (o.anisotropic ? glm::dvec3(0.7, 0.7, 1.0) : glm::dvec3(1.0)) / o.scale;
+    const glm::dvec3 spacing = scaledSpacing(o.anisotropic ? glm::dvec3(0.7, 0.7, 1.0) : glm::dvec3(1.0), o.scale);
     const auto dims = dimsFor(kColonExtent, spacing);
     const ColonGeometry geo = colonGeometry(o);
     Phantom ph;

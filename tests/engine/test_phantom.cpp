@@ -475,3 +475,12 @@ TEST(FloatingObjectsPhantom, ObjectsFloatAndEnterTheViewFromBehind) {
     EXPECT_NE(ph.volume.values(), other.volume.values());
     EXPECT_EQ(ph.lumen.values(), other.lumen.values());
 }
+
+TEST(FloatingObjectsPhantom, DeterministicForTheThreadCount) {
+    const Phantom a = withThreads(1, [] { return makeFloatingObjectsPhantom(9); });
+    const Phantom b = withThreads(2, [] { return makeFloatingObjectsPhantom(9); });
+    EXPECT_EQ(a.volume.values(), b.volume.values());
+    EXPECT_EQ(a.lumen.values(), b.lumen.values());
+    ASSERT_EQ(a.path.frames.size(), b.path.frames.size());
+    for (std::size_t i = 0; i < a.path.frames.size(); ++i) EXPECT_EQ(a.path.frames[i].pose.eye, b.path.frames[i].pose.eye);
+}
