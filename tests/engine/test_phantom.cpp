@@ -398,7 +398,7 @@ TEST(ColonPhantom, TaggedFluidLiesPosterior) {
 
 TEST(ColonPhantom, DeterministicForASeedAndTheThreadCount) {
     ColonPhantomOptions o;
-    o.scale = 0.3;
+    o.scale = 0.4;
     const Phantom a = withThreads(1, [&] { return makeColonPhantom(o); });
     const Phantom b = withThreads(2, [&] { return makeColonPhantom(o); });
     EXPECT_EQ(a.volume.values(), b.volume.values());
@@ -408,15 +408,34 @@ TEST(ColonPhantom, DeterministicForASeedAndTheThreadCount) {
     EXPECT_NE(a.volume.values(), c.volume.values());
     EXPECT_NE(a.lumen.values(), c.lumen.values()); // folds and polyps move with the seed
     EXPECT_NE(a.objects.front().center, c.objects.front().center);
-    expectClearPath(c, complement(c.lumen), 2.0); // 3.3 mm voxels, the coarsest allowed
+    expectClearPath(c, complement(c.lumen), 2.0); // 2.5 mm voxels, the coarsest allowed
     o.noise = false;
     const Phantom n = makeColonPhantom(o);
     expectLumenIsAir(n, -300, 0); // no noise: interior lumen voxels are exactly -1000
 }
 
+// Folds, polyps and fluid levels move with the seed; the flight keeps its two voxel widths at the
+// coarsest scale for every one of them, and all eight polyps find a place.
+TEST(ColonPhantom, ClearanceHoldsAcrossSeeds) {
+    for (std::uint64_t seed = 11; seed <= 16; ++seed) {
+        ColonPhantomOptions o;
+        o.seed = seed;
+        o.scale = 0.4;
+        o.taggedFluid = seed % 2 == 1;
+        o.anisotropic = seed % 3 == 0;
+        const Phantom ph = makeColonPhantom(o);
+        EXPECT_EQ(ph.objects.size(), 8u) << "seed " << seed;
+        Mask feature = complement(ph.lumen);
+        for (std::size_t i = 0; i < feature.size(); ++i)
+            if (ph.volume.values()[i] > -500) feature.values()[i] = 1; // tagged fluid is opaque too
+        SCOPED_TRACE("seed " + std::to_string(seed));
+        expectClearPath(ph, feature, 2.0);
+    }
+}
+
 TEST(ColonPhantom, RejectsBadScale) {
     ColonPhantomOptions o;
-    o.scale = 0.1;
+    o.scale = 0.35;
     EXPECT_THROW((void)makeColonPhantom(o), InputError);
     o.scale = std::nan("");
     EXPECT_THROW((void)makeColonPhantom(o), InputError);
