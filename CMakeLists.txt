@@ -44,6 +44,12 @@ endif()
 add_subdirectory(engine)
 add_subdirectory(camera)
 add_subdirectory(io)
+if(VCNAV_BUILD_FUZZERS)
+  # The fuzzing build (clang) holds only the ITK-free parsers and their fuzz targets.
+  enable_testing()
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(app)
 
 if(VCNAV_BUILD_TESTS)

@@ -3,7 +3,7 @@ function(vcnav_strict_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wshadow -Wnon-virtual-dtor
                                            -Wold-style-cast -Wcast-align -Wunused -Wpedantic
                                            # GCC 12 false positives in libstdc++ string code (GCC PR 105329)
-                                           -Wno-restrict)
+                                           $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
   if(VCNAV_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

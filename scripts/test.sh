@@ -1,7 +1,12 @@
 #!/usr/bin/env bash
 # The README's test command: install dependencies, configure (Release), build with Ninja and
-# run the whole CTest suite (GUI tests under xvfb-run when there is no display).
+# run the whole CTest suite (GUI tests under xvfb-run when there is no display), then the
+# reliability stages of issue 8: the unit and integration tests again under AddressSanitizer +
+# UndefinedBehaviorSanitizer (GCC), and the libFuzzer targets for a bounded time (clang).
 # Exits non-zero on any failure.
+#
+#   VCNAV_SKIP_SANITIZE=1  skip the sanitizer stage      VCNAV_SKIP_FUZZ=1  skip the fuzzers
+#   VCNAV_FUZZ_SECONDS=N   seconds per fuzzer (default 15)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -9,9 +14,10 @@ bash scripts/install-deps.sh
 
 BUILD_DIR=${VCNAV_BUILD_DIR:-build}
 JOBS=${VCNAV_JOBS:-$(nproc)}
+
+echo "== stage 1: Release build and the whole suite"
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DVCNAV_BUILD_TESTS=ON
 cmake --build "$BUILD_DIR" -j "$JOBS"
-
 CTEST=(ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS" "$@")
 if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null 2>&1; then
   # One virtual display for the whole suite (GUI tests need it; others ignore it).
@@ -19,3 +25,19 @@ if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null 2>&1; then
 else
   "${CTEST[@]}"
 fi
+
+if [ -z "${VCNAV_SKIP_SANITIZE:-}" ]; then
+  echo "== stage 2: unit and integration tests under ASan + UBSan"
+  cmake --preset sanitize >/dev/null
+  cmake --build --preset sanitize -j "$JOBS"
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --preset sanitize -j "$JOBS" -LE "gui|slow|perf"
+fi
+
+if [ -z "${VCNAV_SKIP_FUZZ:-}" ]; then
+  echo "== stage 3: libFuzzer targets, ${VCNAV_FUZZ_SECONDS:-15} s each"
+  cmake --preset fuzz -DVCNAV_FUZZ_SECONDS="${VCNAV_FUZZ_SECONDS:-15}" >/dev/null
+  cmake --build --preset fuzz -j "$JOBS"
+  ctest --preset fuzz -j "$JOBS"
+fi
+echo "== all stages passed"

@@ -45,9 +45,6 @@ endif()
 if(VCNAV_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
   add_subdirectory(benchmarks)
 endif()
-if(VCNAV_BUILD_FUZZERS)
-  add_subdirectory(fuzz)
-endif()
 
 # tests/itkref: engine results checked against ITK's reference filters. ITK is linked here only
 # (engine may not link it, DESIGN.md sec. 1).

@@ -1,6 +1,7 @@
 // Fuzzes the path-file parser (DESIGN.md sec. 5): any input must either parse into a valid
 // Path (finite vectors, non-decreasing... as the parser defines) or throw vcnav::InputError.
 // Anything else (a crash, another exception type, a hang) is a bug.
+#include "vcnav/engine/errors.hpp"
 #include "vcnav/io/json_files.hpp"
 
 #include <cmath>

@@ -1,5 +1,6 @@
 // Fuzzes the transfer-function parser (DESIGN.md sec. 5): valid input gives a TransferFunction
 // that passes validate(); anything else throws vcnav::InputError.
+#include "vcnav/engine/errors.hpp"
 #include "vcnav/io/json_files.hpp"
 
 #include <cstdint>
