@@ -1,13 +1,36 @@
+// vcnav-cli convert VOLUME -o OUT.mha [--series UID]: the volume exactly as loaded (HU, int16),
+// with the exact coordinates of rectilinear axes in the MetaImage header (io/volume_io.hpp).
+#include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "vcnav/io/volume_io.hpp"
 
 #include <cstdio>
+#include <string>
 
 namespace vcnav::cli {
 
-// Not implemented yet: the issue that owns 'convert' replaces this file.
-int cmdConvert(const ArgList&) {
-    std::fprintf(stderr, "vcnav-cli convert: not implemented in this build\n");
-    return 1;
+int cmdConvert(const ArgList& argv) {
+    const Args args(argv, {{"-o", "--output", "--series"}, {}});
+    if (args.help()) {
+        std::fputs("usage: vcnav-cli convert VOLUME -o OUT.mha [--series UID]\n"
+                   "  Writes VOLUME (a DICOM folder, .mha/.mhd, .nrrd/.nhdr, .nii/.nii.gz, raw + JSON sidecar)\n"
+                   "  exactly as loaded: int16 HU on its grid, LPS geometry, atomically.\n"
+                   "  --series UID  pick this series from a DICOM folder\n",
+                   stdout);
+        return 0;
+    }
+    args.expectPositional(1, "VOLUME");
+    std::string out = args.value("-o").value_or(args.value("--output").value_or(""));
+    if (out.empty()) throw UsageError("option -o OUT.mha is required (see --help)");
+    if (out.size() < 4 || out.compare(out.size() - 4, 4, ".mha") != 0)
+        throw UsageError("the output must be a .mha file: " + out);
+    io::LoadOptions opt;
+    opt.seriesUid = args.value("--series");
+    const io::LoadedVolume l = io::loadVolume(args.positional()[0], opt);
+    io::writeMha(out, l.volume);
+    std::printf("wrote %s (%d x %d x %d, %s grid)\n", out.c_str(), l.volume.dims()[0], l.volume.dims()[1],
+                l.volume.dims()[2], toString(l.volume.grid().kind()));
+    return 0;
 }
 
 } // namespace vcnav::cli

@@ -1,0 +1,38 @@
+#pragma once
+// The DICOM series assembly, separated from file access so that it can be tested and fuzzed on
+// header values alone (issue 8): header strings in, slice order and geometry out, or DicomError.
+#include <glm/glm.hpp>
+
+#include <string>
+#include <vector>
+
+namespace vcnav::io::detail {
+
+// The header fields the reader uses, as the strings GDCM's StringFilter gives ("" = absent).
+struct SliceHeader {
+    std::string file;
+    std::string sopClassUid, modality, studyUid, seriesUid, seriesNumber, seriesDescription, instanceNumber;
+    std::string imagePosition, imageOrientation, pixelSpacing, sliceThickness;
+    std::string rows, columns, samplesPerPixel, numberOfFrames;
+    std::string bitsAllocated, bitsStored, highBit, pixelRepresentation;
+    std::string rescaleIntercept, rescaleSlope;
+};
+
+struct AssembledSeries {
+    int rows = 0, columns = 0;
+    std::vector<std::size_t> order; // slices[order[k]] is slice k (increasing along the normal)
+    glm::dvec3 origin{0.0};         // IPP of slice 0
+    glm::dmat3 direction{1.0};      // columns: row direction, column direction, normal
+    double spacingX = 1.0, spacingY = 1.0;
+    std::vector<double> z;          // slice positions along the normal relative to slice 0
+    bool uniformZ = true;
+    double singleSliceThickness = 1.0;
+    std::vector<std::string> notes;
+};
+
+// Key that groups slices into series (Series Instance UID, or a fallback when it is empty).
+[[nodiscard]] std::string groupKey(const SliceHeader& h);
+// Throws DicomError naming the problem (duplicates, mixed sizes or orientations, tilt, ...).
+[[nodiscard]] AssembledSeries assembleSeries(const std::vector<SliceHeader>& slices);
+
+} // namespace vcnav::io::detail
