@@ -3,6 +3,7 @@
 // header values alone (issue 8): header strings in, slice order and geometry out, or DicomError.
 #include <glm/glm.hpp>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,10 @@ struct SliceHeader {
     std::string rows, columns, samplesPerPixel, numberOfFrames;
     std::string bitsAllocated, bitsStored, highBit, pixelRepresentation;
     std::string rescaleIntercept, rescaleSlope;
+    // Where the Pixel Data value lies in the file (-1: not found or encapsulated), checked
+    // against the file size because GDCM pads a value that a truncated file cut short.
+    std::int64_t pixelValueOffset = -1, pixelValueLength = -1, fileSize = -1;
+    bool pixelDataPresent = false;
 };
 
 struct AssembledSeries {

@@ -82,6 +82,150 @@ bool looksLikeDicom(const fs::path& p) {
     return n >= 8 && b[1] == 0x00 && (b[0] == 0x02 || b[0] == 0x08);
 }
 
+// Walks the top-level elements of a DICOM file to find where the Pixel Data value lies.
+// GDCM pads a value that a truncated file cut short and reports success, so the reader checks
+// the declared length against the file size itself. Native data only; encapsulated
+// (compressed) data and deflated data sets are left to GDCM.
+class ElementWalker {
+public:
+    explicit ElementWalker(const fs::path& file) : in_(file, std::ios::binary) {}
+
+    void locate(SliceHeader& h) {
+        std::error_code ec;
+        const auto size = fs::file_size(h.file, ec);
+        if (ec || !in_) return;
+        size_ = static_cast<std::uint64_t>(size);
+        h.fileSize = static_cast<std::int64_t>(size);
+        char magic[4] = {};
+        in_.seekg(128);
+        in_.read(magic, 4);
+        pos_ = (in_.gcount() == 4 && std::memcmp(magic, "DICM", 4) == 0) ? 132 : 0;
+        in_.clear();
+        // File meta information: always explicit VR little endian, group 0002.
+        std::string ts = "1.2.840.10008.1.2.1";
+        for (;;) {
+            const std::uint64_t start = pos_;
+            std::uint16_t g = 0, e = 0;
+            if (!tag(true, g, e) || g != 0x0002) {
+                pos_ = start;
+                break;
+            }
+            std::uint32_t len = 0;
+            if (!header(true, true, len)) return;
+            if (e == 0x0010 && len < 128) {
+                std::string v(len, '\0');
+                in_.seekg(static_cast<std::streamoff>(pos_));
+                in_.read(v.data(), len);
+                ts = trim(v);
+            }
+            if (len == kUndefined) return;
+            pos_ += len;
+        }
+        if (ts == "1.2.840.10008.1.2.1.99") return; // deflated
+        explicit_ = ts != "1.2.840.10008.1.2";
+        little_ = ts != "1.2.840.10008.1.2.2";
+        while (pos_ + 8 <= size_) {
+            std::uint16_t g = 0, e = 0;
+            if (!tag(little_, g, e)) return;
+            std::uint32_t len = 0;
+            if (!header(explicit_, little_, len)) return;
+            if (g == 0x7FE0 && e == 0x0010) {
+                h.pixelDataPresent = true;
+                if (len == kUndefined) return;
+                h.pixelValueOffset = static_cast<std::int64_t>(pos_);
+                h.pixelValueLength = len;
+                return;
+            }
+            if (!skip(len, 0)) return;
+        }
+    }
+
+private:
+    static constexpr std::uint32_t kUndefined = 0xFFFFFFFFu;
+
+    bool read(unsigned char* b, std::size_t n) {
+        in_.clear();
+        in_.seekg(static_cast<std::streamoff>(pos_));
+        in_.read(reinterpret_cast<char*>(b), static_cast<std::streamsize>(n));
+        if (static_cast<std::size_t>(in_.gcount()) != n) return false;
+        pos_ += n;
+        return true;
+    }
+    static std::uint16_t u16(const unsigned char* b, bool le) {
+        return le ? static_cast<std::uint16_t>(b[0] | b[1] << 8) : static_cast<std::uint16_t>(b[1] | b[0] << 8);
+    }
+    static std::uint32_t u32(const unsigned char* b, bool le) {
+        return le ? (std::uint32_t(b[0]) | std::uint32_t(b[1]) << 8 | std::uint32_t(b[2]) << 16 | std::uint32_t(b[3]) << 24)
+                  : (std::uint32_t(b[3]) | std::uint32_t(b[2]) << 8 | std::uint32_t(b[1]) << 16 | std::uint32_t(b[0]) << 24);
+    }
+    bool tag(bool le, std::uint16_t& g, std::uint16_t& e) {
+        unsigned char b[4];
+        if (!read(b, 4)) return false;
+        g = u16(b, le);
+        e = u16(b + 2, le);
+        return true;
+    }
+    // After the tag: VR (explicit) and length.
+    bool header(bool ex, bool le, std::uint32_t& len) {
+        if (!ex) {
+            unsigned char b[4];
+            if (!read(b, 4)) return false;
+            len = u32(b, le);
+            return true;
+        }
+        unsigned char vr[2];
+        if (!read(vr, 2)) return false;
+        static const char* longForms[] = {"OB", "OW", "OF", "SQ", "UT", "UN", "OD", "OL", "OV", "UC", "UR", "SV", "UV"};
+        bool isLong = false;
+        for (const char* l : longForms)
+            if (vr[0] == l[0] && vr[1] == l[1]) isLong = true;
+        if (isLong) {
+            unsigned char b[6];
+            if (!read(b, 6)) return false;
+            len = u32(b + 2, le);
+        } else {
+            unsigned char b[2];
+            if (!read(b, 2)) return false;
+            len = u16(b, le);
+        }
+        return true;
+    }
+    // Skips a value; undefined length means a sequence of items up to its delimiter.
+    bool skip(std::uint32_t len, int depth) {
+        if (len != kUndefined) {
+            pos_ += len;
+            return pos_ <= size_;
+        }
+        if (depth > 32) return false;
+        for (;;) { // items until the sequence delimiter (FFFE,E0DD)
+            std::uint16_t g = 0, e = 0;
+            unsigned char b[4];
+            if (!tag(little_, g, e) || !read(b, 4)) return false;
+            const std::uint32_t ilen = u32(b, little_);
+            if (g == 0xFFFE && e == 0xE0DD) return true;
+            if (g != 0xFFFE || e != 0xE000) return false;
+            if (ilen != kUndefined) {
+                pos_ += ilen;
+                if (pos_ > size_) return false;
+                continue;
+            }
+            for (;;) { // elements until the item delimiter (FFFE,E00D)
+                if (!tag(little_, g, e)) return false;
+                if (g == 0xFFFE && e == 0xE00D) {
+                    if (!read(b, 4)) return false;
+                    break;
+                }
+                std::uint32_t elen = 0;
+                if (!header(explicit_, little_, elen) || !skip(elen, depth + 1)) return false;
+            }
+        }
+    }
+
+    std::ifstream in_;
+    std::uint64_t pos_ = 0, size_ = 0;
+    bool explicit_ = true, little_ = true;
+};
+
 std::optional<SliceHeader> readHeader(const fs::path& file) {
     if (!looksLikeDicom(file)) return std::nullopt;
     gdcm::Reader reader;
@@ -121,6 +265,7 @@ std::optional<SliceHeader> readHeader(const fs::path& file) {
     h.pixelRepresentation = str(0x0028, 0x0103);
     h.rescaleIntercept = str(0x0028, 0x1052);
     h.rescaleSlope = str(0x0028, 0x1053);
+    ElementWalker(file).locate(h);
     return h;
 }
 
@@ -308,6 +453,20 @@ std::size_t decodeSlice(const SliceHeader& h, int rows, int columns, std::int16_
     const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
     if (!ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0010)))
         throw DicomError(h.file + ": the slice has no pixel data (7FE0,0010)");
+    if (h.pixelValueOffset >= 0 && h.fileSize >= 0 && h.pixelValueOffset + h.pixelValueLength > h.fileSize)
+        throw DicomError(h.file + ": the file ends inside the pixel data (truncated)");
+    // Native (uncompressed) pixel data must hold every pixel; GDCM would pad a short value.
+    const gdcm::DataElement& pxde = ds.GetDataElement(gdcm::Tag(0x7fe0, 0x0010));
+    const bool native = pxde.GetSequenceOfFragments() == nullptr;
+    if (native) {
+        const gdcm::ByteValue* bv = pxde.GetByteValue();
+        if (!bv || bv->GetLength() == 0) throw DicomError(h.file + ": the slice has empty pixel data (7FE0,0010)");
+        const std::uint64_t needBits = static_cast<std::uint64_t>(rows) * static_cast<std::uint64_t>(columns) *
+                                       static_cast<std::uint64_t>(reader.GetImage().GetPixelFormat().GetBitsAllocated());
+        if (static_cast<std::uint64_t>(bv->GetLength()) * 8u < needBits)
+            throw DicomError(h.file + ": the pixel data holds " + std::to_string(bv->GetLength()) + " bytes, " +
+                             std::to_string(needBits / 8u) + " are needed (truncated file?)");
+    }
     const gdcm::Image& image = reader.GetImage();
     const unsigned* dims = image.GetDimensions();
     if (dims[0] != static_cast<unsigned>(columns) || dims[1] != static_cast<unsigned>(rows))
