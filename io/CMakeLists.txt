@@ -28,3 +28,6 @@ target_include_directories(vcnav_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 set_target_properties(vcnav_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(vcnav_io PUBLIC vcnav_engine vcnav_io_formats PRIVATE ${ITK_LIBRARIES} nlohmann_json::nlohmann_json)
 vcnav_strict_warnings(vcnav_io)
+# GDCM is used directly for DICOM series discovery and decoding (ITK links the system GDCM).
+target_include_directories(vcnav_io SYSTEM PRIVATE ${ITKGDCM_INCLUDE_DIRS} ${GDCM_INCLUDE_DIRS})
+target_link_libraries(vcnav_io PRIVATE gdcmMSFF gdcmDSED gdcmCommon gdcmDICT)
