@@ -73,7 +73,7 @@ void envelope1d(const float* f, const double* x, const double* x2, int n, float*
 // First pass (x, the contiguous axis) straight from the mask: on a binary feature set the 1-D
 // squared distance is the distance to the nearest feature on the row to the left or right, found
 // by two scans; no envelope is needed.
-void passX(const Mask& feature, std::vector<float>& sq) {
+void passX(const Mask& feature, bool featureIsZero, std::vector<float>& sq) {
     const Grid& g = feature.grid();
     const int nx = g.dim(0);
     const long rows = static_cast<long>(g.dim(1)) * g.dim(2);
@@ -84,9 +84,11 @@ void passX(const Mask& feature, std::vector<float>& sq) {
     for (long r = 0; r < rows; ++r) {
         const std::uint8_t* mr = m + static_cast<std::size_t>(r) * static_cast<std::size_t>(nx);
         float* o = out + static_cast<std::size_t>(r) * static_cast<std::size_t>(nx);
+        const std::uint8_t want = featureIsZero ? 0 : 1;
+        auto isFeature = [&](int i) { return (mr[i] != 0) == (want != 0); };
         int last = -1;
         for (int i = 0; i < nx; ++i) {
-            if (mr[i]) {
+            if (isFeature(i)) {
                 last = i;
                 o[i] = 0.0f;
             } else if (last < 0) {
@@ -98,7 +100,7 @@ void passX(const Mask& feature, std::vector<float>& sq) {
         }
         int next = -1;
         for (int i = nx - 1; i >= 0; --i) {
-            if (mr[i]) {
+            if (isFeature(i)) {
                 next = i;
             } else if (next >= 0) {
                 const double d = x[static_cast<std::size_t>(next)] - x[static_cast<std::size_t>(i)];
@@ -177,12 +179,12 @@ void passStrided(std::vector<float>& sq, const Grid& g, int axis, bool finalSqrt
     if (cancelled) throw Cancelled();
 }
 
-FloatField transform(const Mask& feature, bool takeSqrt, Progress* progress) {
+FloatField transform(const Mask& feature, bool featureIsZero, bool takeSqrt, Progress* progress) {
     FloatField out(feature.grid());
     auto& sq = out.values();
     if (sq.empty()) return out;
     static const char* kStage = "distance field";
-    passX(feature, sq);
+    passX(feature, featureIsZero, sq);
     reportProgress(progress, kStage, 1.0 / 3.0);
     if (isCancelled(progress)) throw Cancelled();
     passStrided(sq, feature.grid(), 1, false, progress);
@@ -196,11 +198,13 @@ FloatField transform(const Mask& feature, bool takeSqrt, Progress* progress) {
 } // namespace
 
 FloatField squaredDistanceTransform(const Mask& feature, Progress* progress) {
-    return transform(feature, false, progress);
+    return transform(feature, false, false, progress);
 }
 
 FloatField distanceTransform(const Mask& feature, Progress* progress) {
-    return transform(feature, true, progress);
+    return transform(feature, false, true, progress);
 }
+
+FloatField distanceToZeros(const Mask& mask, Progress* progress) { return transform(mask, true, true, progress); }
 
 } // namespace vcnav

@@ -20,4 +20,9 @@ namespace vcnav {
 // while the squared distance stays below 2^24.
 [[nodiscard]] FloatField squaredDistanceTransform(const Mask& feature, Progress* progress = nullptr);
 
+// Distance in mm from each voxel to the nearest voxel whose mask value is 0: the render field
+// from the empty mask (nearest non-empty voxel) and the navigation field from the lumen mask
+// (nearest non-lumen voxel), without building the complement mask.
+[[nodiscard]] FloatField distanceToZeros(const Mask& mask, Progress* progress = nullptr);
+
 } // namespace vcnav

@@ -1,0 +1,59 @@
+#pragma once
+// Lumen segmentation and electronic cleansing (issue 3). Written without ITK (the engine may
+// not link it, DESIGN.md sec. 1): connected components run on runs of voxels along x, which
+// needs far less memory than ITK's per-voxel label images and is faster on CT-sized masks.
+#include "vcnav/engine/progress.hpp"
+#include "vcnav/engine/volume.hpp"
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace vcnav {
+
+struct SegmentationOptions {
+    std::vector<glm::dvec3> seedsWorld; // if non-empty: keep the components at these points
+    bool cleansing = true;              // add tagged fluid to the lumen, cleanse the volume
+    // Air: below this HU (half way between air, -1000, and soft tissue, about +40, where the
+    // partial-volume edge of the wall lies).
+    double airHu = -500.0;
+    // Tagged fluid: above this HU (contrast-tagged stool and fluid is +300..+1000 HU).
+    double fluidHu = 200.0;
+    // Smallest component kept by the automatic rule (ml): smaller air pockets are noise, bubbles.
+    double minComponentMl = 1.0;
+    // A component whose mean HU over its air voxels is above this is lung-like: lung parenchyma
+    // averages -850..-900 HU (vessels and septa), gas in the bowel -960..-1000 HU.
+    double lungMeanHu = -910.0;
+    // Airway rule (used when no bowel-like air exists, e.g. a chest CT, or when a seed falls in
+    // the lungs): the airways are air below this HU, darker than the parenchyma around them.
+    double airwayHu = -950.0;
+    // Enclosed islands of non-lumen voxels of at most this many mm^3 inside the lumen are noise
+    // and are filled; polyps and folds are attached to the wall and are never enclosed.
+    double maxSpeckMm3 = 8.0;
+};
+
+struct LumenComponent {
+    std::size_t voxels = 0;
+    double volumeMl = 0.0;
+    double meanAirHu = 0.0;        // mean HU of its air voxels
+    glm::dvec3 centroidWorld{0.0};
+    std::array<int, 3> lo{0, 0, 0}, hi{0, 0, 0}; // index bounding box (inclusive)
+    std::array<int, 3> voxel{0, 0, 0};           // one voxel of the component (index)
+    std::string reason;            // why it was kept: "seed 1", "bowel gas", "airway"
+};
+
+struct Segmentation {
+    Mask lumen;                            // 1 = lumen (air, plus tagged fluid when cleansing)
+    std::vector<LumenComponent> components; // kept, in order (seeds: seed order; else colon course)
+    std::size_t fluidVoxels = 0;           // tagged fluid voxels added to the lumen
+    std::vector<std::string> notes;        // e.g. "no bowel-like air: airway rule used"
+};
+
+// Segments the lumen of ct. When options.cleansing is set, also cleanses *cleanse (which may
+// be ct itself or a copy; it must be on ct's grid): tagged fluid in the lumen becomes air, the
+// fluid-tissue partial-volume edge is mapped to a smooth tissue-air edge so that the wall under
+// the fluid renders like the wall under air. cleanse may be null. Throws Cancelled.
+[[nodiscard]] Segmentation segmentLumen(const Volume& ct, const SegmentationOptions& options, Volume* cleanse = nullptr,
+                                        Progress* progress = nullptr);
+
+} // namespace vcnav

@@ -1,0 +1,165 @@
+#include "vcnav/engine/preprocess.hpp"
+
+#include "vcnav/engine/centerline.hpp"
+#include "vcnav/engine/distance_transform.hpp"
+#include "vcnav/engine/errors.hpp"
+#include "vcnav/engine/renderer.hpp"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+
+namespace vcnav {
+namespace {
+
+std::size_t peakRssBytes() {
+    rusage u{};
+    if (getrusage(RUSAGE_SELF, &u) != 0) return 0;
+    return static_cast<std::size_t>(u.ru_maxrss) * 1024u; // Linux: kilobytes
+}
+
+// The sub-grid [lo, lo + dims) of g: same spacings (or coordinates), origin moved to voxel lo.
+Grid subGrid(const Grid& g, std::array<int, 3> lo, std::array<int, 3> dims) {
+    const glm::dvec3 origin = g.localToWorld(glm::dvec3(g.coord(0, lo[0]), g.coord(1, lo[1]), g.coord(2, lo[2])));
+    if (g.axisUniform(0) && g.axisUniform(1) && g.axisUniform(2))
+        return Grid::uniform(dims, g.spacingVec(), origin, g.direction());
+    std::array<std::vector<double>, 3> c;
+    for (int a = 0; a < 3; ++a)
+        for (int i = 0; i < dims[static_cast<std::size_t>(a)]; ++i)
+            c[static_cast<std::size_t>(a)].push_back(g.coord(a, lo[static_cast<std::size_t>(a)] + i));
+    // rectilinear() folds the first coordinate into the origin: pass the CT's own origin.
+    return Grid::rectilinear(c, g.origin(), g.direction());
+}
+
+class Stopwatch {
+public:
+    explicit Stopwatch(std::vector<StageTiming>& out) : out_(out) {}
+    void lap(const std::string& stage) {
+        const auto now = std::chrono::steady_clock::now();
+        out_.push_back({stage, std::chrono::duration<double>(now - t_).count()});
+        t_ = now;
+    }
+
+private:
+    std::vector<StageTiming>& out_;
+    std::chrono::steady_clock::time_point t_ = std::chrono::steady_clock::now();
+};
+
+void computeRenderField(PreprocessResult& r, const TransferFunction& tf, Progress* progress) {
+    r.empty = computeEmptyMask(r.renderVolume, tf);
+    // Distance to the nearest non-empty voxel = to the nearest 0 of the empty mask.
+    r.renderDistance = distanceToZeros(r.empty, progress);
+}
+
+} // namespace
+
+bool sameEmptySet(const TransferFunction& a, const TransferFunction& b, int minHu, int maxHu) {
+    for (int h = minHu; h <= maxHu; ++h) {
+        if (a.anyOpacityIn(h, h) != b.anyOpacityIn(h, h)) return false;
+        if (h < maxHu && a.anyOpacityIn(h, h + 1) != b.anyOpacityIn(h, h + 1)) return false;
+    }
+    return true;
+}
+
+bool updateTransferFunction(PreprocessResult& result, const TransferFunction& oldTf, const TransferFunction& newTf,
+                            Progress* progress) {
+    const auto& v = result.renderVolume.values();
+    if (v.empty()) return false;
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    if (!result.renderDistance.empty() && sameEmptySet(oldTf, newTf, *lo, *hi)) return false;
+    computeRenderField(result, newTf, progress);
+    return true;
+}
+
+PreprocessResult preprocess(const Volume& ct, const PreprocessOptions& options, Progress* progress) {
+    Volume copy = ct;
+    return preprocess(std::move(copy), options, progress);
+}
+
+PreprocessResult preprocess(Volume&& ct, const PreprocessOptions& options, Progress* progress) {
+    options.tf.validate();
+    PreprocessResult r;
+    Stopwatch watch(r.timings);
+    r.renderVolume = std::move(ct);
+    const Grid& g = r.renderVolume.grid();
+
+    // 1. Lumen (and cleansing of renderVolume in place: segmentLumen writes a voxel only after
+    //    its last read of it).
+    SegmentationOptions so = options.segmentation;
+    so.seedsWorld = options.seedsWorld;
+    so.cleansing = options.cleansing;
+    Segmentation seg = segmentLumen(r.renderVolume, so, options.cleansing ? &r.renderVolume : nullptr, progress);
+    r.lumen = std::move(seg.lumen);
+    r.components = seg.components;
+    r.fluidVoxels = seg.fluidVoxels;
+    r.notes = seg.notes;
+    r.lumenComponents = static_cast<int>(seg.components.size());
+    std::size_t lumenVoxels = 0;
+    for (std::uint8_t v : r.lumen.values()) lumenVoxels += v;
+    r.lumenVolumeMl = static_cast<double>(lumenVoxels) * g.spacing(0) * g.spacing(1) * g.spacing(2) / 1000.0;
+    watch.lap("segmentation");
+
+    // 2. Navigation field, only in the lumen's bounding box grown by one voxel. Exact: for a
+    //    lumen voxel p in the box B and any non-lumen voxel q outside it, the voxel q' = q
+    //    clamped into B is on B's outer layer, which holds no lumen (the lumen's box is one
+    //    voxel inside it, or q' lies on the grid border where q = q' on that axis), and
+    //    |p - q'| <= |p - q| axis by axis because clamping toward a box that holds p never
+    //    moves a coordinate away from p's. So the nearest non-lumen voxel of every lumen voxel
+    //    is found inside B.
+    if (lumenVoxels > 0) {
+        std::array<int, 3> lo{1 << 30, 1 << 30, 1 << 30}, hi{-1, -1, -1};
+        for (const auto& c : r.components)
+            for (std::size_t a = 0; a < 3; ++a) {
+                lo[a] = std::min(lo[a], c.lo[a]);
+                hi[a] = std::max(hi[a], c.hi[a]);
+            }
+        // Speck filling never leaves the components' boxes; guard anyway.
+        for (int k = 0; k < g.dim(2); ++k)
+            for (int j = 0; j < g.dim(1); ++j) {
+                const std::uint8_t* row = &r.lumen.at(0, j, k);
+                for (int i = 0; i < g.dim(0); ++i)
+                    if (row[i] && (i < lo[0] || i > hi[0] || j < lo[1] || j > hi[1] || k < lo[2] || k > hi[2])) {
+                        lo = {std::min(lo[0], i), std::min(lo[1], j), std::min(lo[2], k)};
+                        hi = {std::max(hi[0], i), std::max(hi[1], j), std::max(hi[2], k)};
+                    }
+            }
+        std::array<int, 3> dims{};
+        for (std::size_t a = 0; a < 3; ++a) {
+            lo[a] = std::max(0, lo[a] - 1);
+            hi[a] = std::min(g.dim(static_cast<int>(a)) - 1, hi[a] + 1);
+            dims[a] = hi[a] - lo[a] + 1;
+        }
+        Mask box(subGrid(g, lo, dims), 0);
+        for (int k = 0; k < dims[2]; ++k)
+            for (int j = 0; j < dims[1]; ++j)
+                std::copy_n(&r.lumen.at(lo[0], lo[1] + j, lo[2] + k), dims[0], &box.at(0, j, k));
+        r.navDistance = distanceToZeros(box, progress);
+        r.navOffset = lo;
+    }
+    watch.lap("navigation field");
+
+    // 3. Centerline through the components in order.
+    if (lumenVoxels > 0) {
+        std::vector<std::array<int, 3>> voxels;
+        for (const auto& c : r.components) voxels.push_back(c.voxel);
+        CenterlineOptions co;
+        co.speedMmPerS = options.centerlineSpeedMmPerS;
+        CenterlineResult cl = computeCenterline(r.lumen, r.navDistance, r.navOffset, voxels, co, progress);
+        r.centerline = std::move(cl.path);
+        r.centerlineLengthMm = cl.lengthMm;
+        r.centerlineMinClearanceVoxels = cl.minClearanceVoxels;
+        for (auto& n : cl.notes) r.notes.push_back(std::move(n));
+    }
+    watch.lap("centerline");
+
+    // 4. Empty mask and render field for the transfer function.
+    r.empty = computeEmptyMask(r.renderVolume, options.tf);
+    watch.lap("empty mask");
+    r.renderDistance = distanceToZeros(r.empty, progress);
+    watch.lap("render field");
+    r.peakMemoryBytes = peakRssBytes();
+    return r;
+}
+
+} // namespace vcnav
