@@ -29,6 +29,7 @@ endfunction()
 vcnav_unit_tests(engine vcnav_engine)
 vcnav_unit_tests(camera vcnav_camera)
 vcnav_unit_tests(io vcnav_io)
+vcnav_unit_tests(preprocess vcnav_io) # preprocessing on real CT (needs io to load it) and on the phantoms
 
 # CLI integration tests: tests/cli/*.sh, each run with VCNAV_CLI and VCNAV_SHARED_DATA set.
 file(GLOB _cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)

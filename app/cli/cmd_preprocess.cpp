@@ -1,13 +1,157 @@
+// vcnav-cli preprocess VOLUME -o DIR [--seed x,y,z]... [--tf TF.json] [--no-cleansing]
+// (DESIGN.md sec. 6): lumen, empty mask, render distance field, centerline and a report.
+#include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "vcnav/engine/preprocess.hpp"
+#include "vcnav/io/atomic_file.hpp"
+#include "vcnav/io/errors.hpp"
+#include "vcnav/io/json_files.hpp"
+#include "vcnav/io/volume_io.hpp"
 
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <sstream>
 
 namespace vcnav::cli {
+namespace {
 
-// Not implemented yet: the issue that owns 'preprocess' replaces this file.
-int cmdPreprocess(const ArgList&) {
-    std::fprintf(stderr, "vcnav-cli preprocess: not implemented in this build\n");
-    return 1;
+const char* kUsage =
+    "usage: vcnav-cli preprocess VOLUME -o DIR [--seed x,y,z]... [--tf TF.json] [--no-cleansing]\n"
+    "  Segments the air-filled lumen (with electronic cleansing of tagged fluid unless\n"
+    "  --no-cleansing), computes the exact distance fields and the centerline, and writes\n"
+    "  DIR/lumen.mha (uint8, 1 = lumen), DIR/empty.mha (uint8, 1 = voxel the renderer may skip),\n"
+    "  DIR/distance.mha (float32 mm to the nearest non-empty voxel), DIR/centerline.json (path\n"
+    "  file) and DIR/report.json (timings per stage, peak memory, lumen volume, centerline).\n"
+    "  --seed x,y,z   world point (LPS mm) in the lumen; repeat to keep several components in\n"
+    "                 that order (default: automatic, the colon's air components)\n"
+    "  --tf TF.json   transfer function that defines the empty voxels (default: colon preset)\n";
+
+std::string jsonString(const std::string& s) {
+    std::string out = "\"";
+    for (const char c : s) {
+        switch (c) {
+        case '"': out += "\\\""; break;
+        case '\\': out += "\\\\"; break;
+        case '\n': out += "\\n"; break;
+        case '\t': out += "\\t"; break;
+        default:
+            if (static_cast<unsigned char>(c) < 0x20) {
+                char buf[8];
+                std::snprintf(buf, sizeof buf, "\\u%04x", c);
+                out += buf;
+            } else {
+                out += c;
+            }
+        }
+    }
+    return out + "\"";
+}
+
+std::string num(double v) {
+    if (!std::isfinite(v)) return "null";
+    std::ostringstream s;
+    s.precision(10);
+    s << v;
+    return s.str();
+}
+
+std::string vec(glm::dvec3 v) { return "[" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + "]"; }
+
+std::size_t peakRss() {
+    rusage u{};
+    return getrusage(RUSAGE_SELF, &u) == 0 ? static_cast<std::size_t>(u.ru_maxrss) * 1024u : 0;
+}
+
+} // namespace
+
+int cmdPreprocess(const ArgList& argv) {
+    const Args args(argv, OptionSpec{{"-o", "--seed", "--tf"}, {"--no-cleansing"}});
+    if (args.help()) {
+        std::fputs(kUsage, stdout);
+        return 0;
+    }
+    args.expectPositional(1, "one VOLUME (a file or a DICOM folder)");
+    const std::filesystem::path outDir = args.required("-o");
+    PreprocessOptions opts;
+    for (const std::string& s : args.values("--seed")) {
+        const auto v = parseVec3(s, "--seed");
+        opts.seedsWorld.emplace_back(v[0], v[1], v[2]);
+    }
+    opts.cleansing = !args.flag("--no-cleansing");
+    if (const auto tf = args.value("--tf")) opts.tf = io::readTransferFunction(*tf);
+
+    using Clock = std::chrono::steady_clock;
+    const auto t0 = Clock::now();
+    io::LoadedVolume loaded = io::loadVolume(args.positional()[0]);
+    const double loadS = std::chrono::duration<double>(Clock::now() - t0).count();
+    const Grid grid = loaded.volume.grid();
+    const std::size_t int16Bytes = loaded.volume.size() * sizeof(std::int16_t);
+
+    std::error_code ec;
+    std::filesystem::create_directories(outDir, ec);
+    if (ec || !std::filesystem::is_directory(outDir))
+        throw io::FileError("cannot create output folder '" + outDir.string() + "': " + ec.message());
+
+    PreprocessResult r = preprocess(std::move(loaded.volume), opts);
+
+    const auto tw = Clock::now();
+    io::writeMha(outDir / "lumen.mha", r.lumen);
+    io::writeMha(outDir / "empty.mha", r.empty);
+    io::writeMha(outDir / "distance.mha", r.renderDistance);
+    io::writePath(outDir / "centerline.json", r.centerline);
+    const double writeS = std::chrono::duration<double>(Clock::now() - tw).count();
+    const double totalS = std::chrono::duration<double>(Clock::now() - t0).count();
+    const std::size_t peak = peakRss();
+
+    std::ostringstream j;
+    j << "{\n  \"format\": \"vcnav-preprocess-report\",\n  \"version\": 1,\n";
+    j << "  \"input\": " << jsonString(loaded.source) << ",\n  \"input_format\": " << jsonString(loaded.format) << ",\n";
+    j << "  \"dims\": [" << grid.dim(0) << ", " << grid.dim(1) << ", " << grid.dim(2) << "],\n";
+    j << "  \"spacing_mm\": " << vec(grid.spacingVec()) << ",\n  \"grid_kind\": " << jsonString(toString(grid.kind())) << ",\n";
+    j << "  \"cleansing\": " << (opts.cleansing ? "true" : "false") << ",\n";
+    j << "  \"seeds\": [";
+    for (std::size_t i = 0; i < opts.seedsWorld.size(); ++i) j << (i ? ", " : "") << vec(opts.seedsWorld[i]);
+    j << "],\n  \"timings_s\": {\n    \"load\": " << num(loadS);
+    double stagesS = 0.0;
+    for (const auto& t : r.timings) {
+        j << ",\n    " << jsonString(t.stage) << ": " << num(t.seconds);
+        stagesS += t.seconds;
+    }
+    j << ",\n    \"write\": " << num(writeS) << "\n  },\n";
+    j << "  \"preprocess_s\": " << num(stagesS) << ",\n  \"total_s\": " << num(totalS) << ",\n";
+    j << "  \"peak_memory_bytes\": " << peak << ",\n  \"peak_memory_bytes_preprocess\": " << r.peakMemoryBytes << ",\n";
+    j << "  \"int16_volume_bytes\": " << int16Bytes << ",\n";
+    j << "  \"peak_memory_vs_int16_volume\": " << num(static_cast<double>(peak) / static_cast<double>(std::max<std::size_t>(1, int16Bytes))) << ",\n";
+    j << "  \"lumen_volume_ml\": " << num(r.lumenVolumeMl) << ",\n  \"fluid_voxels\": " << r.fluidVoxels << ",\n";
+    j << "  \"lumen_components\": " << r.lumenComponents << ",\n  \"components\": [";
+    for (std::size_t i = 0; i < r.components.size(); ++i) {
+        const auto& c = r.components[i];
+        j << (i ? "," : "") << "\n    {\"order\": " << i + 1 << ", \"reason\": " << jsonString(c.reason)
+          << ", \"volume_ml\": " << num(c.volumeMl) << ", \"mean_air_hu\": " << num(c.meanAirHu)
+          << ", \"centroid_world\": " << vec(c.centroidWorld) << "}";
+    }
+    j << (r.components.empty() ? "" : "\n  ") << "],\n";
+    j << "  \"centerline_length_mm\": " << num(r.centerlineLengthMm) << ",\n";
+    j << "  \"centerline_frames\": " << r.centerline.frames.size() << ",\n";
+    j << "  \"centerline_min_clearance_voxels\": " << num(r.centerlineMinClearanceVoxels) << ",\n";
+    j << "  \"navigation_box\": {\"offset\": [" << r.navOffset[0] << ", " << r.navOffset[1] << ", " << r.navOffset[2]
+      << "], \"dims\": [" << r.navDistance.grid().dim(0) << ", " << r.navDistance.grid().dim(1) << ", "
+      << r.navDistance.grid().dim(2) << "]},\n";
+    j << "  \"notes\": [";
+    for (std::size_t i = 0; i < r.notes.size(); ++i) j << (i ? ", " : "") << jsonString(r.notes[i]);
+    j << "]\n}\n";
+    io::writeFileAtomic(outDir / "report.json", j.str());
+
+    if (r.lumenComponents == 0)
+        std::fprintf(stderr, "vcnav-cli preprocess: warning: no lumen found (no bowel-like air inside the body); "
+                             "give a --seed in the lumen\n");
+    std::printf("lumen %.1f ml in %d component(s), centerline %.1f mm, preprocess %.2f s, peak memory %.0f MiB\n",
+                r.lumenVolumeMl, r.lumenComponents, r.centerlineLengthMm, stagesS, static_cast<double>(peak) / (1 << 20));
+    return 0;
 }
 
 } // namespace vcnav::cli

@@ -319,6 +319,16 @@ Segmentation segmentLumen(const Volume& ct, const SegmentationOptions& o, Volume
         const CompStats& s = stats[static_cast<std::size_t>(c)];
         return s.airVoxels ? s.airHuSum / static_cast<double>(s.airVoxels) : 0.0;
     };
+    // The superior end of the axial axis (world z grows toward the head in LPS).
+    const int supSlice = g.direction()[axial][2] >= 0.0 ? d[static_cast<std::size_t>(axial)] - 1 : 0;
+    auto lungLike = [&](int c) {
+        const CompStats& s = stats[static_cast<std::size_t>(c)];
+        if (meanAir(c) <= o.lungMeanHu) return false;
+        const double ml = static_cast<double>(s.voxels) * voxMm3 / 1000.0;
+        const bool superior = supSlice == 0 ? s.lo[static_cast<std::size_t>(axial)] == 0
+                                            : s.hi[static_cast<std::size_t>(axial)] == supSlice;
+        return ml > o.lungMinMl || superior;
+    };
     auto describe = [&](const CompStats& s, double mean, std::string reason) {
         LumenComponent lc;
         lc.voxels = s.voxels;
@@ -365,7 +375,7 @@ Segmentation segmentLumen(const Volume& ct, const SegmentationOptions& o, Volume
                 throw InputError("seed " + worldText(o.seedsWorld[s]) +
                                  " is not within 5 mm of any air inside the body");
             const std::string why = "seed " + std::to_string(s + 1);
-            if (meanAir(comp) > o.lungMeanHu) {
+            if (lungLike(comp)) {
                 // The seed is in air that is joined to the lungs (an airway): grow the dark air.
                 airwaySets.push_back(airwayRuns(comp));
                 const RunSet& rs = airwaySets.back();
@@ -388,7 +398,7 @@ Segmentation segmentLumen(const Volume& ct, const SegmentationOptions& o, Volume
             const CompStats& s = stats[static_cast<std::size_t>(c)];
             const double ml = static_cast<double>(s.voxels) * voxMm3 / 1000.0;
             if (ml < o.minComponentMl) continue;  // bubbles, noise
-            if (meanAir(c) > o.lungMeanHu) continue; // lungs
+            if (lungLike(c)) continue;
             picks.push_back({&cand, c, describe(s, meanAir(c), "bowel gas")});
         }
         if (picks.empty()) {

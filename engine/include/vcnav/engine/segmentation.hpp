@@ -21,9 +21,13 @@ struct SegmentationOptions {
     double fluidHu = 200.0;
     // Smallest component kept by the automatic rule (ml): smaller air pockets are noise, bubbles.
     double minComponentMl = 1.0;
-    // A component whose mean HU over its air voxels is above this is lung-like: lung parenchyma
-    // averages -850..-900 HU (vessels and septa), gas in the bowel -960..-1000 HU.
-    double lungMeanHu = -910.0;
+    // Lungs: a component whose mean HU over its air voxels is above lungMeanHu (parenchyma with
+    // vessels and septa averages -770..-870 HU; large gas-filled bowel -900..-990 HU, the partial-
+    // volume edge weighing more on coarse grids) and that is large (> lungMinMl) or touches the
+    // superior end of the volume (lung bases cut by a CT colonography's field of view). Small
+    // pockets of bowel gas have a high mean too (mostly edge) and are kept.
+    double lungMeanHu = -885.0;
+    double lungMinMl = 50.0;
     // Airway rule (used when no bowel-like air exists, e.g. a chest CT, or when a seed falls in
     // the lungs): the airways are air below this HU, darker than the parenchyma around them.
     double airwayHu = -950.0;
