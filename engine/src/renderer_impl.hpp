@@ -148,7 +148,8 @@ struct Renderer::Impl {
     std::vector<std::int32_t> pixelUnique;  // previous pixel -> unique cell index (-1 none)
     struct CellProj {
         std::int64_t cell;
-        double uPrev, vPrev, uCur, vCur, d, r;
+        double uPrev, vPrev, uCur, vCur; // centre projected in the previous / current frame
+        double x, y, z, d, r, maxGap;    // current camera coordinates, distance, sphere radius
         bool zPos;
         bool discard;
     };

@@ -1,12 +1,372 @@
-// LEAP (paper sec. 3-5; DESIGN.md sec. 4).
+// LEAP: cell-based reprojection, the artificial-hole check, new-incoming-object detection and
+// DFB-accelerated casting (paper sec. 3, 4, 5; DESIGN.md sec. 4).
+//
+// Per frame: (1) the unique cells of the previous cell buffer are reprojected by their centre
+// into a depth buffer (min per pixel); (2) the order check between neighbouring cells drops
+// artificial holes; (3) periphery pixels of the reprojected region are re-cast by DFB and,
+// where a nearer surface turns up, the 8-neighbourhood is flooded; (4) every other pixel is
+// cast from its reprojected depth (snapped down to the t_k grid) with DFB jumping through any
+// empty stretch, hole pixels by DFB from t0. Every ray records its first non-empty cell.
 #include "renderer_impl.hpp"
 
+#include <omp.h>
+
 namespace vcnav {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr float kHole = std::numeric_limits<float>::infinity();
+
+struct CamPoint {
+    double x, y, z, d;
+};
+inline CamPoint toCamera(const detail::FrameCtx& c, const glm::dvec3& p) {
+    const glm::dvec3 v = p - c.eye;
+    return {glm::dot(v, c.R), glm::dot(v, c.U), glm::dot(v, c.F), glm::length(v)};
+}
+
+} // namespace
 
 void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Frame& out,
                                 const std::atomic<bool>* cancel) {
-    out.stats.leapFellBack = true;
-    renderTiles(c, s, out, cancel, RenderMode::DFB);
+    const LeapOptions& opt = s.leap;
+    const int threads = s.threads > 0 ? s.threads : omp_get_max_threads();
+    const std::size_t pixels = static_cast<std::size_t>(c.W) * static_cast<std::size_t>(c.H);
+
+    // Coherence rule: without a previous frame, or after a view change too large for the
+    // previous cell buffer to predict this one, DFB renders the whole frame.
+    bool fallback = !hasHistory;
+    if (!fallback) {
+        const double cosA = std::clamp(glm::dot(prevCtx.F, c.F), -1.0, 1.0);
+        const double angle = std::acos(cosA) * 180.0 / kPi;
+        const double moved = glm::length(c.eye - prevCtx.eye);
+        fallback = !(angle <= opt.fallbackAngleDeg) || !(moved <= opt.fallbackTranslationMm);
+    }
+    if (fallback) {
+        out.stats.leapFellBack = true;
+        renderTiles(c, s, out, cancel, RenderMode::DFB);
+        return;
+    }
+
+    // (1) Unique cells of the previous cell buffer (paper sec. 6: many pixels share a cell;
+    // each is reprojected once). Open-addressing hash, sized for the previous image.
+    const std::size_t prevPixels = prevCells.size();
+    std::size_t cap = 1;
+    while (cap < 2 * prevPixels + 2) cap <<= 1;
+    hashTable.assign(cap, -1);
+    hashSlotCell.resize(cap);
+    pixelUnique.resize(prevPixels);
+    unique.clear();
+    const std::size_t mask = cap - 1;
+    for (std::size_t p = 0; p < prevPixels; ++p) {
+        const std::int64_t cell = prevCells[p];
+        if (cell < 0) {
+            pixelUnique[p] = -1;
+            continue;
+        }
+        if (p > 0 && prevCells[p - 1] == cell) {
+            pixelUnique[p] = pixelUnique[p - 1];
+            continue;
+        }
+        std::size_t h = (static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> 20;
+        for (;; h = (h + 1) & mask) {
+            h &= mask;
+            if (hashTable[h] == cell) {
+                pixelUnique[p] = hashSlotCell[h];
+                break;
+            }
+            if (hashTable[h] < 0) {
+                hashTable[h] = cell;
+                hashSlotCell[h] = static_cast<std::int32_t>(unique.size());
+                pixelUnique[p] = hashSlotCell[h];
+                CellProj cp{};
+                cp.cell = cell;
+                unique.push_back(cp);
+                break;
+            }
+        }
+    }
+
+    // Cell centre V and bounding-sphere radius r (half the cell's own diagonal, so each cell of
+    // a rectilinear grid has its own sphere: paper sec. 3), projected in both frames.
+    const std::size_t snx = static_cast<std::size_t>(nx), sxy = snx * static_cast<std::size_t>(ny);
+    auto project = [](const FrameCtx& ctx, const CamPoint& q, double& u, double& v) {
+        u = ctx.W * 0.5 + ctx.f * q.x / q.z;
+        v = ctx.H * 0.5 - ctx.f * q.y / q.z;
+    };
+    for (CellProj& cp : unique) {
+        const auto lin = static_cast<std::size_t>(cp.cell);
+        const int i = static_cast<int>(lin % snx), j = static_cast<int>((lin / snx) % static_cast<std::size_t>(ny)),
+                  k = static_cast<int>(lin / sxy);
+        const double gx = ax[0].gap[static_cast<std::size_t>(i)], gy = ax[1].gap[static_cast<std::size_t>(j)],
+                     gz = ax[2].gap[static_cast<std::size_t>(k)];
+        const glm::dvec3 V(ax[0].coord[static_cast<std::size_t>(i)] + 0.5 * gx,
+                           ax[1].coord[static_cast<std::size_t>(j)] + 0.5 * gy,
+                           ax[2].coord[static_cast<std::size_t>(k)] + 0.5 * gz);
+        cp.r = 0.5 * std::sqrt(gx * gx + gy * gy + gz * gz);
+        const CamPoint qp = toCamera(prevCtx, V), qc = toCamera(c, V);
+        cp.d = qc.d;
+        cp.zPos = qp.z > 0.0 && qc.z > 0.0;
+        cp.discard = false;
+        if (cp.zPos) {
+            project(prevCtx, qp, cp.uPrev, cp.vPrev);
+            project(c, qc, cp.uCur, cp.vCur);
+        }
+        cp.x = qc.x;
+        cp.y = qc.y;
+        cp.z = qc.z;
+        cp.maxGap = std::max({gx, gy, gz});
+    }
+
+    // (2) Artificial holes (paper sec. 3.3, after Yagel and Shi): two cells hit by
+    // neighbouring rays of the previous frame whose centres change their left/right (or
+    // up/down) order after reprojection let a hidden surface show through between them; the
+    // farther one's reprojection is dropped (its pixels then rely on nearer cells or are holes).
+    if (opt.holeCheck) {
+        const int pw = prevCtx.W, ph = prevCtx.H;
+        auto check = [&](std::int32_t a, std::int32_t b, bool horizontal) {
+            if (a < 0 || b < 0 || a == b) return;
+            CellProj& A = unique[static_cast<std::size_t>(a)];
+            CellProj& B = unique[static_cast<std::size_t>(b)];
+            if (!A.zPos || !B.zPos) return;
+            const double before = horizontal ? B.uPrev - A.uPrev : B.vPrev - A.vPrev;
+            const double after = horizontal ? B.uCur - A.uCur : B.vCur - A.vCur;
+            if (before * after < 0.0) (A.d > B.d ? A : B).discard = true;
+        };
+        for (int y = 0; y < ph; ++y)
+            for (int x = 0; x < pw; ++x) {
+                const std::size_t p = static_cast<std::size_t>(y) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(x);
+                if (x + 1 < pw) check(pixelUnique[p], pixelUnique[p + 1], true);
+                if (y + 1 < ph) check(pixelUnique[p], pixelUnique[p + static_cast<std::size_t>(pw)], false);
+            }
+    }
+
+    // (3) Footprints into the depth buffer, minimum per pixel. Threads take interleaved cells
+    // into their own buffers, min-merged afterwards (order-independent, so thread-count
+    // independent); one thread writes the frame's buffer directly.
+    depthBuf.assign(pixels, kHole);
+    const int rThreads = std::max(1, std::min(threads, static_cast<int>(unique.size() / 2048)));
+    if (threadDepth.size() < static_cast<std::size_t>(rThreads)) threadDepth.resize(static_cast<std::size_t>(rThreads));
+    std::uint64_t reprojected = 0;
+    bool allZero = false;
+#pragma omp parallel num_threads(rThreads) reduction(+ : reprojected) reduction(|| : allZero)
+    {
+        const int tid = omp_get_thread_num();
+        float* buf = depthBuf.data();
+        if (rThreads > 1) {
+            auto& mine = threadDepth[static_cast<std::size_t>(tid)];
+            mine.assign(pixels, kHole);
+            buf = mine.data();
+        }
+        const double W = c.W, H = c.H;
+        for (std::size_t q = static_cast<std::size_t>(tid); q < unique.size(); q += static_cast<std::size_t>(rThreads)) {
+            const CellProj& cp = unique[q];
+            if (cp.discard) continue;
+            const double d = cp.d, r = cp.r;
+            // The eye inside (or on) the bounding sphere: every ray may start inside the cell,
+            // so the cell covers the whole image with depth 0 (the frame is then cast by DFB
+            // from t0 everywhere, which is exact).
+            if (d <= r * (1.0 + 1e-9)) {
+                allZero = true;
+                ++reprojected;
+                continue;
+            }
+            // Depth of the covered pixels. Paper eq. 3: l = d - r/2. Conservative: no point of
+            // the sphere is nearer than d - r, and one step less again, because the recorded
+            // cell holds its ray's first visible *sample*, which lies up to one step beyond
+            // where that ray entered the visible region; a neighbouring ray can enter it up to
+            // that much earlier (measured: without the step, turns give one-step-late hits).
+            const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : d - r - c.step);
+            const double beta = std::asin(r / d); // half-angle of the sphere's cone from E
+            const double theta = std::acos(std::clamp(cp.z / d, -1.0, 1.0)); // centre off the axis
+            // Behind the eye: no direction of the cone reaches the half-space in front of E.
+            if (theta - beta >= 0.5 * kPi) continue;
+            int x0 = 0, x1 = c.W - 1, y0 = 0, y1 = c.H - 1;
+            double u = 0.0, v = 0.0, R2 = std::numeric_limits<double>::infinity();
+            if (theta + beta < 0.5 * kPi - 1e-9) {
+                u = W * 0.5 + c.f * cp.x / cp.z;
+                v = H * 0.5 - c.f * cp.y / cp.z;
+                // Paper: s2 = r f' / sqrt(d^2 - r^2) (eq. 1 with f' = |EP| = f / cos(theta)), or
+                // eq. 2, r f' / (d - eps), where d >= (r^2 + eps^2) / (2 eps) makes it >= eq. 1;
+                // the bounding circle has radius 2 s2 (appendix).
+                const double fp = c.f / std::cos(theta);
+                double s2 = r * fp / std::sqrt(d * d - r * r);
+                if (opt.useEpsilon) {
+                    const double eps = opt.epsilonVoxels * cp.maxGap;
+                    if (eps > 0.0 && eps < d && d >= (r * r + eps * eps) / (2.0 * eps)) s2 = r * fp / (d - eps);
+                }
+                // The appendix's 2 s2 argument needs theta1 <= 45 deg (fov <= 90); for small
+                // spheres 2 s2 covers the ellipse only while cos(theta) >= 1/2. A bound that holds
+                // at any angle: the image of a direction within beta of the centre's direction
+                // lies within beta * max|d(image)/d(angle)| of P, and the gnomonic projection
+                // stretches by at most f / cos^2(phi) at angle phi <= theta + beta from the axis.
+                // The radius is the larger of the two, so it is the paper's where the paper holds.
+                const double ct = std::cos(theta + beta);
+                double rad = std::max(2.0 * s2, c.f * beta / (ct * ct));
+                rad = rad * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx); // rounding of u, v
+                R2 = rad * rad;
+                // Pixel centres (x + 0.5, y + 0.5) inside the square [u +- rad] x [v +- rad].
+                const double fx0 = std::ceil(u - rad - 0.5), fx1 = std::floor(u + rad - 0.5);
+                const double fy0 = std::ceil(v - rad - 0.5), fy1 = std::floor(v + rad - 0.5);
+                if (fx1 < 0.0 || fy1 < 0.0 || fx0 > W - 1 || fy0 > H - 1 || fx0 > fx1 || fy0 > fy1)
+                    continue; // the sphere misses the view (this replaces the paper's alpha <= omega/2)
+                x0 = static_cast<int>(std::max(0.0, fx0));
+                x1 = static_cast<int>(std::min(W - 1, fx1));
+                y0 = static_cast<int>(std::max(0.0, fy0));
+                y1 = static_cast<int>(std::min(H - 1, fy1));
+            }
+            // else: the cone reaches the horizon of the image plane (eye close to the cell at the
+            // side of a wide view): its image is unbounded, so it may cover any pixel.
+            ++reprojected;
+            const float lf = static_cast<float>(l);
+            const bool circle = !opt.square && std::isfinite(R2);
+            for (int y = y0; y <= y1; ++y) {
+                float* row = buf + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
+                const double dy = (y + 0.5) - v;
+                for (int x = x0; x <= x1; ++x) {
+                    if (circle) {
+                        const double dx = (x + 0.5) - u;
+                        if (dx * dx + dy * dy > R2) continue;
+                    }
+                    if (lf < row[x]) row[x] = lf;
+                }
+            }
+        }
+    }
+    if (rThreads > 1) {
+        float* dst = depthBuf.data();
+#pragma omp parallel for schedule(static) num_threads(threads)
+        for (std::size_t p = 0; p < pixels; ++p) {
+            float m = dst[p];
+            for (int t = 0; t < rThreads; ++t) m = std::min(m, threadDepth[static_cast<std::size_t>(t)][p]);
+            dst[p] = m;
+        }
+    }
+    if (allZero) std::fill(depthBuf.begin(), depthBuf.end(), 0.0f);
+    std::uint64_t holes = 0;
+    for (float d : depthBuf) holes += d == kHole;
+    out.stats.reprojectedCells = reprojected;
+    out.stats.holePixels = holes;
+
+    auto kStartOf = [&](const Ray& ray, float depth) -> std::int64_t {
+        if (!(depth < kHole)) return 0; // hole pixel: DFB from t0
+        const double l = static_cast<double>(depth);
+        if (l <= ray.t0) return 0;
+        const double k = std::floor((l - ray.t0) / c.step); // snapped down to the t_k grid
+        return std::min(static_cast<std::int64_t>(k), ray.kEnd);
+    };
+
+    // (4) New incoming objects (paper sec. 5): the first and last covered pixel of every row
+    // and column are re-cast by DFB from t0; where the surface found is nearer than the
+    // reprojected depth, the pixel is marked and its covered, unvisited 8-neighbours are
+    // re-cast in turn, until nothing more is marked. A re-cast pixel is rendered completely
+    // there (its ray is the DFB ray), so the final pass skips it.
+    pixelDone.assign(pixels, 0);
+    std::uint64_t samples = 0, shaded = 0, jumps = 0, marked = 0;
+    if (opt.newObjectDetection && !allZero) {
+        pixelVisited.assign(pixels, 0);
+        frontier.clear();
+        auto candidate = [&](int x, int y) {
+            const std::size_t p = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
+            if (pixelVisited[p] || !(depthBuf[p] < kHole)) return;
+            pixelVisited[p] = 1;
+            frontier.push_back(static_cast<std::int32_t>(p));
+        };
+        for (int y = 0; y < c.H; ++y) {
+            const float* row = depthBuf.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
+            int first = -1, last = -1;
+            for (int x = 0; x < c.W; ++x)
+                if (row[x] < kHole) {
+                    if (first < 0) first = x;
+                    last = x;
+                }
+            if (first >= 0) {
+                candidate(first, y);
+                candidate(last, y);
+            }
+        }
+        for (int x = 0; x < c.W; ++x) {
+            int first = -1, last = -1;
+            for (int y = 0; y < c.H; ++y)
+                if (depthBuf[static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x)] < kHole) {
+                    if (first < 0) first = y;
+                    last = y;
+                }
+            if (first >= 0) {
+                candidate(x, first);
+                candidate(x, last);
+            }
+        }
+        while (!frontier.empty()) {
+            const long n = static_cast<long>(frontier.size());
+            nextFrontier.clear();
+#pragma omp parallel for schedule(dynamic, 16) num_threads(threads) reduction(+ : samples, shaded, jumps)
+            for (long q = 0; q < n; ++q) {
+                const std::size_t p = static_cast<std::size_t>(frontier[static_cast<std::size_t>(q)]);
+                const int x = static_cast<int>(p % static_cast<std::size_t>(c.W)), y = static_cast<int>(p / static_cast<std::size_t>(c.W));
+                const Ray ray = makeRay(c, x, y);
+                Accum acc;
+                march<true>(c, ray, 0, acc);
+                samples += acc.samples;
+                shaded += acc.shaded;
+                jumps += acc.jumps;
+                writePixel(out, p, acc);
+                pixelDone[p] = (acc.firstK >= 0 && acc.firstK < kStartOf(ray, depthBuf[p])) ? 2 : 1;
+            }
+            for (long q = 0; q < n; ++q) {
+                const std::size_t p = static_cast<std::size_t>(frontier[static_cast<std::size_t>(q)]);
+                if (pixelDone[p] != 2) continue;
+                ++marked;
+                const int x = static_cast<int>(p % static_cast<std::size_t>(c.W)), y = static_cast<int>(p / static_cast<std::size_t>(c.W));
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dx = -1; dx <= 1; ++dx) {
+                        const int xx = x + dx, yy = y + dy;
+                        if ((dx || dy) && xx >= 0 && yy >= 0 && xx < c.W && yy < c.H) {
+                            const std::size_t pn = static_cast<std::size_t>(yy) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(xx);
+                            if (!pixelVisited[pn] && depthBuf[pn] < kHole) {
+                                pixelVisited[pn] = 1;
+                                nextFrontier.push_back(static_cast<std::int32_t>(pn));
+                            }
+                        }
+                    }
+            }
+            frontier.swap(nextFrontier);
+        }
+    }
+    out.stats.newObjectPixels = marked;
+
+    // (5) Cast every remaining pixel from its reprojected depth; DFB jumps through any empty
+    // stretch (paper sec. 4), hole pixels by DFB from t0.
+    const int ts = std::max(1, s.tileSize);
+    const int tilesX = (c.W + ts - 1) / ts, tilesY = (c.H + ts - 1) / ts;
+    const int tiles = tilesX * tilesY;
+    bool cancelled = false;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps) \
+    reduction(|| : cancelled)
+    for (int tile = 0; tile < tiles; ++tile) {
+        if (cancel && cancel->load(std::memory_order_relaxed)) {
+            cancelled = true;
+            continue;
+        }
+        const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
+        const int x1 = std::min(c.W, x0 + ts), y1 = std::min(c.H, y0 + ts);
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
+                if (pixelDone[idx]) continue;
+                const Ray ray = makeRay(c, x, y);
+                Accum acc;
+                march<true>(c, ray, kStartOf(ray, depthBuf[idx]), acc);
+                samples += acc.samples;
+                shaded += acc.shaded;
+                jumps += acc.jumps;
+                writePixel(out, idx, acc);
+            }
+    }
+    out.stats.samples += samples;
+    out.stats.shadedSamples += shaded;
+    out.stats.jumps += jumps;
+    out.stats.cancelled = out.stats.cancelled || cancelled;
 }
 
 } // namespace vcnav

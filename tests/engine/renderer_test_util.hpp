@@ -101,6 +101,57 @@ inline TestScene makeScene(std::unique_ptr<Volume> v, TransferFunction tf) {
     return s;
 }
 
+// A wavy tube (the colon's lumen in miniature): air inside, a soft-tissue wall with a
+// partial-volume edge, fat outside; haustra-like radius changes; optional floating spheres.
+struct TubeSpec {
+    std::array<int, 3> dims{48, 48, 96};
+    glm::dvec3 spacing{1.0, 1.0, 1.0};
+    double radius = 12.0;   // mm
+    double wave = 4.0;      // centreline amplitude (mm)
+    double period = 80.0;   // mm
+    std::vector<std::pair<glm::dvec3, double>> floaters; // local centre, radius (mm)
+    std::uint32_t seed = 1;
+};
+inline glm::dvec3 tubeCentre(const TubeSpec& t, double z) {
+    const glm::dvec3 ext = glm::dvec3(t.dims[0] - 1, t.dims[1] - 1, t.dims[2] - 1) * t.spacing;
+    const double w = 2.0 * 3.14159265358979 * z / t.period;
+    return {0.5 * ext.x + t.wave * std::sin(w), 0.5 * ext.y + 0.5 * t.wave * std::cos(w), z};
+}
+inline std::unique_ptr<Volume> tubeVolume(const TubeSpec& t) {
+    const Grid g = Grid::uniform(t.dims, t.spacing, glm::dvec3(-500.0, -480.0, -300.0));
+    auto v = std::make_unique<Volume>(g, std::int16_t{-100});
+    std::mt19937 rng(t.seed);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int k = 0; k < t.dims[2]; ++k)
+        for (int j = 0; j < t.dims[1]; ++j)
+            for (int i = 0; i < t.dims[0]; ++i) {
+                const glm::dvec3 p = glm::dvec3(i, j, k) * t.spacing;
+                const glm::dvec3 c = tubeCentre(t, p.z);
+                const double rz = t.radius * (1.0 + 0.12 * std::sin(2.0 * 3.14159265358979 * p.z / 17.0));
+                const double rho = glm::length(glm::dvec2(p.x - c.x, p.y - c.y)) - rz;
+                double hu;
+                if (rho < -1.0) hu = -1000.0;
+                else if (rho < 1.0) hu = -1000.0 + 1040.0 * (rho + 1.0) / 2.0;
+                else if (rho < 4.0) hu = 40.0;
+                else hu = -100.0;
+                for (const auto& [fc, fr] : t.floaters) {
+                    const double e = std::clamp((fr - glm::length(p - fc) + 1.0) / 2.0, 0.0, 1.0);
+                    hu = std::max(hu, -1000.0 + 1040.0 * e);
+                }
+                v->at(i, j, k) = static_cast<std::int16_t>(std::lround(hu + 10.0 * u(rng)));
+            }
+    return v;
+}
+// A pose on the tube's centreline at z, looking along +z (the tangent).
+inline CameraPose tubePose(const TubeSpec& t, const Grid& g, double z) {
+    const glm::dvec3 a = tubeCentre(t, z), b = tubeCentre(t, z + 0.5);
+    CameraPose p;
+    p.eye = g.localToWorld(a);
+    p.forward = g.direction() * (b - a);
+    p.up = g.direction() * glm::dvec3(0.0, 1.0, 0.0);
+    return p;
+}
+
 // World position of a local point.
 inline glm::dvec3 worldOf(const Grid& g, glm::dvec3 local) { return g.localToWorld(local); }
 

@@ -28,12 +28,17 @@ struct ViewParams {
 
 // Options of the LEAP scheme; every approximation of the paper can be switched (issue 5).
 struct LeapOptions {
-    bool paperDepth = true;         // l = d - r/2 (paper eq. 3); false: conservative l = d - r
+    bool paperDepth = true;         // l = d - r/2 (paper eq. 3); false: conservative l = d - r - step
     bool useEpsilon = true;         // eq. 2 with epsilon where d >= (r^2 + eps^2) / (2 eps)
     double epsilonVoxels = 1.0;     // epsilon in voxel widths
     bool holeCheck = true;          // artificial-hole order check (sec. 3.3)
     bool newObjectDetection = true; // sec. 5
     bool square = true;             // 4*s2 square (true) or the 2*s2 circle (false)
+    // Widen every footprint by this many pixels (0: the paper). Far away a cell is smaller than
+    // a pixel and the previous frame's rays sample a silhouette sparsely: a surface edge that
+    // no previous ray hit can slide under a pixel covered only by a farther cell. A margin of
+    // one pixel lets the nearer neighbouring cell cover it (measured in tests and bench).
+    double footprintMarginPx = 0.0;
     // Coherence rule: a frame whose view turned by more than this angle (forward vectors), or
     // whose eye moved by more than this distance, since the previous frame is rendered by DFB
     // alone (leapFellBack), as are the first frame and the frame after resetHistory().

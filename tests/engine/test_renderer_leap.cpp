@@ -1,0 +1,303 @@
+// LEAP (issue 5): equality with PRC under conservative options, degenerate cases, frame cuts,
+// the measured error of the paper's approximations, and new-incoming-object detection.
+#include "renderer_test_util.hpp"
+
+#include <cstdio>
+#include <cstring>
+#include <gtest/gtest.h>
+
+using namespace vcnav;
+using namespace vcnav::test;
+
+namespace {
+
+struct Diff {
+    std::size_t wrongPixels = 0, missedFirstHits = 0, pixels = 0;
+};
+// DESIGN.md sec. 6: wrong = any RGB channel off by more than 1/255; missed = first hit more
+// than one step beyond PRC's (or none where PRC has one).
+Diff compare(const Frame& ref, const Frame& f, double step) {
+    Diff d;
+    d.pixels = ref.depth.size();
+    for (std::size_t i = 0; i < d.pixels; ++i) {
+        bool wrong = false;
+        for (int c = 0; c < 3; ++c)
+            wrong = wrong || std::abs(int(ref.rgba[4 * i + c]) - int(f.rgba[4 * i + c])) > 1;
+        d.wrongPixels += wrong;
+        if (ref.depth[i] >= 0 && (f.depth[i] < 0 || f.depth[i] > ref.depth[i] + step * 1.0001)) ++d.missedFirstHits;
+    }
+    return d;
+}
+
+bool sameFrame(const Frame& a, const Frame& b) {
+    return a.rgba == b.rgba && a.cells == b.cells &&
+           std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * sizeof(float)) == 0;
+}
+
+RenderSettings leapSettings(bool conservative, int threads = 1) {
+    RenderSettings s;
+    s.mode = RenderMode::LEAP;
+    s.stepMm = 0.5;
+    s.threads = threads;
+    s.tileSize = 8;
+    if (conservative) {
+        s.leap.paperDepth = false;
+        s.leap.useEpsilon = false;
+        s.leap.footprintMarginPx = 1.0;
+    }
+    return s;
+}
+RenderSettings prcSettings(double step = 0.5) {
+    RenderSettings s;
+    s.mode = RenderMode::PRC;
+    s.stepMm = step;
+    s.threads = 2;
+    return s;
+}
+
+ViewParams viewAt(const CameraPose& p, int w = 48, int h = 48, double fov = 90.0) {
+    ViewParams v;
+    v.pose = p;
+    v.width = w;
+    v.height = h;
+    v.fovDeg = fov;
+    return v;
+}
+
+TubeSpec tubeOf(Kind kind) {
+    TubeSpec t;
+    if (kind == Kind::Regular) {
+        t.spacing = {0.7, 0.7, 1.0};
+        t.dims = {64, 64, 90};
+    }
+    return t;
+}
+
+// Rectilinear variant of a tube: uneven slice gaps in z.
+std::unique_ptr<Volume> rectilinearTube(const TubeSpec& t) {
+    std::array<std::vector<double>, 3> c;
+    for (int a = 0; a < 2; ++a)
+        for (int i = 0; i < t.dims[static_cast<std::size_t>(a)]; ++i) c[static_cast<std::size_t>(a)].push_back(i * t.spacing[a]);
+    double z = 0.0;
+    for (int k = 0; k < t.dims[2]; ++k) {
+        c[2].push_back(z);
+        z += (k % 3 == 0) ? 1.5 : 0.75;
+    }
+    const auto cube = tubeVolume(t);
+    auto v = std::make_unique<Volume>(Grid::rectilinear(c, cube->grid().origin()), std::int16_t{0});
+    for (int k = 0; k < t.dims[2]; ++k)
+        for (int j = 0; j < t.dims[1]; ++j)
+            for (int i = 0; i < t.dims[0]; ++i) {
+                const glm::dvec3 p(c[0][static_cast<std::size_t>(i)], c[1][static_cast<std::size_t>(j)], c[2][static_cast<std::size_t>(k)]);
+                v->at(i, j, k) = static_cast<std::int16_t>(std::lround(sampleTrilinear(*cube, cube->grid().localToIndex(p))));
+            }
+    return v;
+}
+
+} // namespace
+
+TEST(Leap, ConservativeEqualsPrcOnSmoothFlights) {
+    for (Kind kind : {Kind::Cubic, Kind::Regular, Kind::Rectilinear}) {
+        const TubeSpec t = tubeOf(kind);
+        TestScene ts = makeScene(kind == Kind::Rectilinear ? rectilinearTube(t) : tubeVolume(t),
+                                 TransferFunction::colonDefault());
+        const Grid& g = ts.volume->grid();
+        for (bool square : {true, false}) {
+            Renderer leap(ts.scene()), prc(ts.scene());
+            RenderSettings s = leapSettings(true);
+            s.leap.square = square;
+            std::uint64_t leapSamples = 0, prcSamples = 0, reprojected = 0;
+            for (int f = 0; f < 10; ++f) {
+                const ViewParams v = viewAt(tubePose(t, g, 10.0 + 0.8 * f));
+                Frame a, b;
+                prc.render(v, prcSettings(), a);
+                leap.render(v, s, b);
+                EXPECT_EQ(b.stats.leapFellBack, f == 0);
+                EXPECT_TRUE(sameFrame(a, b)) << toString(g.kind()) << " square " << square << " frame " << f
+                                             << " wrong " << compare(a, b, 0.5).wrongPixels;
+                if (getenv("LEAPDBG") && !sameFrame(a, b))
+                    for (std::size_t i = 0; i < a.depth.size(); ++i)
+                        if (a.depth[i] != b.depth[i] || a.cells[i] != b.cells[i] ||
+                            std::memcmp(&a.rgba[4 * i], &b.rgba[4 * i], 4))
+                            std::printf("  px %zu,%zu prc %.3f leap %.3f cells %lld %lld rgba %d/%d\n", i % 48, i / 48,
+                                        a.depth[i], b.depth[i], static_cast<long long>(a.cells[i]), static_cast<long long>(b.cells[i]),
+                                        a.rgba[4 * i], b.rgba[4 * i]);
+                if (f > 0) {
+                    leapSamples += b.stats.samples;
+                    prcSamples += a.stats.samples;
+                    reprojected += b.stats.reprojectedCells;
+                }
+            }
+            EXPECT_GT(reprojected, 1000u);
+            EXPECT_LT(leapSamples, prcSamples * 35 / 100); // it leaps
+        }
+    }
+}
+
+TEST(Leap, SameImageForAnyThreadCount) {
+    const TubeSpec t;
+    TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
+    const Grid& g = ts.volume->grid();
+    Renderer one(ts.scene()), two(ts.scene());
+    for (int f = 0; f < 4; ++f) {
+        const ViewParams v = viewAt(tubePose(t, g, 20.0 + 1.0 * f), 96, 80);
+        Frame a, b;
+        one.render(v, leapSettings(false, 1), a);
+        two.render(v, leapSettings(false, 2), b);
+        EXPECT_TRUE(sameFrame(a, b)) << f;
+        EXPECT_EQ(a.stats.samples, b.stats.samples);
+        EXPECT_EQ(a.stats.newObjectPixels, b.stats.newObjectPixels);
+        EXPECT_EQ(a.stats.holePixels, b.stats.holePixels);
+    }
+}
+
+TEST(Leap, FrameCutsAndCoherenceRule) {
+    const TubeSpec t;
+    TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
+    const Grid& g = ts.volume->grid();
+    Renderer r(ts.scene()), prc(ts.scene());
+    Frame f, ref;
+    RenderSettings s = leapSettings(true);
+    r.render(viewAt(tubePose(t, g, 10.0)), s, f);
+    EXPECT_TRUE(f.stats.leapFellBack); // first frame
+    r.render(viewAt(tubePose(t, g, 10.5)), s, f);
+    EXPECT_FALSE(f.stats.leapFellBack);
+    r.resetHistory();
+    r.render(viewAt(tubePose(t, g, 11.0)), s, f);
+    EXPECT_TRUE(f.stats.leapFellBack); // a cut
+    // A jump along the path beyond the translation threshold.
+    r.render(viewAt(tubePose(t, g, 11.0 + s.leap.fallbackTranslationMm + 1.0)), s, f);
+    EXPECT_TRUE(f.stats.leapFellBack);
+    // A turn beyond the angle threshold.
+    CameraPose p = tubePose(t, g, 21.0 + s.leap.fallbackTranslationMm);
+    r.render(viewAt(p), s, f);
+    EXPECT_FALSE(f.stats.leapFellBack);
+    const double a = (s.leap.fallbackAngleDeg + 5.0) * M_PI / 180.0;
+    p.forward = std::cos(a) * glm::normalize(p.forward) + std::sin(a) * glm::normalize(glm::cross(p.forward, p.up));
+    r.render(viewAt(p), s, f);
+    EXPECT_TRUE(f.stats.leapFellBack);
+    prc.render(viewAt(p), prcSettings(), ref);
+    EXPECT_TRUE(sameFrame(ref, f));
+}
+
+// Turning on the spot (no parallax): cells leave the view at the border and end up behind the
+// eye; with the coherence rule switched off LEAP must still match PRC with conservative options.
+TEST(Leap, BorderAndBehindTheEyeCells) {
+    const TubeSpec t;
+    TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
+    const Grid& g = ts.volume->grid();
+    for (double fov : {60.0, 90.0, 150.0}) {
+        Renderer r(ts.scene()), prc(ts.scene());
+        RenderSettings s = leapSettings(true);
+        s.leap.fallbackAngleDeg = 180.0;
+        const CameraPose base = tubePose(t, g, 40.0);
+        const glm::dvec3 side = glm::normalize(glm::cross(base.forward, base.up));
+        for (double deg : {0.0, 8.0, 20.0, 45.0, 100.0, 170.0}) {
+            CameraPose p = base;
+            const double a = deg * M_PI / 180.0;
+            p.forward = std::cos(a) * glm::normalize(base.forward) + std::sin(a) * side;
+            const ViewParams v = viewAt(p, 40, 40, fov);
+            Frame ref, f;
+            prc.render(v, prcSettings(), ref);
+            r.render(v, s, f);
+            EXPECT_TRUE(sameFrame(ref, f)) << "fov " << fov << " turn " << deg << " wrong "
+                                           << compare(ref, f, 0.5).wrongPixels;
+            if (getenv("LEAPDBG") && !sameFrame(ref, f))
+                for (std::size_t i = 0; i < f.depth.size(); ++i)
+                    if (ref.depth[i] != f.depth[i])
+                        std::printf("  px %zu,%zu prc %.3f leap %.3f\n", i % 40, i / 40, ref.depth[i], f.depth[i]);
+        }
+    }
+}
+
+// The eye comes within a cell's bounding sphere (closer than half a cell diagonal to a
+// surface cell seen in the previous frame): that cell covers the whole image with depth 0.
+TEST(Leap, EyeInsideACellsBoundingSphere) {
+    const Grid g = Grid::uniform({24, 24, 24}, glm::dvec3(1.0), glm::dvec3(-500.0));
+    auto vol = std::make_unique<Volume>(g, std::int16_t{-1000});
+    for (int k = 0; k < 24; ++k)
+        for (int j = 0; j < 24; ++j)
+            for (int i = 14; i < 24; ++i) vol->at(i, j, k) = 40; // a wall at x >= 14
+    TestScene ts = makeScene(std::move(vol), TransferFunction::colonDefault());
+    Renderer r(ts.scene()), prc(ts.scene());
+    RenderSettings s = leapSettings(true);
+    CameraPose p;
+    p.forward = {1.0, 0.1, 0.05};
+    p.up = {0, 0, 1};
+    for (double x : {9.0, 11.0, 12.6, 13.2}) { // the last eye is 0.3 mm from the visible cell (13,..)
+        p.eye = g.localToWorld(glm::dvec3(x, 11.6, 11.4));
+        const ViewParams v = viewAt(p, 32, 32, 90.0);
+        Frame ref, f;
+        prc.render(v, prcSettings(), ref);
+        r.render(v, s, f);
+        EXPECT_TRUE(sameFrame(ref, f)) << x;
+        if (x == 13.2) {
+            EXPECT_EQ(f.stats.holePixels, 0u); // covered everywhere, at depth 0
+        }
+    }
+}
+
+// The paper's approximations (depth d - r/2, eq. 2 with epsilon) on smooth flights: the error
+// is measured and bounded here (the speed-versus-error study is vcnav-cli bench --sweep).
+TEST(Leap, DefaultOptionsErrorIsBoundedOnSmoothFlights) {
+    for (Kind kind : {Kind::Cubic, Kind::Regular}) {
+        const TubeSpec t = tubeOf(kind);
+        TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
+        const Grid& g = ts.volume->grid();
+        Renderer leap(ts.scene()), prc(ts.scene());
+        const RenderSettings s = leapSettings(false);
+        Diff total;
+        for (int f = 0; f < 16; ++f) {
+            const ViewParams v = viewAt(tubePose(t, g, 8.0 + 1.0 * f), 64, 64);
+            Frame a, b;
+            prc.render(v, prcSettings(), a);
+            leap.render(v, s, b);
+            const Diff d = compare(a, b, 0.5);
+            total.wrongPixels += d.wrongPixels;
+            total.missedFirstHits += d.missedFirstHits;
+            total.pixels += d.pixels;
+        }
+        const double wrong = double(total.wrongPixels) / double(total.pixels);
+        std::printf("[ measured ] %s tube, paper options: wrong pixel fraction %.2e, missed first hits %zu\n",
+                    toString(g.kind()), wrong, total.missedFirstHits);
+        EXPECT_EQ(total.missedFirstHits, 0u);
+        EXPECT_LT(wrong, 1e-3);
+    }
+}
+
+// Objects floating in the lumen and a camera that steps back past them while looking forward
+// (paper sec. 6): they enter the view from the border over pixels the previous frame's wall
+// cells cover. Detection must bring the missed first hits to zero; without it they are not.
+TEST(Leap, NewIncomingObjectDetection) {
+    TubeSpec t;
+    t.wave = 0.0;
+    t.dims = {48, 48, 110};
+    t.radius = 14.0;
+    for (int q = 0; q < 6; ++q) {
+        const double z = 30.0 + 10.0 * q, a = q * 2.1;
+        t.floaters.emplace_back(glm::dvec3(23.5 + 8.0 * std::cos(a), 23.5 + 8.0 * std::sin(a), z), 2.5);
+    }
+    TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
+    const Grid& g = ts.volume->grid();
+    std::size_t missed[2] = {0, 0};
+    std::uint64_t marked = 0;
+    for (int detect = 0; detect < 2; ++detect) {
+        Renderer leap(ts.scene()), prc(ts.scene());
+        RenderSettings s = leapSettings(true);
+        s.leap.newObjectDetection = detect == 1;
+        for (int f = 0; f < 40; ++f) {
+            const ViewParams v = viewAt(tubePose(t, g, 85.0 - 1.2 * f), 64, 64, 90.0);
+            Frame a, b;
+            prc.render(v, prcSettings(), a);
+            leap.render(v, s, b);
+            missed[detect] += compare(a, b, 0.5).missedFirstHits;
+            if (detect) marked += b.stats.newObjectPixels;
+        }
+    }
+    std::printf("[ measured ] stepping back past floating objects: missed first hits %zu without detection, %zu "
+                "with (%llu pixels marked)\n",
+                missed[0], missed[1], static_cast<unsigned long long>(marked));
+    EXPECT_GT(missed[0], 0u);
+    EXPECT_EQ(missed[1], 0u);
+    EXPECT_GT(marked, 0u);
+}
