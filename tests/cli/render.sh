@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# vcnav-cli render: every mode on a small generated volume, --depth-out, --path with leap, and
+# bad input (exit 2 with one line on stderr).
+set -u
+CLI=${VCNAV_CLI:?VCNAV_CLI must point at vcnav-cli}
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+# 24x16x16 voxels of 1 mm: air (-1000 HU) for x < 12, soft tissue (40 HU) for x >= 12.
+for i in $(seq 12); do printf '\030\374'; done > "$T/row"   # -1000 little endian
+for i in $(seq 12); do printf '\050\000'; done >> "$T/row"  # 40
+for i in $(seq 16); do cat "$T/row"; done > "$T/slice"
+{
+  printf 'ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n'
+  printf 'TransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = -500 -20 30\nElementSpacing = 1 1 1\n'
+  printf 'DimSize = 24 16 16\nElementType = MET_SHORT\nElementDataFile = LOCAL\n'
+  for i in $(seq 16); do cat "$T/slice"; done
+} > "$T/vol.mha" || fail "could not write the test volume"
+[ "$(stat -c %s "$T/vol.mha")" -gt 12288 ] || fail "test volume too small"
+
+CAM="--eye -496,-12.5,37.5 --forward 1,0,0 --up 0,0,1"
+for m in prc dfb leap oracle; do
+  "$CLI" render "$T/vol.mha" $CAM --size 32x24 --mode $m -o "$T/$m.png" --depth-out "$T/$m.mha" > "$T/$m.txt" ||
+    fail "render --mode $m exited $?"
+  [ -s "$T/$m.png" ] || fail "no PNG for $m"
+  [ -s "$T/$m.mha" ] || fail "no depth map for $m"
+  grep -q "samples/ray" "$T/$m.txt" || fail "no statistics for $m"
+done
+cmp -s "$T/prc.png" "$T/dfb.png" || fail "DFB image differs from PRC"
+cmp -s "$T/prc.png" "$T/oracle.png" || fail "ORACLE image differs from PRC"
+cmp -s "$T/prc.mha" "$T/dfb.mha" || fail "DFB depth differs from PRC"
+
+# A path flown with leap up to frame 2.
+cat > "$T/path.json" <<'JSON'
+{ "format": "vcnav-path", "version": 1, "space": "world-mm", "fov_deg": 70.0,
+  "frames": [ { "t": 0.0, "eye": [-496, -12.5, 37.5], "forward": [1, 0, 0], "up": [0, 0, 1] },
+              { "t": 0.1, "eye": [-495.5, -12.5, 37.5], "forward": [1, 0.02, 0], "up": [0, 0, 1] },
+              { "t": 0.2, "eye": [-495, -12.4, 37.5], "forward": [1, 0.04, 0], "up": [0, 0, 1] } ] }
+JSON
+"$CLI" render "$T/vol.mha" --path "$T/path.json" --frame 2 --mode leap --size 40x30 -o "$T/leap2.png" > "$T/leap2.txt" ||
+  fail "render --path --mode leap exited $?"
+grep -q "fell back no" "$T/leap2.txt" || fail "leap over a path did not use its history: $(cat "$T/leap2.txt")"
+"$CLI" render "$T/vol.mha" --path "$T/path.json" --frame 2 --mode prc --size 40x30 -o "$T/prc2.png" > /dev/null ||
+  fail "render --path prc exited $?"
+
+"$CLI" render --help | grep -q "usage: vcnav-cli render" || fail "--help"
+expect2() {
+  local what=$1; shift
+  "$CLI" render "$@" > /dev/null 2> "$T/err.txt"
+  local rc=$?
+  [ $rc -eq 2 ] || fail "$what: exit $rc, expected 2"
+  [ "$(wc -l < "$T/err.txt")" -eq 1 ] || fail "$what: expected one stderr line, got: $(cat "$T/err.txt")"
+}
+expect2 "no output" "$T/vol.mha" $CAM
+expect2 "bad size" "$T/vol.mha" $CAM --size 0x10 -o "$T/x.png"
+expect2 "bad mode" "$T/vol.mha" $CAM --mode fast -o "$T/x.png"
+expect2 "bad step" "$T/vol.mha" $CAM --step -1 -o "$T/x.png"
+expect2 "bad fov" "$T/vol.mha" $CAM --fov 180 -o "$T/x.png"
+expect2 "frame out of range" "$T/vol.mha" --path "$T/path.json" --frame 3 -o "$T/x.png"
+expect2 "path and eye" "$T/vol.mha" --path "$T/path.json" --frame 0 $CAM -o "$T/x.png"
+expect2 "missing up" "$T/vol.mha" --eye 0,0,0 --forward 1,0,0 -o "$T/x.png"
+expect2 "missing volume" "$T/none.mha" $CAM -o "$T/x.png"
+expect2 "no volume" $CAM -o "$T/x.png"
+echo "render CLI tests passed"
