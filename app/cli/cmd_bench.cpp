@@ -1,13 +1,624 @@
+// vcnav-cli bench (DESIGN.md sec. 6): every frame of a path in every mode, timed, with the
+// error of each mode against PRC of the same frame; and with --sweep the speed-versus-error
+// study. The renderer is the engine's, the same code path as `render` and the GUI.
+#include "cli/args.hpp"
+#include "cli/bench.hpp"
 #include "cli/commands.hpp"
+#include "cli/volume_source.hpp"
+#include "vcnav/engine/errors.hpp"
+#include "vcnav/io/atomic_file.hpp"
+#include "vcnav/io/json_files.hpp"
+#include "vcnav/io/volume_io.hpp"
 
+#ifdef VCNAV_HAVE_VTKBENCH
+#include "vtkbench/vtk_peer.hpp"
+#endif
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <thread>
 
 namespace vcnav::cli {
+namespace bench {
 
-// Not implemented yet: the issue that owns 'bench' replaces this file.
-int cmdBench(const ArgList&) {
-    std::fprintf(stderr, "vcnav-cli bench: not implemented in this build\n");
-    return 1;
+double loadAverage1m() {
+    std::ifstream f("/proc/loadavg");
+    double v = -1.0;
+    if (!(f >> v)) return -1.0;
+    return v;
+}
+
+Json leapOptionsJson(const LeapOptions& o) {
+    Json j = Json::object();
+    j.set("paper_depth", o.paperDepth)
+        .set("use_epsilon", o.useEpsilon)
+        .set("epsilon_voxels", o.epsilonVoxels)
+        .set("hole_check", o.holeCheck)
+        .set("new_object_detection", o.newObjectDetection)
+        .set("square", o.square);
+    return j;
+}
+
+std::string describeLeapOptions(const LeapOptions& o) {
+    std::ostringstream s;
+    s << "paper-depth=" << o.paperDepth << ",epsilon=" << o.useEpsilon << ",eps-voxels=" << o.epsilonVoxels
+      << ",hole-check=" << o.holeCheck << ",new-objects=" << o.newObjectDetection << ",square=" << o.square;
+    return s.str();
+}
+
+LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+        if (item.empty()) continue;
+        const auto eq = item.find('=');
+        if (eq == std::string::npos) throw UsageError("--leap: '" + item + "' must be key=value");
+        const std::string k = item.substr(0, eq), v = item.substr(eq + 1);
+        auto flag = [&]() {
+            if (v == "1" || v == "on" || v == "true") return true;
+            if (v == "0" || v == "off" || v == "false") return false;
+            throw UsageError("--leap " + k + ": expected 0 or 1, got '" + v + "'");
+        };
+        if (k == "paper-depth") o.paperDepth = flag();
+        else if (k == "epsilon") o.useEpsilon = flag();
+        else if (k == "eps-voxels") {
+            o.epsilonVoxels = parseNumber(v, "--leap eps-voxels");
+            if (!(o.epsilonVoxels > 0.0)) throw UsageError("--leap eps-voxels must be > 0");
+        } else if (k == "hole-check") o.holeCheck = flag();
+        else if (k == "new-objects") o.newObjectDetection = flag();
+        else if (k == "square") o.square = flag();
+        else
+            throw UsageError("--leap: unknown option '" + k +
+                             "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, square)");
+    }
+    return o;
+}
+
+} // namespace bench
+
+namespace {
+
+using namespace bench;
+
+const char* kUsage = R"(usage: vcnav-cli bench VOLUME [--path P.json] [--size WxH] [--modes prc,dfb,leap,oracle,vtk]
+          [--threads N] [--step MM] [--early-termination A] [--tf TF.json] [--frames A:B]
+          [--fov DEG] [--leap OPTIONS] [--repeat R] [--json OUT.json]
+          [--sweep] [--sweep-out DIR] [--sweep-steps LIST] [--sweep-et LIST] [--sweep-ref-step MM]
+
+Renders every frame of the path in every mode and reports per mode the time of the render
+call (median_ms, p95_ms, mean_ms: FrameStats::renderMs, in-process wall time; ORACLE: its
+timed pass only), samples_per_ray and jumps_per_ray, and against PRC of the same frame:
+wrong_pixel_fraction (pixels with an RGB channel off by more than 1/255), max_abs_diff (8-bit
+levels), psnr_db (null = identical), missed_first_hits (pixels whose first hit lies more than
+one step beyond PRC's, or that PRC hit and the mode did not; summed over frames). LEAP adds
+hole_pixels, reprojected_cells, new_object_pixels (means per frame). Each mode also gets
+saving = (PRC - mode) / (PRC - ORACLE) and speed-ups, from the median times.
+
+VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flight path:
+          phantom:pipe[:seed=N,scale=S,noise=0|1]   phantom:floating[:seed=N]
+          phantom:colon[:seed=N,scale=S,anisotropic=0|1,tagged=0|1,noise=0|1]
+--path    path file (DESIGN.md sec. 5); required unless VOLUME is a phantom
+--size    image size (default 256x256)
+--modes   comma list (default prc,dfb,leap,oracle; add vtk for VTK's vtkFixedPointVolumeRayCast-
+          Mapper on the same volume, camera, transfer function, step, size and threads: time only,
+          its shading differs). PRC always runs: it is the reference.
+          vtk needs an X display: on a headless machine run under `xvfb-run -a`.
+--threads render threads (default 0: OpenMP's default)
+--step    sample spacing along rays in mm (default 0.5)
+--early-termination  accumulated opacity that ends a ray (default 0.98)
+--tf      transfer function file (default: the colon preset)
+--frames  A:B renders frames A..B-1 of the path (either side may be left out; default all)
+--fov     vertical field of view, overriding the path's
+--leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=1,new-objects=1,square=1
+--repeat  fly the path R times (LEAP's history restarts each time); a frame's time is the
+          median of its R times (default 1). Errors come from the first pass.
+--json    write the report as JSON (atomically)
+--save-frames DIR  write the last frame of each mode as DIR/MODE.png (and MODE-depth.mha)
+--sweep   also run the speed-versus-error study: step sizes (--sweep-steps, default
+          0.25,0.5,1,1.5,2) for PRC, DFB and LEAP, early-termination thresholds (--sweep-et,
+          default 0.9,0.95,0.98,0.99,1) for PRC and LEAP, and each LEAP approximation switched
+          against the defaults, all measured against a fine PRC reference (step --sweep-ref-step,
+          default a quarter of the smallest step; early termination at the largest threshold)
+          and against PRC at the same settings. Writes a table, JSON and an SVG plot to
+          --sweep-out DIR (sweep.txt, sweep.json, sweep.svg) or next to --json
+          (OUT.sweep.txt, OUT.sweep.json, OUT.sweep.svg).
+Every timing is printed with the machine's 1-minute load average.
+)";
+
+struct Range {
+    std::size_t begin = 0, end = 0;
+};
+
+Range parseFrames(const std::optional<std::string>& text, std::size_t total) {
+    Range r{0, total};
+    if (!text) return r;
+    const auto colon = text->find(':');
+    if (colon == std::string::npos) throw UsageError("--frames: expected A:B, got '" + *text + "'");
+    const std::string a = text->substr(0, colon), b = text->substr(colon + 1);
+    if (!a.empty()) {
+        const int v = parseInt(a, "--frames");
+        if (v < 0) throw UsageError("--frames: A must be >= 0");
+        r.begin = static_cast<std::size_t>(v);
+    }
+    if (!b.empty()) {
+        const int v = parseInt(b, "--frames");
+        if (v < 0) throw UsageError("--frames: B must be >= 0");
+        r.end = static_cast<std::size_t>(v);
+    }
+    if (r.end > total)
+        throw UsageError("--frames " + *text + ": the path has only " + std::to_string(total) + " frames");
+    if (r.begin >= r.end) throw UsageError("--frames " + *text + ": no frame in that range");
+    return r;
+}
+
+std::vector<double> parseList(const std::string& text, const std::string& what, double lo, double hi) {
+    std::vector<double> out;
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+        const double v = parseNumber(item, what);
+        if (!(v >= lo && v <= hi))
+            throw UsageError(what + ": " + item + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+        out.push_back(v);
+    }
+    if (out.empty()) throw UsageError(what + ": empty list");
+    return out;
+}
+
+struct ModeRun {
+    std::string name;
+    bool vtk = false;
+    RenderMode mode = RenderMode::PRC;
+    std::unique_ptr<Renderer> renderer;
+    Frame frame;
+    std::vector<std::vector<double>> ms; // [frame][repeat]: FrameStats::renderMs (VTK: mapper time)
+    std::vector<double> callMs;          // wall time of the whole call, first pass (ORACLE: with its PRC pass)
+    FrameDiff diff;
+    std::vector<std::uint64_t> frameMissed;
+    std::vector<double> frameWrong;
+    std::uint64_t rays = 0, samples = 0, shaded = 0, jumps = 0;
+    std::uint64_t reprojected = 0, holes = 0, newObjects = 0, fellBack = 0;
+    TimingSummary t;
+    std::vector<double> frameMedianMs;
+};
+
+std::vector<std::string> parseModes(const std::string& text) {
+    std::vector<std::string> out{"prc"};
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+        if (item.empty()) continue;
+        if (item != "prc" && item != "dfb" && item != "leap" && item != "oracle" && item != "vtk")
+            throw UsageError("--modes: unknown mode '" + item + "' (prc, dfb, leap, oracle, vtk)");
+        if (std::find(out.begin(), out.end(), item) == out.end()) out.push_back(item);
+    }
+    return out;
+}
+
+std::string fmt(double v, int prec = 2) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "%.*f", prec, v);
+    return buf;
+}
+std::string fmtOpt(const std::optional<double>& v, int prec = 2, const char* none = "-") {
+    return v ? fmt(*v, prec) : std::string(none);
+}
+std::string fmtSci(double v) {
+    if (v == 0.0) return "0";
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "%.2e", v);
+    return buf;
+}
+
+std::string isoTimeNow() {
+    const std::time_t now = std::time(nullptr);
+    std::tm tm{};
+    gmtime_r(&now, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    return buf;
+}
+
+} // namespace
+
+int cmdBench(const ArgList& argv) {
+    OptionSpec spec;
+    spec.valued = {"--path", "--size", "--modes", "--threads", "--step", "--tf", "--frames", "--json",
+                   "--repeat", "--fov", "--early-termination", "--leap", "--sweep-out", "--sweep-steps",
+                   "--sweep-et", "--sweep-ref-step", "--save-frames"};
+    spec.flags = {"--sweep"};
+    const Args args(argv, spec);
+    if (args.help()) {
+        std::fputs(kUsage, stdout);
+        return 0;
+    }
+    args.expectPositional(1, "one VOLUME (a file, a DICOM folder or phantom:NAME)");
+    const std::string volumeSpec = args.positional()[0];
+
+    // Validate every option before the (long) loading work.
+    const auto size = args.size("--size", {256, 256});
+    const std::vector<std::string> modes = parseModes(args.value("--modes").value_or("prc,dfb,leap,oracle"));
+    const int threads = args.integer("--threads", 0);
+    if (threads < 0 || threads > 1024) throw UsageError("--threads must be between 0 and 1024");
+    const double step = args.number("--step", 0.5);
+    if (!(step >= 0.01 && step <= 100.0)) throw UsageError("--step must be between 0.01 and 100 mm");
+    const double et = args.number("--early-termination", 0.98);
+    if (!(et > 0.0 && et <= 1.0)) throw UsageError("--early-termination must be in (0, 1]");
+    const int repeat = args.integer("--repeat", 1);
+    if (repeat < 1 || repeat > 1000) throw UsageError("--repeat must be between 1 and 1000");
+    const bool fovGiven = args.has("--fov");
+    const double fovOverride = args.number("--fov", 90.0); // used only when given
+    if (fovGiven && !(fovOverride >= 1.0 && fovOverride <= 170.0))
+        throw UsageError("--fov must be between 1 and 170 degrees");
+    RenderSettings base;
+    base.stepMm = step;
+    base.earlyTermination = et;
+    base.threads = threads;
+    if (auto l = args.value("--leap")) base.leap = parseLeapOptions(*l, base.leap);
+    const bool sweep = args.flag("--sweep");
+    SweepOptions sweepOptions;
+    if (auto v = args.value("--sweep-steps")) sweepOptions.steps = parseList(*v, "--sweep-steps", 0.01, 100.0);
+    if (auto v = args.value("--sweep-et")) sweepOptions.terminations = parseList(*v, "--sweep-et", 0.01, 1.0);
+    if (args.has("--sweep-ref-step")) {
+        sweepOptions.referenceStep = args.number("--sweep-ref-step", 0.0);
+        if (!(sweepOptions.referenceStep >= 0.005 && sweepOptions.referenceStep <= 100.0))
+            throw UsageError("--sweep-ref-step must be between 0.005 and 100 mm");
+    }
+    const std::optional<std::string> jsonOut = args.value("--json");
+    const std::optional<std::string> saveFrames = args.value("--save-frames");
+    if (saveFrames) {
+        std::error_code ec;
+        std::filesystem::create_directories(*saveFrames, ec);
+        if (ec) throw InputError("--save-frames: cannot create folder '" + *saveFrames + "': " + ec.message());
+    }
+    if (sweep) {
+        if (auto dir = args.value("--sweep-out")) {
+            std::error_code ec;
+            std::filesystem::create_directories(*dir, ec);
+            if (ec) throw InputError("--sweep-out: cannot create folder '" + *dir + "': " + ec.message());
+            sweepOptions.outJson = std::filesystem::path(*dir) / "sweep.json";
+            sweepOptions.outSvg = std::filesystem::path(*dir) / "sweep.svg";
+            sweepOptions.outText = std::filesystem::path(*dir) / "sweep.txt";
+        } else if (jsonOut) {
+            std::filesystem::path p(*jsonOut);
+            const std::string stem = (p.parent_path() / p.stem()).string();
+            sweepOptions.outJson = stem + ".sweep.json";
+            sweepOptions.outSvg = stem + ".sweep.svg";
+            sweepOptions.outText = stem + ".sweep.txt";
+        } else {
+            throw UsageError("--sweep needs --sweep-out DIR or --json OUT.json (its files go there)");
+        }
+    } else if (args.has("--sweep-out") || args.has("--sweep-steps") || args.has("--sweep-et") ||
+               args.has("--sweep-ref-step")) {
+        throw UsageError("--sweep-out, --sweep-steps, --sweep-et and --sweep-ref-step need --sweep");
+    }
+    const bool wantVtk = std::find(modes.begin(), modes.end(), "vtk") != modes.end();
+#ifdef VCNAV_HAVE_VTKBENCH
+    if (wantVtk)
+        if (auto why = vtkbench::unavailableReason()) throw InputError(*why);
+#else
+    if (wantVtk) throw InputError("--modes vtk: this build has no VTK (vcnav_vtkbench was not built)");
+#endif
+
+    TransferFunction tf = TransferFunction::colonDefault();
+    std::string tfSource = "colon preset";
+    if (auto t = args.value("--tf")) {
+        tf = io::readTransferFunction(*t);
+        tfSource = *t;
+    }
+    tf.validate();
+
+    const double loadStart = loadAverage1m();
+    const auto tLoad0 = std::chrono::steady_clock::now();
+    Path path;
+    std::string pathSource;
+    if (auto p = args.value("--path")) { // before the volume: a bad path file fails fast
+        path = io::readPath(*p);
+        pathSource = *p;
+    }
+    VolumeSource src = loadVolumeSource(volumeSpec);
+    const auto tLoad1 = std::chrono::steady_clock::now();
+    if (pathSource.empty() && src.path) {
+        path = *src.path;
+        pathSource = volumeSpec + " (its own flight)";
+    } else if (pathSource.empty()) {
+        throw UsageError("--path is required for a volume file (only phantoms bring their own path)");
+    }
+    if (path.frames.empty()) throw InputError("the path has no frames");
+    const Range range = parseFrames(args.value("--frames"), path.frames.size());
+
+    // The render field, once, as the application computes it after loading a study.
+    const auto tPre0 = std::chrono::steady_clock::now();
+    const FloatField renderDistance = computeRenderDistance(src.volume, tf);
+    const auto tPre1 = std::chrono::steady_clock::now();
+    Scene scene;
+    scene.volume = &src.volume;
+    scene.renderDistance = &renderDistance;
+    scene.tf = tf;
+
+    Job job;
+    job.scene = &scene;
+    job.path = &path;
+    job.firstFrame = range.begin;
+    job.endFrame = range.end;
+    job.width = size[0];
+    job.height = size[1];
+    job.fovDeg = fovGiven ? fovOverride : path.fovDeg;
+    job.base = base;
+    const std::size_t nFrames = range.end - range.begin;
+
+    std::vector<ModeRun> runs;
+    for (const auto& m : modes) {
+        ModeRun r;
+        r.name = m;
+        r.vtk = m == "vtk";
+        if (!r.vtk) {
+            r.mode = parseRenderMode(m);
+            r.renderer = std::make_unique<Renderer>(scene); // one per mode: LEAP's history is its own
+        }
+        r.ms.assign(nFrames, {});
+        r.callMs.assign(nFrames, 0.0);
+        r.frameMissed.assign(nFrames, 0);
+        r.frameWrong.assign(nFrames, 0.0);
+        runs.push_back(std::move(r));
+    }
+#ifdef VCNAV_HAVE_VTKBENCH
+    std::unique_ptr<vtkbench::VtkPeer> peer;
+    if (wantVtk) {
+        vtkbench::PeerSettings ps;
+        ps.width = job.width;
+        ps.height = job.height;
+        ps.stepMm = step;
+        ps.threads = threads;
+        peer = std::make_unique<vtkbench::VtkPeer>(src.volume, tf, ps);
+    }
+#endif
+
+    std::printf("vcnav bench: %s, path %s, frames [%zu,%zu) of %zu, %dx%d, fov %.1f deg, step %.3g mm, ET %.3g, "
+                "threads %d (hardware %u), repeat %d\n",
+                src.description.c_str(), pathSource.c_str(), range.begin, range.end, path.frames.size(), job.width,
+                job.height, job.fovDeg, step, et, threads, std::thread::hardware_concurrency(), repeat);
+    std::printf("volume %dx%dx%d (%s grid); loaded in %.0f ms; render field (empty mask + distance transform) "
+                "%.0f ms\n",
+                src.volume.dims()[0], src.volume.dims()[1], src.volume.dims()[2], toString(src.volume.grid().kind()),
+                std::chrono::duration<double, std::milli>(tLoad1 - tLoad0).count(),
+                std::chrono::duration<double, std::milli>(tPre1 - tPre0).count());
+    std::fflush(stdout);
+
+    // Warm-up: one untimed frame per mode (buffers sized, pages touched), then a clean history.
+    for (auto& r : runs) {
+        if (r.vtk) continue;
+        RenderSettings s = base;
+        s.mode = r.mode;
+        r.renderer->render(viewOf(job, range.begin), s, r.frame);
+        r.renderer->resetHistory();
+    }
+
+    ModeRun& prc = runs.front();
+    for (int rep = 0; rep < repeat; ++rep) {
+        for (auto& r : runs)
+            if (r.renderer) r.renderer->resetHistory();
+        for (std::size_t fi = 0; fi < nFrames; ++fi) {
+            const std::size_t f = range.begin + fi;
+            const ViewParams view = viewOf(job, f);
+            // Modes take turns on each frame, so a change of machine load hits all of them alike.
+            for (auto& r : runs) {
+                const auto c0 = std::chrono::steady_clock::now();
+                double ms = 0.0;
+                if (r.vtk) {
+#ifdef VCNAV_HAVE_VTKBENCH
+                    ms = peer->render(view.pose, view.fovDeg).mapperMs;
+#endif
+                } else {
+                    RenderSettings s = base;
+                    s.mode = r.mode;
+                    r.renderer->render(view, s, r.frame);
+                    ms = r.frame.stats.renderMs;
+                }
+                const auto c1 = std::chrono::steady_clock::now();
+                r.ms[fi].push_back(ms);
+                if (rep != 0) continue;
+                r.callMs[fi] = std::chrono::duration<double, std::milli>(c1 - c0).count();
+                if (r.vtk) continue;
+                const FrameStats& st = r.frame.stats;
+                r.rays += st.rays;
+                r.samples += st.samples;
+                r.shaded += st.shadedSamples;
+                r.jumps += st.jumps;
+                r.reprojected += st.reprojectedCells;
+                r.holes += st.holePixels;
+                r.newObjects += st.newObjectPixels;
+                r.fellBack += st.leapFellBack ? 1 : 0;
+                // PRC is first in the list: its frame of this view is the reference.
+                const FrameDiff d = compareFrame(prc.frame.rgba, prc.frame.depth, r.frame.rgba, r.frame.depth, step);
+                r.diff.add(d);
+                r.frameMissed[fi] = d.missedFirstHits;
+                r.frameWrong[fi] = d.wrongPixelFraction();
+            }
+        }
+    }
+    const double loadEnd = loadAverage1m();
+    if (saveFrames) {
+        for (const auto& r : runs) {
+            const std::filesystem::path dir(*saveFrames);
+            if (r.vtk) {
+#ifdef VCNAV_HAVE_VTKBENCH
+                io::writePng(dir / "vtk.png", peer->lastImageRgba(), job.width, job.height);
+#endif
+                continue;
+            }
+            io::writePng(dir / (r.name + ".png"), r.frame.rgba, job.width, job.height);
+            io::writeMha2D(dir / (r.name + "-depth.mha"), r.frame.depth, job.width, job.height);
+        }
+    }
+
+    for (auto& r : runs) {
+        r.frameMedianMs.resize(nFrames);
+        for (std::size_t fi = 0; fi < nFrames; ++fi) r.frameMedianMs[fi] = summarizeTimes(r.ms[fi]).median;
+        r.t = summarizeTimes(r.frameMedianMs);
+    }
+    auto find = [&](const std::string& n) -> const ModeRun* {
+        for (const auto& r : runs)
+            if (r.name == n) return &r;
+        return nullptr;
+    };
+    const ModeRun* dfb = find("dfb");
+    const ModeRun* oracle = find("oracle");
+    const ModeRun* vtk = find("vtk");
+
+    // ---- table
+    std::printf("load average (1 min): %.2f at start, %.2f at end\n", loadStart, loadEnd);
+    std::printf("%-7s %10s %9s %9s %11s %10s %11s %8s %8s %8s %7s %7s %7s %8s\n", "mode", "median_ms", "p95_ms",
+                "mean_ms", "samples/ray", "jumps/ray", "wrong_px", "max_diff", "psnr_db", "missed", "saving", "x_prc",
+                "x_dfb", "/oracle");
+    for (const auto& r : runs) {
+        const double med = r.t.median;
+        std::optional<double> saving, xdfb, vsOracle;
+        if (oracle) saving = leapSaving(prc.t.median, med, oracle->t.median);
+        if (dfb && med > 0) xdfb = dfb->t.median / med;
+        if (oracle && oracle->t.median > 0) vsOracle = med / oracle->t.median;
+        const double rays = r.rays ? static_cast<double>(r.rays) : 1.0;
+        if (r.vtk) {
+            std::printf("%-7s %10.2f %9.2f %9.2f %11s %10s %11s %8s %8s %8s %7s %7s %7s %8s\n", r.name.c_str(), med,
+                        r.t.p95, r.t.mean, "-", "-", "-", "-", "-", "-", fmtOpt(saving).c_str(),
+                        fmt(prc.t.median / med).c_str(), fmtOpt(xdfb).c_str(), fmtOpt(vsOracle).c_str());
+            continue;
+        }
+        const auto psnr = r.diff.psnrDb();
+        std::printf("%-7s %10.2f %9.2f %9.2f %11.1f %10.2f %11s %8d %8s %8llu %7s %7s %7s %8s\n", r.name.c_str(), med,
+                    r.t.p95, r.t.mean, static_cast<double>(r.samples) / rays, static_cast<double>(r.jumps) / rays,
+                    fmtSci(r.diff.wrongPixelFraction()).c_str(), r.diff.maxAbsDiff,
+                    psnr ? fmt(*psnr, 1).c_str() : "inf", static_cast<unsigned long long>(r.diff.missedFirstHits),
+                    fmtOpt(saving).c_str(), fmt(med > 0 ? prc.t.median / med : 0.0).c_str(), fmtOpt(xdfb).c_str(),
+                    fmtOpt(vsOracle).c_str());
+    }
+    for (const auto& r : runs)
+        if (r.name == "leap") {
+            const double n = static_cast<double>(nFrames);
+            std::printf("leap per frame: hole_pixels %.1f, reprojected_cells %.1f, new_object_pixels %.1f; "
+                        "frames rendered by DFB fallback: %llu of %zu\n",
+                        static_cast<double>(r.holes) / n, static_cast<double>(r.reprojected) / n,
+                        static_cast<double>(r.newObjects) / n, static_cast<unsigned long long>(r.fellBack), nFrames);
+        }
+    if (vtk) {
+        const ModeRun* leap = find("leap");
+        if (leap && leap->t.median > 0)
+            std::printf("vtk / leap median time: %.2fx\n", vtk->t.median / leap->t.median);
+#ifdef VCNAV_HAVE_VTKBENCH
+        for (const auto& n : peer->notes()) std::printf("vtk note: %s\n", n.c_str());
+#endif
+    }
+    for (const auto& n : src.notes) std::printf("volume note: %s\n", n.c_str());
+    std::fflush(stdout);
+
+    // ---- JSON
+    Json context = Json::object();
+    context.set("volume", Json::object()
+                              .set("source", src.description)
+                              .set("dims", std::vector<int>{src.volume.dims()[0], src.volume.dims()[1],
+                                                            src.volume.dims()[2]})
+                              .set("spacing_mm", std::vector<double>{src.volume.grid().spacing(0),
+                                                                     src.volume.grid().spacing(1),
+                                                                     src.volume.grid().spacing(2)})
+                              .set("grid", toString(src.volume.grid().kind())));
+    context.set("path", Json::object()
+                            .set("source", pathSource)
+                            .set("frames_in_path", static_cast<std::uint64_t>(path.frames.size()))
+                            .set("first_frame", static_cast<std::uint64_t>(range.begin))
+                            .set("end_frame", static_cast<std::uint64_t>(range.end))
+                            .set("fov_deg", job.fovDeg));
+    context.set("transfer_function", tfSource);
+    context.set("settings", Json::object()
+                                .set("width", job.width)
+                                .set("height", job.height)
+                                .set("step_mm", step)
+                                .set("early_termination", et)
+                                .set("threads", threads)
+                                .set("hardware_threads", static_cast<int>(std::thread::hardware_concurrency()))
+                                .set("tile_size", base.tileSize)
+                                .set("repeat", repeat)
+                                .set("leap", leapOptionsJson(base.leap)));
+    context.set("date_utc", isoTimeNow());
+
+    Json out = Json::object();
+    out.set("format", "vcnav-bench").set("version", 1);
+    out.set("context", context);
+    out.set("load_average_1m", Json::object().set("start", loadStart).set("end", loadEnd));
+    out.set("preprocess_ms", Json::object()
+                                 .set("load", std::chrono::duration<double, std::milli>(tLoad1 - tLoad0).count())
+                                 .set("render_field",
+                                      std::chrono::duration<double, std::milli>(tPre1 - tPre0).count()));
+    out.set("units", Json::object()
+                         .set("time", "ms per frame: median/p95/mean over frames of each frame's median over repeats")
+                         .set("max_abs_diff", "8-bit levels (0..255) of R, G, B")
+                         .set("psnr_db", "over all frames' RGB; null when identical (infinite)")
+                         .set("missed_first_hits", "pixels, summed over all frames")
+                         .set("leap_statistics", "means per frame"));
+    Json modesJson = Json::object();
+    for (const auto& r : runs) {
+        Json m = Json::object();
+        const double med = r.t.median;
+        m.set("median_ms", med).set("p95_ms", r.t.p95).set("mean_ms", r.t.mean);
+        m.set("min_ms", r.t.min).set("max_ms", r.t.max).set("frames", static_cast<std::uint64_t>(nFrames));
+        m.set("saving", oracle ? Json(leapSaving(prc.t.median, med, oracle->t.median)) : Json());
+        m.set("speedup_vs_prc", med > 0 ? Json(prc.t.median / med) : Json());
+        m.set("speedup_vs_dfb", dfb && med > 0 ? Json(dfb->t.median / med) : Json());
+        m.set("time_vs_oracle", oracle && oracle->t.median > 0 ? Json(med / oracle->t.median) : Json());
+        m.set("speedup_vs_vtk", vtk && med > 0 ? Json(vtk->t.median / med) : Json());
+        if (r.vtk) {
+            m.set("timing", "vtkFixedPointVolumeRayCastMapper::GetTimeToDraw (the mapper's own render time)");
+            std::vector<double> wall(r.callMs.begin(), r.callMs.end());
+            m.set("window_render_median_ms", summarizeTimes(wall).median);
+#ifdef VCNAV_HAVE_VTKBENCH
+            m.set("notes", peer->notes());
+#endif
+            m.set("frame_ms", r.frameMedianMs);
+            modesJson.set(r.name, m);
+            continue;
+        }
+        const double rays = r.rays ? static_cast<double>(r.rays) : 1.0;
+        m.set("samples_per_ray", static_cast<double>(r.samples) / rays);
+        m.set("shaded_samples_per_ray", static_cast<double>(r.shaded) / rays);
+        m.set("jumps_per_ray", static_cast<double>(r.jumps) / rays);
+        m.set("reference", r.name == "prc");
+        m.set("wrong_pixel_fraction", r.diff.wrongPixelFraction());
+        m.set("max_abs_diff", r.diff.maxAbsDiff);
+        m.set("psnr_db", r.diff.psnrDb());
+        m.set("missed_first_hits", r.diff.missedFirstHits);
+        m.set("frames_with_missed_first_hits", r.diff.framesWithMisses);
+        if (r.name == "leap") {
+            const double n = static_cast<double>(nFrames);
+            m.set("hole_pixels", static_cast<double>(r.holes) / n);
+            m.set("reprojected_cells", static_cast<double>(r.reprojected) / n);
+            m.set("new_object_pixels", static_cast<double>(r.newObjects) / n);
+            m.set("fallback_frames", r.fellBack);
+        }
+        std::vector<double> call(r.callMs.begin(), r.callMs.end());
+        m.set("call_median_ms", summarizeTimes(call).median);
+        m.set("frame_ms", r.frameMedianMs);
+        m.set("frame_missed_first_hits", r.frameMissed);
+        m.set("frame_wrong_pixel_fraction", r.frameWrong);
+        modesJson.set(r.name, m);
+    }
+    out.set("modes", modesJson);
+    if (jsonOut) {
+        io::writeFileAtomic(*jsonOut, out.dump());
+        std::printf("wrote %s\n", jsonOut->c_str());
+    }
+
+    if (sweep) {
+        (void)runSweep(job, sweepOptions, context);
+        std::printf("wrote %s, %s, %s\n", sweepOptions.outText.c_str(), sweepOptions.outJson.c_str(),
+                    sweepOptions.outSvg.c_str());
+    }
+    return 0;
 }
 
 } // namespace vcnav::cli

@@ -1,0 +1,109 @@
+#include "cli/volume_source.hpp"
+
+#include "cli/args.hpp"
+#include "vcnav/engine/phantom.hpp"
+#include "vcnav/io/volume_io.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace vcnav::cli {
+
+bool isPhantomSpec(const std::string& spec) { return spec.rfind("phantom:", 0) == 0; }
+
+namespace {
+
+struct PhantomSpec {
+    std::string name;
+    std::vector<std::pair<std::string, std::string>> options;
+};
+
+PhantomSpec parseSpec(const std::string& spec) {
+    PhantomSpec out;
+    std::string rest = spec.substr(8);
+    const auto colon = rest.find(':');
+    out.name = rest.substr(0, colon);
+    if (colon != std::string::npos) {
+        std::stringstream ss(rest.substr(colon + 1));
+        std::string item;
+        while (std::getline(ss, item, ',')) {
+            const auto eq = item.find('=');
+            if (eq == std::string::npos || eq == 0)
+                throw UsageError("phantom option '" + item + "' must be key=value (in '" + spec + "')");
+            out.options.emplace_back(item.substr(0, eq), item.substr(eq + 1));
+        }
+    }
+    return out;
+}
+
+bool parseBool(const std::string& v, const std::string& what) {
+    if (v == "1" || v == "true" || v == "on" || v == "yes") return true;
+    if (v == "0" || v == "false" || v == "off" || v == "no") return false;
+    throw UsageError(what + ": expected 0 or 1, got '" + v + "'");
+}
+
+std::uint64_t parseSeed(const std::string& v) {
+    const int s = parseInt(v, "phantom seed");
+    if (s < 0) throw UsageError("phantom seed must be >= 0, got '" + v + "'");
+    return static_cast<std::uint64_t>(s);
+}
+
+double parseScale(const std::string& v, const std::string& what) {
+    const double s = parseNumber(v, what);
+    if (!(s >= 0.1 && s <= 4.0)) throw UsageError(what + " must be in [0.1, 4], got '" + v + "'");
+    return s;
+}
+
+} // namespace
+
+VolumeSource loadVolumeSource(const std::string& spec) {
+    VolumeSource out;
+    if (!isPhantomSpec(spec)) {
+        io::LoadedVolume loaded = io::loadVolume(spec);
+        out.volume = std::move(loaded.volume);
+        out.description = loaded.source + " (" + loaded.format + ")";
+        out.notes = loaded.notes;
+        return out;
+    }
+    const PhantomSpec ps = parseSpec(spec);
+    Phantom ph;
+    if (ps.name == "pipe") {
+        PipePhantomOptions o;
+        for (const auto& [k, v] : ps.options) {
+            if (k == "seed") o.seed = parseSeed(v);
+            else if (k == "scale") o.scale = parseScale(v, "phantom:pipe scale");
+            else if (k == "noise") o.noise = parseBool(v, "phantom:pipe noise");
+            else throw UsageError("phantom:pipe has no option '" + k + "' (seed, scale, noise)");
+        }
+        ph = makePipePhantom(o);
+    } else if (ps.name == "floating") {
+        std::uint64_t seed = 1;
+        for (const auto& [k, v] : ps.options) {
+            if (k == "seed") seed = parseSeed(v);
+            else throw UsageError("phantom:floating has no option '" + k + "' (only seed)");
+        }
+        ph = makeFloatingObjectsPhantom(seed);
+    } else if (ps.name == "colon") {
+        ColonPhantomOptions o;
+        for (const auto& [k, v] : ps.options) {
+            if (k == "seed") o.seed = parseSeed(v);
+            else if (k == "scale") o.scale = parseScale(v, "phantom:colon scale");
+            else if (k == "anisotropic") o.anisotropic = parseBool(v, "phantom:colon anisotropic");
+            else if (k == "tagged") o.taggedFluid = parseBool(v, "phantom:colon tagged");
+            else if (k == "noise") o.noise = parseBool(v, "phantom:colon noise");
+            else
+                throw UsageError("phantom:colon has no option '" + k +
+                                 "' (seed, scale, anisotropic, tagged, noise)");
+        }
+        ph = makeColonPhantom(o);
+    } else {
+        throw UsageError("unknown phantom '" + ps.name + "' (phantom:pipe, phantom:colon or phantom:floating)");
+    }
+    out.volume = std::move(ph.volume);
+    out.path = std::move(ph.path);
+    out.description = spec;
+    if (!ph.description.empty()) out.notes.push_back(ph.description);
+    return out;
+}
+
+} // namespace vcnav::cli

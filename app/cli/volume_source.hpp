@@ -1,0 +1,27 @@
+#pragma once
+// The VOLUME argument of the rendering subcommands: a volume file or DICOM folder
+// (io::loadVolume), or one of the built-in phantoms, which bring their own flight path:
+//   phantom:pipe[:seed=N,scale=S,noise=0|1]
+//   phantom:colon[:seed=N,scale=S,anisotropic=0|1,tagged=0|1,noise=0|1]
+//   phantom:floating[:seed=N]
+#include "vcnav/engine/path.hpp"
+#include "vcnav/engine/volume.hpp"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace vcnav::cli {
+
+struct VolumeSource {
+    Volume volume;
+    std::optional<Path> path; // the phantom's own flight, if it is a phantom
+    std::string description;  // what was loaded, for reports
+    std::vector<std::string> notes;
+};
+
+[[nodiscard]] bool isPhantomSpec(const std::string& spec);
+// Throws InputError (or an io:: error) for a bad spec or an unreadable file.
+[[nodiscard]] VolumeSource loadVolumeSource(const std::string& spec);
+
+} // namespace vcnav::cli

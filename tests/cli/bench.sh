@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# vcnav-cli bench: argument errors, the JSON report's fields and sanity (PRC vs PRC and the
+# lossless DFB error zero, ORACLE's saving 1), the sweep's files, and the vtk peer (under
+# xvfb-run when there is no display). Small: a scaled colon phantom at 64x64, a few frames.
+set -euo pipefail
+CLI=${VCNAV_CLI:?VCNAV_CLI must point to vcnav-cli}
+command -v jq >/dev/null || { echo "bench.sh: jq is required (scripts/install-deps.sh installs it)"; exit 1; }
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+# Exit code 2 and exactly one line on stderr.
+expect_usage_error() {
+    local rc=0
+    "$CLI" bench "$@" >"$TMP/out" 2>"$TMP/err" || rc=$?
+    [ "$rc" -eq 2 ] || fail "bench $* exited $rc, expected 2"
+    [ "$(wc -l <"$TMP/err")" -eq 1 ] || fail "bench $* printed more than one error line: $(cat "$TMP/err")"
+}
+
+"$CLI" bench --help | grep -q "missed_first_hits" || fail "--help does not describe the fields"
+expect_usage_error
+expect_usage_error phantom:colon --modes prc,fast
+expect_usage_error phantom:colon --frames 5:2
+expect_usage_error phantom:colon:scale=0.3 --frames 0:100000
+expect_usage_error phantom:colon --size 0x10
+expect_usage_error phantom:colon --step -1
+expect_usage_error phantom:nothing
+expect_usage_error phantom:colon:scale=abc
+expect_usage_error phantom:colon --sweep
+expect_usage_error phantom:colon --leap square=maybe
+expect_usage_error "$TMP/does-not-exist.mha" --path "$TMP/p.json"
+expect_usage_error phantom:colon --path "$TMP/missing-path.json"
+
+SRC="phantom:colon:scale=0.3"
+"$CLI" bench "$SRC" --size 64x64 --frames 0:4 --modes prc,dfb,leap,oracle --threads 2 \
+    --json "$TMP/bench.json" --save-frames "$TMP/frames" >"$TMP/table.txt"
+grep -q "^leap " "$TMP/table.txt" || fail "no leap row in the table"
+grep -q "load average" "$TMP/table.txt" || fail "the table does not report the load average"
+J="$TMP/bench.json"
+[ "$(jq -r .format "$J")" = vcnav-bench ] || fail "format"
+ls -A "$TMP" | grep -q '\.tmp' && fail "a temporary file was left behind"
+
+for m in prc dfb leap oracle; do
+    for f in median_ms p95_ms mean_ms samples_per_ray jumps_per_ray wrong_pixel_fraction max_abs_diff \
+             psnr_db missed_first_hits saving speedup_vs_prc; do
+        jq -e ".modes.$m | has(\"$f\")" "$J" >/dev/null || fail "modes.$m.$f missing"
+    done
+    jq -e ".modes.$m.frames == 4" "$J" >/dev/null || fail "$m: frames != 4"
+    jq -e ".modes.$m.median_ms > 0 and .modes.$m.p95_ms >= .modes.$m.median_ms" "$J" >/dev/null ||
+        fail "$m: times not sane: $(jq -c ".modes.$m | {median_ms, p95_ms}" "$J")"
+    jq -e ".modes.$m.samples_per_ray > 0 and .modes.$m.samples_per_ray <= .modes.prc.samples_per_ray" "$J" \
+        >/dev/null || fail "$m: samples_per_ray not in (0, PRC's]"
+    jq -e ".modes.$m.frame_ms | length == 4" "$J" >/dev/null || fail "$m: frame_ms"
+    [ -s "$TMP/frames/$m.png" ] || fail "--save-frames wrote no $m.png"
+done
+for f in hole_pixels reprojected_cells new_object_pixels; do
+    jq -e ".modes.leap.$f >= 0" "$J" >/dev/null || fail "modes.leap.$f missing or negative"
+done
+# PRC against itself, and DFB (lossless by DESIGN.md sec. 3), have no error at all.
+for m in prc dfb; do
+    jq -e ".modes.$m.wrong_pixel_fraction == 0 and .modes.$m.max_abs_diff == 0 and .modes.$m.psnr_db == null
+           and .modes.$m.missed_first_hits == 0" "$J" >/dev/null ||
+        fail "$m differs from PRC: $(jq -c ".modes.$m | {wrong_pixel_fraction, max_abs_diff, psnr_db, missed_first_hits}" "$J")"
+done
+# saving = (PRC - mode) / (PRC - ORACLE) from the medians; undefined (null) when PRC was not
+# slower than ORACLE, which timing noise on a tiny loaded run can cause.
+jq -e '.modes as $m | if $m.prc.median_ms > $m.oracle.median_ms
+       then $m.prc.saving == 0 and $m.oracle.saving == 1 and
+            ($m.dfb.saving - ($m.prc.median_ms - $m.dfb.median_ms) / ($m.prc.median_ms - $m.oracle.median_ms)
+             | fabs < 1e-6)
+       else $m.prc.saving == null and $m.oracle.saving == null end' "$J" >/dev/null || fail "saving of PRC/ORACLE/DFB"
+jq -e '.modes.prc.jumps_per_ray == 0 and .modes.dfb.jumps_per_ray > 0' "$J" >/dev/null || fail "jumps_per_ray"
+jq -e '.modes.oracle.samples_per_ray < .modes.dfb.samples_per_ray' "$J" >/dev/null ||
+    fail "ORACLE visits no fewer samples than DFB"
+
+# The sweep: a coarse step must show error against the fine reference, none against PRC at its
+# own settings when the mode is PRC; plot and table written next to --json.
+"$CLI" bench "$SRC" --size 32x32 --frames 0:2 --modes prc --json "$TMP/s.json" --sweep \
+    --sweep-steps 0.5,2 --sweep-et 0.9,1 >"$TMP/sweep-out.txt"
+S="$TMP/s.sweep.json"
+[ -s "$TMP/s.sweep.svg" ] && [ -s "$TMP/s.sweep.txt" ] && [ -s "$S" ] || fail "sweep files missing"
+grep -q "</svg>" "$TMP/s.sweep.svg" || fail "sweep.svg incomplete"
+if command -v xmllint >/dev/null; then xmllint --noout "$TMP/s.sweep.svg" || fail "sweep.svg is not well-formed"; fi
+jq -e '[.configs[] | select(.mode == "prc" and .step_mm == 2)][0].vs_reference.wrong_pixel_fraction > 0' "$S" \
+    >/dev/null || fail "a 2 mm step shows no error against the fine reference"
+jq -e '[.configs[] | select(.mode == "prc")] | all(.vs_prc_same_settings.wrong_pixel_fraction == 0)' "$S" \
+    >/dev/null || fail "PRC differs from itself in the sweep"
+jq -e '[.configs[] | select(.mode == "leap")] | length >= 7' "$S" >/dev/null || fail "LEAP option configs missing"
+jq -e '.reference.step_mm == 0.125' "$S" >/dev/null || fail "reference step is not a quarter of the smallest"
+
+# The VTK peer: needs an X display; without one it is a clear error.
+rc=0
+env -u DISPLAY "$CLI" bench "$SRC" --size 32x32 --frames 0:1 --modes vtk >/dev/null 2>"$TMP/err" || rc=$?
+if [ "$rc" -eq 2 ] && grep -q "has no VTK" "$TMP/err"; then
+    echo "bench.sh: this build has no VTK peer, vtk mode not tested"
+elif [ "$rc" -eq 2 ]; then
+    grep -q "xvfb-run" "$TMP/err" || fail "the vtk error does not say how to run it"
+    if command -v xvfb-run >/dev/null; then
+        xvfb-run -a "$CLI" bench "$SRC" --size 64x64 --frames 0:3 --modes vtk --threads 1 --json "$TMP/v.json" >/dev/null
+        jq -e '.modes.vtk.median_ms > 0 and (.modes.vtk.frame_ms | length == 3)' "$TMP/v.json" >/dev/null ||
+            fail "vtk timing missing"
+    else
+        echo "bench.sh: no xvfb-run, vtk run not tested"
+    fi
+elif [ "$rc" -ne 0 ]; then
+    fail "vtk mode exited $rc: $(cat "$TMP/err")"
+fi
+echo "bench.sh: ok"
