@@ -73,6 +73,23 @@ jq -e '.modes.prc.jumps_per_ray == 0 and .modes.dfb.jumps_per_ray > 0' "$J" >/de
 jq -e '.modes.oracle.samples_per_ray < .modes.dfb.samples_per_ray' "$J" >/dev/null ||
     fail "ORACLE visits no fewer samples than DFB"
 
+# A volume file with a path file: a raw tube along z (perl writes the int16 voxels), 3 frames.
+perl -e 'for $k (0..31) { for $j (0..31) { for $i (0..31) {
+    print pack("s<", (($i-15.5)**2 + ($j-15.5)**2 < 100) ? -1000 : 40) } } }' >"$TMP/tube.raw"
+echo '{"dims": [32, 32, 32], "spacing": [1, 1, 1], "type": "int16", "byte_order": "little", "origin": [-300, 20, 5]}' \
+    >"$TMP/tube.raw.json"
+cat >"$TMP/tube-path.json" <<'EOF_PATH'
+{ "format": "vcnav-path", "version": 1, "space": "world-mm", "fov_deg": 70.0,
+  "frames": [ { "t": 0.0, "eye": [-284.5, 35.5, 9], "forward": [0, 0, 1], "up": [0, -1, 0] },
+              { "t": 0.1, "eye": [-284.5, 35.5, 10], "forward": [0.05, 0, 1], "up": [0, -1, 0] },
+              { "t": 0.2, "eye": [-284.4, 35.5, 11], "forward": [0.1, 0, 1], "up": [0, -1, 0] } ] }
+EOF_PATH
+"$CLI" bench "$TMP/tube.raw" --path "$TMP/tube-path.json" --size 40x30 --json "$TMP/tube.json" >/dev/null
+jq -e '.modes.prc.frames == 3 and .context.path.fov_deg == 70 and .context.settings.width == 40
+       and .modes.dfb.missed_first_hits == 0 and .modes.prc.samples_per_ray > 0' "$TMP/tube.json" >/dev/null ||
+    fail "bench on a volume file with a path file"
+expect_usage_error "$TMP/tube.raw"   # a volume file brings no path
+
 # The sweep: a coarse step must show error against the fine reference, none against PRC at its
 # own settings when the mode is PRC; plot and table written next to --json.
 "$CLI" bench "$SRC" --size 32x32 --frames 0:2 --modes prc --json "$TMP/s.json" --sweep \
