@@ -1,3 +1,10 @@
 #pragma once
-// Physically based camera (issue 6). Placeholder header: the camera issue fills it in.
+// vcnav_camera (issue 6): the physically based camera, its autopilot, and path recording and
+// playback. Everything of the module in one include.
+#include "vcnav/camera/autopilot_flight.hpp"
+#include "vcnav/camera/centerline_track.hpp"
+#include "vcnav/camera/clearance.hpp"
+#include "vcnav/camera/flight_camera.hpp"
+#include "vcnav/camera/orientation.hpp"
+#include "vcnav/camera/recording.hpp"
 #include "vcnav/engine/path.hpp"

@@ -1,0 +1,75 @@
+#pragma once
+// The navigation clearance field: a certified lower bound of the distance from any point to the
+// colon wall, and the step a camera may take from there without coming closer than the
+// required clearance (two voxel widths, DESIGN.md sec. 2).
+//
+// "The wall" is the set of non-lumen voxel centres. The stored field holds, at each voxel, the
+// exact Euclidean distance (mm) to that set (distanceTransform of the non-lumen mask, rounded
+// toward zero). Two readings of "the distance at a point between voxels" are in use, and the
+// camera keeps both above the requirement:
+//   D(p)  the true distance from p to the nearest wall voxel centre. D is 1-Lipschitz, so at
+//         each corner x_i of the cell around p, D(p) >= d_i - |p - x_i|; the maximum over the
+//         eight corners is a lower bound (LB).
+//   T(p)  the trilinear interpolation of the field (what a checker that samples an EDT
+//         reads). Along each axis a cell's T changes by at most the corner differences, which a
+//         1-Lipschitz field bounds by the gap, so T is sqrt(3)-Lipschitz in mm.
+// The grid's bounding box also counts as wall (nothing is known beyond the last voxel).
+// safeStep(p) is the distance the eye may move in any direction from p and stay above the
+// requirement in all three senses; it is the core of the camera's conservative advancement.
+#include "vcnav/engine/volume.hpp"
+
+namespace vcnav::camera {
+
+struct ClearanceSample {
+    double lowerBound = 0.0; // LB above: <= D(p)
+    double trilinear = 0.0;  // T(p)
+    double box = 0.0;        // distance to the grid's bounding box (negative outside)
+    // The smallest of the three: the clearance the camera reports.
+    [[nodiscard]] double certified() const;
+};
+
+class ClearanceField {
+public:
+    // field: mm to the nearest non-lumen voxel (PreprocessResult::navDistance). It must be a
+    // Euclidean distance field (checked: every neighbour difference within the gap; InputError
+    // otherwise, and for grids thinner than 2 voxels on an axis). Taken by value: move it in.
+    explicit ClearanceField(FloatField field, double clearanceVoxels = 2.0, double marginVoxels = 0.01);
+    // Computes the field from a lumen mask (1 = lumen) with the engine's exact EDT.
+    [[nodiscard]] static ClearanceField fromLumen(const Mask& lumen, double clearanceVoxels = 2.0,
+                                                  double marginVoxels = 0.01);
+
+    [[nodiscard]] const Grid& grid() const { return field_.grid(); }
+    [[nodiscard]] const FloatField& field() const { return field_; }
+    // Voxel width used for the clearance: the grid's largest spacing. On a rectilinear grid this
+    // is conservative where the gaps are smaller (the rule uses the local largest spacing).
+    [[nodiscard]] double voxelWidth() const { return voxelWidth_; }
+    // clearanceVoxels * voxelWidth (mm): what the rule demands.
+    [[nodiscard]] double required() const { return required_; }
+    // required + a small margin against rounding: what the camera keeps.
+    [[nodiscard]] double kept() const { return kept_; }
+
+    [[nodiscard]] ClearanceSample sample(glm::dvec3 world) const;
+    [[nodiscard]] double certified(glm::dvec3 world) const { return sample(world).certified(); }
+    // How far the eye may move from `world` in any direction with LB, T and box all staying
+    // >= kept() on the whole segment (negative when `world` itself is not valid).
+    [[nodiscard]] double safeStep(glm::dvec3 world) const;
+    [[nodiscard]] bool valid(glm::dvec3 world) const { return safeStep(world) >= 0.0; }
+    // Gradient of T (world, per mm): points away from the wall; near the box faces the inward
+    // face normal is added. Zero where the field is flat.
+    [[nodiscard]] glm::dvec3 gradient(glm::dvec3 world) const;
+    // The valid voxel centre nearest to `world` (world mm), or false if no voxel has the
+    // clearance. Deterministic (ties broken by voxel order).
+    [[nodiscard]] bool nearestValid(glm::dvec3 world, glm::dvec3* out) const;
+
+    // Lipschitz constant of T used by safeStep (sqrt(3) with headroom for float rounding).
+    static constexpr double kTrilinearLipschitz = 1.7322;
+
+private:
+    FloatField field_;
+    double voxelWidth_ = 1.0;
+    double required_ = 2.0;
+    double kept_ = 2.0;
+    glm::dvec3 extent_{0.0};
+};
+
+} // namespace vcnav::camera

@@ -1,1 +1,0 @@
-#include "vcnav/camera/camera.hpp"
