@@ -27,7 +27,7 @@ function(vcnav_unit_tests module)
 endfunction()
 
 vcnav_unit_tests(engine vcnav_engine)
-vcnav_unit_tests(camera vcnav_camera)
+vcnav_unit_tests(camera vcnav_camera vcnav_io)
 vcnav_unit_tests(io vcnav_io)
 
 # CLI integration tests: tests/cli/*.sh, each run with VCNAV_CLI and VCNAV_SHARED_DATA set.

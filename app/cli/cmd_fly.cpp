@@ -1,13 +1,132 @@
+// vcnav-cli fly (DESIGN.md sec. 6): the physically based camera on autopilot along the
+// centerline, from one end to the other, recorded as a path file.
+#include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "vcnav/camera/camera.hpp"
+#include "vcnav/engine/errors.hpp"
+#include "vcnav/io/json_files.hpp"
+#include "vcnav/io/volume_io.hpp"
+
+// The engine's preprocess() (issue 3) is not on main yet; until it is, `fly` reads a folder
+// written by `vcnav-cli preprocess -o DIR` (lumen.mha + centerline.json). Set to 1 when it lands.
+#ifndef VCNAV_FLY_HAS_PREPROCESS
+#define VCNAV_FLY_HAS_PREPROCESS 0
+#endif
+#if VCNAV_FLY_HAS_PREPROCESS
+#include "vcnav/engine/preprocess.hpp"
+#endif
 
 #include <cstdio>
+#include <filesystem>
+#include <optional>
 
 namespace vcnav::cli {
 
-// Not implemented yet: the issue that owns 'fly' replaces this file.
-int cmdFly(const ArgList&) {
-    std::fprintf(stderr, "vcnav-cli fly: not implemented in this build\n");
-    return 1;
+namespace {
+
+const char* kUsage =
+    "usage: vcnav-cli fly VOLUME -o PATH.json [--direction antegrade|retrograde] [--speed MM_PER_S]\n"
+    "                     [--fps N] [--continue-segments]\n"
+    "\n"
+    "Flies the physically based camera on autopilot along the colon's centerline from one end to\n"
+    "the other and records every frame's pose as a path file (written atomically, at least once per\n"
+    "second of flight, so an interrupted run keeps what it flew). The eye never comes closer than\n"
+    "two voxel widths to the wall; where the lumen is too narrow (a collapsed segment) the flight\n"
+    "stops and says where, or with --continue-segments jumps to the next segment and flies on.\n"
+    "\n"
+    "  VOLUME               a CT volume (DICOM folder, .mha, .nrrd, .nii, raw+json), or a folder\n"
+    "                       written by 'vcnav-cli preprocess' (lumen.mha and centerline.json)\n"
+    "  -o PATH.json         the recorded flight (DESIGN.md sec. 5 path file)\n"
+    "  --direction D        antegrade (along the centerline's order, rectum to cecum; default)\n"
+    "                       or retrograde\n"
+    "  --speed MM_PER_S     autopilot speed (default 20, at most 150)\n"
+    "  --fps N              recorded frames per second (default 30, at most 1000)\n"
+    "  --continue-segments  jump over collapsed segments instead of stopping\n";
+
+struct Inputs {
+    Mask lumen;
+    Path centerline;
+    std::optional<FloatField> navDistance;
+};
+
+Inputs loadInputs(const std::filesystem::path& in) {
+    namespace fs = std::filesystem;
+    Inputs r;
+    if (fs::is_directory(in) && fs::exists(in / "lumen.mha") && fs::exists(in / "centerline.json")) {
+        const io::LoadedVolume lv = io::loadVolume(in / "lumen.mha");
+        r.lumen = Mask(lv.volume.grid(), 0);
+        for (std::size_t i = 0; i < r.lumen.size(); ++i) r.lumen.values()[i] = lv.volume.values()[i] != 0 ? 1 : 0;
+        r.centerline = io::readPath(in / "centerline.json");
+        return r;
+    }
+#if VCNAV_FLY_HAS_PREPROCESS
+    const io::LoadedVolume lv = io::loadVolume(in);
+    PreprocessResult pre = preprocess(lv.volume, PreprocessOptions{});
+    r.lumen = std::move(pre.lumen);
+    r.centerline = std::move(pre.centerline);
+    r.navDistance = std::move(pre.navDistance);
+    return r;
+#else
+    throw InputError(in.string() + ": not a preprocessed folder (lumen.mha + centerline.json); this build cannot "
+                                   "preprocess a volume itself yet: run 'vcnav-cli preprocess' first");
+#endif
+}
+
+} // namespace
+
+int cmdFly(const ArgList& argv) {
+    OptionSpec spec;
+    spec.valued = {"-o", "--direction", "--speed", "--fps"};
+    spec.flags = {"--continue-segments"};
+    const Args args(argv, spec);
+    if (args.help()) {
+        std::fputs(kUsage, stdout);
+        return 0;
+    }
+    args.expectPositional(1, "VOLUME");
+    const std::filesystem::path out = args.required("-o");
+    camera::FlightOptions o;
+    const std::string dir = args.value("--direction").value_or("antegrade");
+    if (dir == "antegrade")
+        o.direction = camera::Direction::Antegrade;
+    else if (dir == "retrograde")
+        o.direction = camera::Direction::Retrograde;
+    else
+        throw UsageError("--direction must be antegrade or retrograde, got '" + dir + "'");
+    o.speed = args.number("--speed", 20.0);
+    if (!(o.speed > 0.0) || o.speed > o.params.maxSpeed)
+        throw UsageError("--speed must be in (0, " + std::to_string(static_cast<int>(o.params.maxSpeed)) + "] mm/s");
+    o.fps = args.number("--fps", 30.0);
+    if (!(o.fps > 0.0) || o.fps > 1000.0) throw UsageError("--fps must be in (0, 1000]");
+    o.continueSegments = args.flag("--continue-segments");
+
+    Inputs in = loadInputs(args.positional()[0]);
+    if (in.centerline.frames.empty()) throw InputError("the centerline is empty: no lumen to fly through");
+    // The preprocessed navigation field when it is a proper distance field, else one computed
+    // from the lumen (ClearanceField checks the field and refuses one that is not).
+    std::optional<camera::ClearanceField> field;
+    if (in.navDistance) {
+        try {
+            field.emplace(std::move(*in.navDistance));
+        } catch (const InputError&) {
+            field.reset();
+        }
+    }
+    if (!field) field.emplace(camera::ClearanceField::fromLumen(in.lumen));
+
+    const camera::FlightReport rep =
+        camera::flyAutopilot(*field, in.centerline, o, [&](const Path& p) { io::writePath(out, p); });
+    io::writePath(out, rep.path);
+
+    std::printf("flew %.1f mm in %.1f s (%zu frames at %g fps, %s)\n", rep.lengthMm, rep.seconds,
+                rep.path.frames.size(), o.fps, camera::toString(o.direction));
+    std::printf("minimum clearance %.3f mm = %.3f voxel widths (required %.3f mm = 2 voxel widths of %.3f mm)\n",
+                rep.minClearanceMm, rep.minClearanceVoxels, field->required(), field->voxelWidth());
+    for (const auto& s : rep.stops)
+        if (o.continueSegments) std::printf("collapsed segment: %s\n", s.message.c_str());
+    std::printf("%s\n", rep.finalMessage.c_str());
+    std::printf("wrote %s\n", out.string().c_str());
+    return 0; // stopping early at a collapsed segment is a result, not an error
 }
 
 } // namespace vcnav::cli
