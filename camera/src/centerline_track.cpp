@@ -23,12 +23,8 @@ CenterlineTrack::CenterlineTrack(const Path& centerline, const ClearanceField& f
         if (l <= gap) total += l;
     }
     step = std::max(step, total / 4e6); // bound the memory for absurdly long centerlines
-    double s = 0.0;
     auto push = [&](glm::dvec3 p, bool brk) {
-        if (!points_.empty() && !brk) s += glm::length(p - points_.back());
         points_.push_back(p);
-        s_.push_back(s);
-        ok_.push_back(field.valid(p) ? 1 : 0);
         breakBefore_.push_back(brk ? 1 : 0);
     };
     push(centerline.frames[0].pose.eye, true);
@@ -41,6 +37,27 @@ CenterlineTrack::CenterlineTrack(const Path& centerline, const ClearanceField& f
         }
         const int n = std::max(1, static_cast<int>(std::ceil(l / step)));
         for (int k = 1; k <= n; ++k) push(a + (b - a) * (static_cast<double>(k) / n), false);
+    }
+    // A centerline that grazes the wall (at a bend, say) is recentred where the lumen allows:
+    // a sample without the clearance climbs the distance field up to recentreVoxels voxel widths.
+    // In a collapsed segment no point of the cross-section has the clearance, so it stays blocked.
+    constexpr double recentreVoxels = 4.0;
+    for (glm::dvec3& p : points_) {
+        if (field.valid(p)) continue;
+        glm::dvec3 q = p;
+        for (int it = 0; it < 40 && !field.valid(q); ++it) {
+            const glm::dvec3 gr = field.gradient(q);
+            const double l = glm::length(gr);
+            if (!(l > 1e-9)) break;
+            q += gr * (0.1 * w / l);
+        }
+        if (field.valid(q) && glm::length(q - p) <= recentreVoxels * w) p = q;
+    }
+    double s = 0.0;
+    for (std::size_t i = 0; i < points_.size(); ++i) {
+        if (i > 0 && !breakBefore_[i]) s += glm::length(points_[i] - points_[i - 1]);
+        s_.push_back(s);
+        ok_.push_back(field.valid(points_[i]) ? 1 : 0);
     }
     for (std::size_t i = 0; i < points_.size();) {
         if (!ok_[i]) {

@@ -329,3 +329,23 @@ TEST(Manual, NeedsNoCenterline) {
 }
 
 } // namespace
+
+namespace {
+
+TEST(Track, RecentresACenterlineThatGrazesTheWall) {
+    // The tube's axis is at x = 0; the given centerline runs 4 mm off it, 2 mm from the wall.
+    const NarrowScene s(6.0);
+    Path off = s.centerline;
+    for (auto& f : off.frames) f.pose.eye.x += 4.0;
+    const ClearanceField field = ClearanceField::fromLumen(s.lumen);
+    const CenterlineTrack track(off, field);
+    ASSERT_EQ(track.runs().size(), 1u);
+    EXPECT_EQ(track.runs()[0].first, 0u);
+    EXPECT_EQ(track.runs()[0].last, track.size() - 1);
+    FlightCamera cam(field, off, off.frames.front().pose);
+    cam.startAutopilotFromEnd(Direction::Antegrade, 20.0);
+    for (int f = 0; f < 60 * 20 && cam.autopilotState() == AutopilotState::Flying; ++f) cam.update(1.0 / 60.0, {});
+    EXPECT_EQ(cam.autopilotState(), AutopilotState::Arrived) << cam.stop().message;
+}
+
+} // namespace
