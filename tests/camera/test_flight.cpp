@@ -333,11 +333,12 @@ TEST(Manual, NeedsNoCenterline) {
 namespace {
 
 TEST(Track, RecentresACenterlineThatGrazesTheWall) {
-    // The tube's axis is at x = 0; the given centerline runs 4 mm off it, 2 mm from the wall.
+    // The tube's axis is at x = 0; the given centerline runs 5.2 mm off it, 1.8 mm from the wall.
     const NarrowScene s(6.0);
     Path off = s.centerline;
-    for (auto& f : off.frames) f.pose.eye.x += 4.0;
+    for (auto& f : off.frames) f.pose.eye.x += 5.2;
     const ClearanceField field = ClearanceField::fromLumen(s.lumen);
+    for (const auto& f : off.frames) ASSERT_FALSE(field.valid(f.pose.eye));
     const CenterlineTrack track(off, field);
     ASSERT_EQ(track.runs().size(), 1u);
     EXPECT_EQ(track.runs()[0].first, 0u);
