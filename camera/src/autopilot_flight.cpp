@@ -12,7 +12,17 @@ FlightReport flyAutopilot(const ClearanceField& field, const Path& centerline, c
     if (!(o.speed > 0.0) || !std::isfinite(o.speed)) throw InputError("--speed must be a positive number of mm/s");
     if (o.speed > o.params.maxSpeed) throw InputError("--speed is above the camera's maximum speed");
     if (centerline.frames.empty()) throw InputError("the centerline is empty: nothing to fly along");
-    FlightCamera cam(field, centerline, centerline.frames.front().pose, o.params);
+    // Start where the autopilot will start (the end of the first passable run), so that a
+    // centerline end without the clearance does not send the placement searching the volume.
+    CameraPose start = centerline.frames.front().pose;
+    {
+        const CenterlineTrack track(centerline, field);
+        if (track.runs().empty())
+            throw InputError("the lumen is nowhere along the centerline wide enough for the clearance");
+        const bool ante = o.direction == Direction::Antegrade;
+        start.eye = track.point(ante ? track.runs().front().first : track.runs().back().last);
+    }
+    FlightCamera cam(field, centerline, start, o.params);
     cam.startAutopilotFromEnd(o.direction, o.speed);
     PathRecorder rec(std::move(sink), centerline.fovDeg);
     const double dt = 1.0 / o.fps;
