@@ -27,7 +27,7 @@ function(vcnav_unit_tests module)
 endfunction()
 
 vcnav_unit_tests(engine vcnav_engine)
-vcnav_unit_tests(camera vcnav_camera)
+vcnav_unit_tests(camera vcnav_camera vcnav_io)
 vcnav_unit_tests(io vcnav_io)
 vcnav_unit_tests(preprocess vcnav_io) # preprocessing on real CT (needs io to load it) and on the phantoms
 
