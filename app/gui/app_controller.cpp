@@ -1,0 +1,365 @@
+#include "app_controller.hpp"
+
+#include "vcnav/engine/errors.hpp"
+
+#include <QApplication>
+#include <QDir>
+#include <QIcon>
+#include <QDirIterator>
+#include <QFile>
+#include <QFileInfo>
+#include <QStandardPaths>
+#include <QtConcurrent/QtConcurrentRun>
+
+#include <algorithm>
+
+// Q_INIT_RESOURCE declares a function: it must be used outside any namespace.
+static void initVcnavResources() { Q_INIT_RESOURCE(vcnav); }
+
+namespace vcnav::gui {
+
+void initApplication() {
+    // The resources live in the static library vcnav_gui: register them explicitly.
+    initVcnavResources();
+    QCoreApplication::setOrganizationName(QStringLiteral("vcnav"));
+    QCoreApplication::setApplicationName(QStringLiteral("vcnav"));
+    QCoreApplication::setApplicationVersion(QStringLiteral("0.1.0"));
+    QApplication::setWindowIcon(QIcon(QStringLiteral(":/icons/vcnav.svg")));
+}
+
+std::vector<TfPreset> loadTfPresets(Backend& backend) {
+    std::vector<TfPreset> out;
+    QStringList files;
+    QDirIterator it(QStringLiteral(":/tf"), {QStringLiteral("*.json")}, QDir::Files);
+    while (it.hasNext()) files << it.next();
+    files.sort();
+    for (const QString& f : files) {
+        QFile file(f);
+        if (!file.open(QIODevice::ReadOnly)) continue;
+        const QByteArray json = file.readAll();
+        TfPreset p;
+        p.name = QFileInfo(f).completeBaseName();
+        p.title = p.name;
+        p.title.replace(QLatin1Char('-'), QLatin1Char(' '));
+        p.title[0] = p.title[0].toUpper();
+        try {
+            p.tf = backend.parseTransferFunction(json.toStdString());
+        } catch (const std::exception&) {
+            // Presets are compiled in and tested (test_gui_controller); a preset that does not
+            // parse (a build without the io reader) is left out of the menu.
+            continue;
+        }
+        out.push_back(std::move(p));
+    }
+    if (std::none_of(out.begin(), out.end(), [](const TfPreset& p) { return p.name == "colon-wall"; }))
+        out.insert(out.begin(), TfPreset{QStringLiteral("colon-wall"), QStringLiteral("Colon wall"),
+                                         TransferFunction::colonDefault()});
+    return out;
+}
+
+AppController::AppController(Backend& backend, AppSettings settings, QObject* parent)
+    : QObject(parent), backend_(backend), settings_(std::move(settings)), presets_(loadTfPresets(backend)),
+      loader_(backend) {
+    for (const auto& p : presets_)
+        if (p.name == settings_.tfPreset) {
+            tf_ = p.tf;
+            tfName_ = p.name;
+        }
+    settings_.tfPreset = tfName_;
+    flight_.setSpeed(settings_.speedMmPerS);
+    flight_.setRecordingSink([this](const Path& p) {
+        // The recovery copy: a crash loses at most the last second of a recording (issue 8).
+        try {
+            QDir().mkpath(QFileInfo(recoveryFile()).absolutePath());
+            Path copy = p;
+            copy.fovDeg = settings_.fovDeg;
+            backend_.writePath(recoveryFile().toStdString(), copy);
+        } catch (const std::exception&) {
+            // The recording itself is in memory; losing the recovery copy is not worth an
+            // interruption in the middle of a flight.
+        }
+    });
+
+    connect(&loader_, &StudyLoader::finished, this, &AppController::onStudy);
+    connect(&loader_, &StudyLoader::fieldReady, this, &AppController::onField);
+    connect(&loader_, &StudyLoader::failed, this,
+            [this](const QString& msg) { emit errorOccurred(tr("Cannot open the study"), msg); });
+    connect(&loader_, &StudyLoader::cancelled, this, &AppController::openCancelled);
+    connect(&loader_, &StudyLoader::busyChanged, this, &AppController::busyChanged);
+    connect(&loader_, &StudyLoader::progress, this, &AppController::progress);
+    connect(&loader_, &StudyLoader::seriesChoice, this, &AppController::seriesChoice);
+    connect(&frames_, &FrameLoop::frameReady, this, &AppController::onFrame);
+    connect(&flight_, &FlightController::poseChanged, this, &AppController::requestFrame);
+    connect(&flight_, &FlightController::modeChanged, this, &AppController::statusChanged);
+
+    ticker_.setInterval(15);
+    connect(&ticker_, &QTimer::timeout, this, &AppController::onTick);
+    tickClock_.start();
+    fpsClock_.start();
+    ticker_.start();
+}
+
+AppController::~AppController() {
+    shot_.waitForFinished();
+    loader_.cancel();
+    loader_.wait();
+}
+
+QString AppController::recoveryFile() const {
+    return QStandardPaths::writableLocation(QStandardPaths::AppDataLocation) +
+           QStringLiteral("/recovery/last-recording.json");
+}
+
+void AppController::open(const QString& path, std::optional<std::string> seriesUid) {
+    OpenRequest r;
+    r.path = path;
+    r.seriesUid = std::move(seriesUid);
+    r.tf = tf_;
+    r.tfName = tfName_.toStdString();
+    r.useCache = useCache_;
+    r.askSeries = askSeries_;
+    pendingPath_ = path;
+    loader_.start(r);
+}
+
+void AppController::onStudy(std::shared_ptr<const Study> study) {
+    try {
+        auto renderer = std::shared_ptr<ViewRenderer>(
+            backend_.makeRenderer(study->pre.renderVolume, study->pre.renderDistance, study->tf));
+        auto camera = backend_.makeCamera(*study);
+        // The old study stays alive until the render thread lets go of it.
+        frames_.setRenderer(renderer, study);
+        study_ = study;
+        field_.reset();
+        tf_ = study->tf;
+        tfName_ = QString::fromStdString(study->tfName);
+        lastImage_ = QImage();
+        flight_.setCamera(std::move(camera));
+        if (!study->source.isEmpty()) settings_.addRecent(study->source);
+        emit studyChanged();
+        emit statusChanged();
+        requestFrame();
+    } catch (const std::exception& e) {
+        emit errorOccurred(tr("Cannot show the study"), QString::fromStdString(e.what()));
+    }
+}
+
+void AppController::installRenderer() {
+    if (!study_) return;
+    try {
+        const FloatField& field = field_ ? *field_ : study_->pre.renderDistance;
+        auto renderer = std::shared_ptr<ViewRenderer>(backend_.makeRenderer(study_->pre.renderVolume, field, tf_));
+        struct Hold {
+            std::shared_ptr<const Study> s;
+            std::shared_ptr<const FloatField> f;
+        };
+        frames_.setRenderer(renderer, std::make_shared<Hold>(Hold{study_, field_}));
+        requestFrame();
+    } catch (const std::exception& e) {
+        emit errorOccurred(tr("Cannot render"), QString::fromStdString(e.what()));
+    }
+}
+
+void AppController::onField(std::shared_ptr<const Study> study, std::shared_ptr<const FloatField> field,
+                            const TransferFunction& tf, const QString& name) {
+    if (study != study_) return;
+    field_ = std::move(field);
+    tf_ = tf;
+    tfName_ = name;
+    settings_.tfPreset = name;
+    installRenderer();
+    emit statusChanged();
+}
+
+void AppController::setTfPreset(const QString& name) {
+    auto it = std::find_if(presets_.begin(), presets_.end(), [&](const TfPreset& p) { return p.name == name; });
+    if (it == presets_.end() || name == tfName_) return;
+    settings_.tfPreset = name;
+    if (!study_) {
+        tf_ = it->tf;
+        tfName_ = name;
+        emit statusChanged();
+        return;
+    }
+    if (name.toStdString() == study_->tfName) {
+        field_.reset();
+        tf_ = study_->tf;
+        tfName_ = name;
+        installRenderer();
+        emit statusChanged();
+        return;
+    }
+    // The render field depends on the transfer function: recompute it in the background.
+    loader_.retune(study_, it->tf, name.toStdString());
+}
+
+void AppController::setViewSize(QSize s) {
+    if (s.width() < 1 || s.height() < 1 || s == viewSize_) return;
+    viewSize_ = s;
+    requestFrame();
+}
+
+void AppController::setFov(double deg) {
+    settings_.fovDeg = std::clamp(deg, 20.0, 150.0);
+    requestFrame();
+    emit statusChanged();
+}
+
+void AppController::setRenderMode(RenderMode mode) {
+    settings_.mode = mode;
+    requestFrame();
+    emit statusChanged();
+}
+
+void AppController::setRenderScale(double scale) {
+    settings_.renderScale = std::clamp(scale, 0.25, 1.0);
+    requestFrame();
+}
+
+void AppController::setSpeed(double mmPerS) {
+    flight_.setSpeed(mmPerS);
+    settings_.speedMmPerS = flight_.speed();
+    emit statusChanged();
+}
+
+void AppController::setLockstep(bool on, double dt) {
+    lockstep_ = on;
+    lockstepDt_ = dt;
+    if (on)
+        ticker_.stop();
+    else {
+        tickClock_.restart();
+        ticker_.start();
+    }
+}
+
+ViewParams AppController::currentView() const {
+    ViewParams v;
+    v.pose = flight_.pose();
+    v.fovDeg = settings_.fovDeg;
+    v.width = std::max(16, static_cast<int>(viewSize_.width() * settings_.renderScale));
+    v.height = std::max(16, static_cast<int>(viewSize_.height() * settings_.renderScale));
+    return v;
+}
+
+RenderSettings AppController::currentRenderSettings() const {
+    RenderSettings r;
+    r.mode = settings_.mode;
+    r.threads = settings_.threads;
+    return r;
+}
+
+void AppController::requestFrame() {
+    if (!study_ || !flight_.hasCamera()) return;
+    frames_.request(currentView(), currentRenderSettings());
+}
+
+void AppController::onFrame(const FrameResult& r) {
+    last_ = r;
+    lastImage_ = r.image;
+    ++displayed_;
+    // Frame rate: exponential average of the intervals between displayed frames.
+    const double dt = static_cast<double>(fpsClock_.nsecsElapsed()) * 1e-9;
+    fpsClock_.restart();
+    if (displayed_ > 1 && dt > 0.0) fps_ = fps_ <= 0.0 ? 1.0 / dt : 0.8 * fps_ + 0.2 / dt;
+    emit frameDisplayed();
+    emit statusChanged();
+    if (lockstep_) {
+        // One fixed step of simulated time per displayed frame; a frame is requested only when
+        // the pose changes, so a still camera ends the chain (the script then stops waiting).
+        flight_.tick(lockstepDt_);
+    }
+}
+
+void AppController::onTick() {
+    const double dt = std::min(0.1, static_cast<double>(tickClock_.nsecsElapsed()) * 1e-9);
+    tickClock_.restart();
+    flight_.tick(dt);
+}
+
+bool AppController::saveRecording(const QString& path) {
+    try {
+        Path p = flight_.recorded();
+        p.fovDeg = settings_.fovDeg;
+        if (p.frames.empty()) throw InputError("nothing has been recorded");
+        backend_.writePath(path.toStdString(), p);
+        return true;
+    } catch (const std::exception& e) {
+        emit errorOccurred(tr("Cannot save the recording"), QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+bool AppController::openPath(const QString& path) {
+    try {
+        Path p = backend_.readPath(path.toStdString());
+        if (p.frames.empty()) throw InputError(path.toStdString() + ": the path has no frames");
+        if (!study_) throw InputError("open a study before playing a path");
+        flight_.loadPlayback(std::move(p));
+        return true;
+    } catch (const std::exception& e) {
+        emit errorOccurred(tr("Cannot open the path"), QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+bool AppController::saveImage(const QString& path, const QImage& image) {
+    try {
+        const QImage rgba = image.convertToFormat(QImage::Format_RGBA8888);
+        std::vector<std::uint8_t> px(static_cast<std::size_t>(rgba.width()) * rgba.height() * 4);
+        for (int y = 0; y < rgba.height(); ++y)
+            std::copy_n(rgba.constScanLine(y), rgba.width() * 4, px.data() + static_cast<std::size_t>(y) * rgba.width() * 4);
+        backend_.writePng(path.toStdString(), px, rgba.width(), rgba.height());
+        return true;
+    } catch (const std::exception& e) {
+        emit errorOccurred(tr("Cannot save the image"), QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+void AppController::saveViewScreenshot(const QString& path, QSize size) {
+    if (!study_) {
+        emit errorOccurred(tr("Cannot save the screenshot"), tr("No study is open."));
+        return;
+    }
+    if (size.isEmpty()) size = viewSize_;
+    const ViewParams shown = currentView();
+    if (!lastImage_.isNull() && lastImage_.size() == size && last_.view.pose.eye == shown.pose.eye &&
+        last_.view.pose.forward == shown.pose.forward) {
+        if (saveImage(path, lastImage_)) emit screenshotSaved(path);
+        return;
+    }
+    // Offscreen, by the same engine, with its own renderer (a first frame: no LEAP history).
+    ViewParams view = shown;
+    view.width = size.width();
+    view.height = size.height();
+    const RenderSettings rs = currentRenderSettings();
+    auto study = study_;
+    auto field = field_;
+    const TransferFunction tf = tf_;
+    shot_.waitForFinished();
+    shot_ = QtConcurrent::run([this, path, view, rs, study, field, tf] {
+        QString error;
+        try {
+            auto r = backend_.makeRenderer(study->pre.renderVolume, field ? *field : study->pre.renderDistance, tf);
+            Frame f;
+            r->render(view, rs, f, nullptr);
+            backend_.writePng(path.toStdString(), f.rgba, f.width, f.height);
+        } catch (const std::bad_alloc&) {
+            error = tr("Not enough memory for an image of %1 x %2.").arg(view.width).arg(view.height);
+        } catch (const std::exception& e) {
+            error = QString::fromStdString(e.what());
+        }
+        QMetaObject::invokeMethod(
+            this,
+            [this, path, error] {
+                if (error.isEmpty())
+                    emit screenshotSaved(path);
+                else
+                    emit errorOccurred(tr("Cannot save the screenshot"), error);
+            },
+            Qt::QueuedConnection);
+    });
+}
+
+} // namespace vcnav::gui

@@ -1,0 +1,137 @@
+#pragma once
+// The application without its widgets: owns the open study, the loader, the render thread and
+// the flight, and the settings. The main window is a thin view of it; the GUI tests and the
+// scripted command line drive it directly.
+//
+// Ownership: AppController borrows the Backend (it must outlive the controller). The study is
+// a shared_ptr<const Study>: the render thread, the offscreen screenshot job and the views
+// each hold a reference while they use it.
+#include "backend.hpp"
+#include "flight.hpp"
+#include "frame_loop.hpp"
+#include "settings.hpp"
+#include "study_loader.hpp"
+
+#include <QElapsedTimer>
+#include <QFuture>
+#include <QImage>
+#include <QObject>
+#include <QSize>
+#include <QTimer>
+
+#include <memory>
+#include <vector>
+
+namespace vcnav::gui {
+
+// Resources, organisation and application names (QSettings, QStandardPaths): call once after
+// the QApplication is built (main and the GUI tests).
+void initApplication();
+
+struct TfPreset {
+    QString name;  // file stem: "colon-wall"
+    QString title; // menu text
+    TransferFunction tf;
+};
+// The presets in resources/tf/*.json (compiled into the executable as :/tf/).
+[[nodiscard]] std::vector<TfPreset> loadTfPresets(Backend& backend);
+
+class AppController : public QObject {
+    Q_OBJECT
+public:
+    AppController(Backend& backend, AppSettings settings, QObject* parent = nullptr);
+    ~AppController() override;
+
+    Backend& backend() { return backend_; }
+    StudyLoader& loader() { return loader_; }
+    FrameLoop& frames() { return frames_; }
+    FlightController& flight() { return flight_; }
+    [[nodiscard]] const AppSettings& settings() const { return settings_; }
+    AppSettings& mutableSettings() { return settings_; }
+    [[nodiscard]] std::shared_ptr<const Study> study() const { return study_; }
+    [[nodiscard]] const std::vector<TfPreset>& tfPresets() const { return presets_; }
+
+    // Opening. path "" = the built-in phantom. Errors arrive as errorOccurred().
+    void open(const QString& path, std::optional<std::string> seriesUid = std::nullopt);
+    void openPhantom() { open(QString()); }
+    void cancelOpen() { loader_.cancel(); }
+    void setAskSeries(bool ask) { askSeries_ = ask; }
+    [[nodiscard]] const QString& pendingPath() const { return pendingPath_; } // the last open()
+    void setUseCache(bool use) { useCache_ = use; }
+
+    // View settings (persisted by the owner through settings()).
+    void setViewSize(QSize devicePixels);
+    void setFov(double deg);
+    void setRenderMode(RenderMode mode);
+    void setRenderScale(double scale);
+    void setSpeed(double mmPerS);
+    void setTfPreset(const QString& name);
+    [[nodiscard]] QString currentTfName() const { return tfName_; }
+
+    // The frame loop: ticking with wall-clock time, or one fixed step per displayed frame
+    // (lockstep; scripted runs, so a flight of N frames is the same on every machine).
+    void setLockstep(bool on, double dtSeconds = 1.0 / 30.0);
+    [[nodiscard]] bool lockstep() const { return lockstep_; }
+    void requestFrame();
+    [[nodiscard]] const QImage& lastImage() const { return lastImage_; }
+    [[nodiscard]] const FrameResult& lastFrame() const { return last_; }
+    [[nodiscard]] std::uint64_t framesDisplayed() const { return displayed_; }
+    [[nodiscard]] double framesPerSecond() const { return fps_; }
+    [[nodiscard]] ViewParams currentView() const;
+    [[nodiscard]] RenderSettings currentRenderSettings() const;
+
+    // Files. Each returns false and emits errorOccurred on failure. The callers (the window's
+    // dialogs, the script) have already confirmed overwriting: see messages.hpp.
+    bool saveRecording(const QString& path);
+    bool openPath(const QString& path);
+    // The endoluminal view as PNG: size empty = the last frame as shown; otherwise rendered
+    // offscreen at that size by the same engine, in the background (screenshotSaved or
+    // errorOccurred follow).
+    void saveViewScreenshot(const QString& path, QSize size = {});
+    bool saveImage(const QString& path, const QImage& image);
+    [[nodiscard]] QString recoveryFile() const;
+
+signals:
+    void studyChanged();
+    void frameDisplayed();
+    void statusChanged();
+    void busyChanged(bool busy);
+    void progress(const QString& stage, double fraction);
+    void seriesChoice(const vcnav::io::SeriesInfo& loaded, const std::vector<vcnav::io::SeriesInfo>& others);
+    void errorOccurred(const QString& title, const QString& message);
+    void screenshotSaved(const QString& path);
+    void openCancelled();
+
+private:
+    void onStudy(std::shared_ptr<const Study> study);
+    void onField(std::shared_ptr<const Study> study, std::shared_ptr<const FloatField> field,
+                 const TransferFunction& tf, const QString& name);
+    void onFrame(const FrameResult& r);
+    void installRenderer();
+    void onTick();
+
+    Backend& backend_;
+    AppSettings settings_;
+    std::vector<TfPreset> presets_;
+    StudyLoader loader_;
+    FrameLoop frames_;
+    FlightController flight_;
+    std::shared_ptr<const Study> study_;
+    std::shared_ptr<const FloatField> field_; // render field for tf_ when it is not the study's
+    TransferFunction tf_ = TransferFunction::colonDefault();
+    QString tfName_ = QStringLiteral("colon-wall");
+    QSize viewSize_{640, 480};
+    bool askSeries_ = true, useCache_ = true;
+    bool lockstep_ = false;
+    double lockstepDt_ = 1.0 / 30.0;
+    QTimer ticker_;
+    QElapsedTimer tickClock_, fpsClock_;
+    QImage lastImage_;
+    FrameResult last_;
+    std::uint64_t displayed_ = 0;
+    double fps_ = 0.0;
+    QString pendingPath_;
+    QFuture<void> shot_; // the offscreen screenshot in flight
+};
+
+} // namespace vcnav::gui

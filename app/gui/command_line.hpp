@@ -1,0 +1,38 @@
+#pragma once
+// vcnav [VOLUME] [--series UID] [--play PATH.json] [--autopilot antegrade|retrograde]
+//       [--frames N] [--screenshot OUT.png] [--window-screenshot OUT.png] [--size WxH]
+//       [--overwrite] [--quit] [--no-cache]
+// Enough to run the application unattended (tests, demos) and check what it shows.
+#include "flight.hpp"
+
+#include <QSize>
+#include <QString>
+#include <QStringList>
+
+#include <optional>
+#include <string>
+
+namespace vcnav::gui {
+
+struct CommandLine {
+    QString volume; // "" = the built-in phantom
+    std::optional<std::string> seriesUid;
+    QString playPath;
+    Autopilot autopilot = Autopilot::Off;
+    int frames = 0; // 0: not scripted (or: until the flight ends when --quit)
+    QString screenshot, windowScreenshot;
+    QSize viewSize;  // --size: the endoluminal view's size in the script
+    bool overwrite = false;
+    bool quit = false;
+    bool noCache = false;
+    [[nodiscard]] bool scripted() const {
+        return frames > 0 || quit || !screenshot.isEmpty() || !windowScreenshot.isEmpty();
+    }
+};
+
+// Throws vcnav::InputError with a one-line message on a bad command line; sets *help when
+// --help/-h was given (usage() is the text to print).
+[[nodiscard]] CommandLine parseCommandLine(const QStringList& arguments, bool* help = nullptr);
+[[nodiscard]] QString usage();
+
+} // namespace vcnav::gui

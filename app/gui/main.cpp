@@ -1,0 +1,54 @@
+// vcnav: the desktop application (issue 7). Thin: parse the command line, build the window on
+// top of AppController, run the script when one is given.
+#include "app_controller.hpp"
+#include "command_line.hpp"
+#include "main_window.hpp"
+#include "script.hpp"
+
+#include "vcnav/engine/errors.hpp"
+
+#include <QApplication>
+#include <QSettings>
+#include <QSurfaceFormat>
+#include <QVTKOpenGLNativeWidget.h>
+
+#include <cstdio>
+
+int main(int argc, char** argv) {
+    using namespace vcnav::gui;
+    // The command line first: --help and a bad option need no display.
+    QStringList args;
+    for (int i = 0; i < argc; ++i) args << QString::fromLocal8Bit(argv[i]);
+    CommandLine cl;
+    try {
+        bool help = false;
+        cl = parseCommandLine(args, &help);
+        if (help) {
+            std::fputs(qPrintable(usage()), stdout);
+            return 0;
+        }
+    } catch (const vcnav::InputError& e) {
+        std::fprintf(stderr, "vcnav: %s\n", e.what());
+        return 2;
+    }
+
+    // Before QApplication: VTK's OpenGL2 views need a core-profile context of their own format.
+    QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+    QApplication qapp(argc, argv);
+    initApplication();
+    try {
+        auto backend = engineBackend();
+        QSettings qs;
+        AppController app(*backend, AppSettings::load(qs));
+        MainWindow window(app);
+        window.show();
+        ScriptRunner script(cl, app, window);
+        // A scripted run leaves the reader's settings alone (its window size is the script's).
+        QObject::connect(&script, &ScriptRunner::done, &qapp, [](int code) { QApplication::exit(code); });
+        script.start();
+        return QApplication::exec();
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "vcnav: internal error: %s\n", e.what());
+        return 1;
+    }
+}

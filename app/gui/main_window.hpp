@@ -1,0 +1,91 @@
+#pragma once
+// The main window: a thin view of AppController. Endoluminal view in the centre; docks for the
+// MPR slices, the 3-D overview, the playback timeline and the help panel (their layout is a
+// setting). Every action has a shortcut; the help panel lists them from the actions
+// themselves.
+#include "app_controller.hpp"
+
+#include <QMainWindow>
+#include <QPointer>
+
+#include <array>
+
+class QAction;
+class QActionGroup;
+class QDockWidget;
+class QLabel;
+class QMenu;
+class QProgressBar;
+class QPushButton;
+class QSlider;
+class QTextBrowser;
+class QToolButton;
+
+namespace vcnav::gui {
+
+class EndoView;
+class MprView;
+class OverviewView;
+
+class MainWindow final : public QMainWindow {
+    Q_OBJECT
+public:
+    explicit MainWindow(AppController& app, QWidget* parent = nullptr);
+    ~MainWindow() override;
+
+    [[nodiscard]] EndoView* endoView() const { return endo_; }
+    [[nodiscard]] MprView* mprView(int i) const { return mpr_[static_cast<std::size_t>(i)]; }
+    [[nodiscard]] OverviewView* overview() const { return overview_; }
+    [[nodiscard]] QAction* action(const QString& objectName) const;
+    [[nodiscard]] QString statusText() const; // the status bar's labels joined (tests)
+    // Fixes the endoluminal view's size (scripted runs: --size).
+    void setEndoViewSize(QSize size);
+    void saveSettings();
+
+    // The actions' slots, public for tests and the script.
+    void openVolumeDialog();
+    void openFolderDialog();
+    void saveViewScreenshotDialog(bool chooseSize);
+    void saveWindowScreenshotDialog();
+    void saveRecordingDialog();
+    void openPathDialog();
+
+protected:
+    void closeEvent(QCloseEvent* e) override;
+    void dragEnterEvent(QDragEnterEvent* e) override;
+    void dropEvent(QDropEvent* e) override;
+
+private:
+    void buildActions();
+    void buildDocks();
+    void buildStatusBar();
+    void refreshRecent();
+    void refreshStatus();
+    void refreshPlayback();
+    void onStudyChanged();
+    void onPose();
+    void onSeriesChoice(const io::SeriesInfo& loaded, const std::vector<io::SeriesInfo>& others);
+    QString helpHtml() const;
+    QAction* addAction(QMenu* menu, const QString& name, const QString& text, const QKeySequence& key,
+                       std::function<void()> slot);
+
+    AppController& app_;
+    EndoView* endo_ = nullptr;
+    std::array<MprView*, 3> mpr_{};
+    OverviewView* overview_ = nullptr;
+    QDockWidget *slicesDock_ = nullptr, *overviewDock_ = nullptr, *playDock_ = nullptr, *helpDock_ = nullptr;
+    QTextBrowser* help_ = nullptr;
+    QMenu* recentMenu_ = nullptr;
+    QActionGroup *modeGroup_ = nullptr, *tfGroup_ = nullptr, *scaleGroup_ = nullptr;
+    QLabel *fpsLabel_ = nullptr, *modeLabel_ = nullptr, *clearLabel_ = nullptr, *flightLabel_ = nullptr;
+    QProgressBar* progress_ = nullptr;
+    QPushButton* cancel_ = nullptr;
+    QSlider* timeline_ = nullptr;
+    QLabel* timeLabel_ = nullptr;
+    QToolButton* playButton_ = nullptr;
+    QAction* recordAction_ = nullptr;
+    QString lastDir_;
+    bool sliderDragging_ = false;
+};
+
+} // namespace vcnav::gui

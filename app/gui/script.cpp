@@ -1,0 +1,104 @@
+#include "script.hpp"
+
+#include "app_controller.hpp"
+#include "main_window.hpp"
+#include "messages.hpp"
+
+#include <QCoreApplication>
+#include <QFileInfo>
+#include <QTimer>
+
+#include <cstdio>
+
+namespace vcnav::gui {
+
+ScriptRunner::ScriptRunner(const CommandLine& cl, AppController& app, MainWindow& window, QObject* parent)
+    : QObject(parent), cl_(cl), app_(app), window_(window) {}
+
+void ScriptRunner::start() {
+    if (cl_.scripted()) {
+        app_.setAskSeries(false);
+        if (cl_.frames > 0) app_.setLockstep(true);
+    }
+    if (cl_.noCache) app_.setUseCache(false);
+    if (!cl_.viewSize.isEmpty()) window_.setEndoViewSize(cl_.viewSize);
+    connect(&app_, &AppController::studyChanged, this, &ScriptRunner::onStudy);
+    connect(&app_, &AppController::frameDisplayed, this, &ScriptRunner::onFrame);
+    if (cl_.quit)
+        connect(&app_, &AppController::errorOccurred, this,
+                [this](const QString& title, const QString& msg) { fail(title + ": " + msg); });
+    connect(&app_, &AppController::screenshotSaved, this, [this](const QString& path) {
+        std::printf("vcnav: wrote %s\n", qPrintable(path));
+        std::fflush(stdout);
+        --pendingShots_;
+        maybeQuit();
+    });
+    app_.open(cl_.volume, cl_.seriesUid);
+}
+
+void ScriptRunner::fail(const QString& message) {
+    std::fprintf(stderr, "vcnav: %s\n", qPrintable(message.simplified()));
+    emit done(2);
+}
+
+void ScriptRunner::onStudy() {
+    if (flying_) return;
+    flying_ = true;
+    firstFrame_ = app_.framesDisplayed();
+    clock_.start();
+    if (!cl_.playPath.isEmpty()) {
+        if (!app_.openPath(cl_.playPath)) return;
+        app_.flight().play();
+    } else if (cl_.autopilot != Autopilot::Off) {
+        app_.flight().startAutopilot(cl_.autopilot);
+    }
+}
+
+void ScriptRunner::onFrame() {
+    if (!flying_ || finishing_ || !cl_.scripted()) return;
+    renderMsSum_ += app_.lastFrame().stats.renderMs;
+    ++rendered_;
+    const auto shown = app_.framesDisplayed() - firstFrame_;
+    if (cl_.frames > 0 && shown >= static_cast<std::uint64_t>(cl_.frames)) {
+        finish();
+        return;
+    }
+    // The flight ended (a still camera requests no more frames), or there is no flight.
+    QTimer::singleShot(0, this, [this] {
+        if (!finishing_ && !app_.frames().busy()) finish();
+    });
+}
+
+void ScriptRunner::finish() {
+    finishing_ = true;
+    const double s = static_cast<double>(clock_.elapsed()) / 1000.0;
+    std::printf("vcnav: %d frames in %.2f s (%.1f frames/s), mean render time %.1f ms, mode %s, view %dx%d\n",
+                rendered_, s, s > 0 ? rendered_ / s : 0.0, rendered_ ? renderMsSum_ / rendered_ : 0.0,
+                modeName(app_.settings().mode), app_.lastImage().width(), app_.lastImage().height());
+    std::fflush(stdout);
+    auto allowed = [this](const QString& path) {
+        if (cl_.overwrite || !QFileInfo::exists(path)) return true;
+        if (cl_.quit) {
+            fail(path + " exists; not replacing it (give --overwrite to replace it)");
+            return false;
+        }
+        return confirmOverwrite(&window_, path);
+    };
+    if (!cl_.windowScreenshot.isEmpty() && allowed(cl_.windowScreenshot)) {
+        if (app_.saveImage(cl_.windowScreenshot, window_.grab().toImage())) {
+            std::printf("vcnav: wrote %s\n", qPrintable(cl_.windowScreenshot));
+            std::fflush(stdout);
+        }
+    }
+    if (!cl_.screenshot.isEmpty() && allowed(cl_.screenshot)) {
+        ++pendingShots_;
+        app_.saveViewScreenshot(cl_.screenshot, app_.lastImage().size());
+    }
+    maybeQuit();
+}
+
+void ScriptRunner::maybeQuit() {
+    if (finishing_ && pendingShots_ <= 0 && cl_.quit) emit done(0);
+}
+
+} // namespace vcnav::gui

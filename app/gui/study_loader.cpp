@@ -1,0 +1,197 @@
+#include "study_loader.hpp"
+
+#include "vcnav/engine/errors.hpp"
+
+#include <QElapsedTimer>
+#include <QFileInfo>
+#include <QtConcurrent/QtConcurrentRun>
+
+namespace vcnav::gui {
+
+void ProgressBridge::report(std::string_view stage, double fraction) {
+    std::lock_guard lock(mutex_);
+    stage_.assign(stage);
+    fraction_ = fraction;
+}
+
+void ProgressBridge::snapshot(QString* stage, double* fraction) const {
+    std::lock_guard lock(mutex_);
+    *stage = QString::fromStdString(stage_);
+    *fraction = fraction_;
+}
+
+StudyLoader::StudyLoader(Backend& backend, QObject* parent) : QObject(parent), backend_(backend) {
+    poll_.setInterval(100);
+    connect(&poll_, &QTimer::timeout, this, [this] {
+        if (!progress_) return;
+        QString stage;
+        double fraction = 0.0;
+        progress_->snapshot(&stage, &fraction);
+        emit progress(stage, fraction);
+    });
+}
+
+StudyLoader::~StudyLoader() {
+    cancel();
+    wait();
+}
+
+void StudyLoader::cancel() {
+    if (progress_) progress_->cancel();
+}
+
+void StudyLoader::wait() { future_.waitForFinished(); }
+
+void StudyLoader::setBusy(bool b) {
+    if (b == busy_) return;
+    busy_ = b;
+    if (b)
+        poll_.start();
+    else
+        poll_.stop();
+    emit busyChanged(b);
+}
+
+std::pair<std::uint64_t, std::shared_ptr<ProgressBridge>> StudyLoader::begin() {
+    // One job at a time: the previous one is cancelled and awaited (its queued results carry
+    // an old generation number and are dropped).
+    cancel();
+    wait();
+    const std::uint64_t gen = ++generation_;
+    progress_ = std::make_shared<ProgressBridge>();
+    setBusy(true);
+    return {gen, progress_};
+}
+
+void StudyLoader::finishJob(std::uint64_t generation, std::function<void()> deliver) {
+    QMetaObject::invokeMethod(
+        this,
+        [this, generation, deliver = std::move(deliver)] {
+            if (generation != generation_) return;
+            setBusy(false);
+            deliver();
+        },
+        Qt::QueuedConnection);
+}
+
+void StudyLoader::runGuarded(std::uint64_t gen, const std::function<void()>& job) {
+    try {
+        job();
+    } catch (const Cancelled&) {
+        finishJob(gen, [this] { emit cancelled(); });
+    } catch (const std::bad_alloc&) {
+        finishJob(gen, [this] { emit failed(tr("Not enough memory for this study.")); });
+    } catch (const std::exception& e) {
+        const QString msg = QString::fromStdString(e.what());
+        finishJob(gen, [this, msg] { emit failed(msg); });
+    }
+}
+
+std::shared_ptr<Study> StudyLoader::buildStudy(const OpenRequest& request, io::LoadedVolume& loaded,
+                                               ProgressBridge& progress) {
+    PreprocessOptions options;
+    options.cleansing = request.cleansing;
+    options.tf = request.tf;
+    auto study = std::make_shared<Study>();
+    study->source = request.path;
+    study->title = request.path.isEmpty() ? QStringLiteral("built-in colon phantom")
+                                          : QFileInfo(request.path).fileName();
+    if (loaded.series && !loaded.series->description.empty())
+        study->title += QStringLiteral(" - ") + QString::fromStdString(loaded.series->description);
+    study->series = loaded.series;
+    study->otherSeries = loaded.otherSeries;
+    study->notes = loaded.notes;
+    study->tf = request.tf;
+    study->tfName = request.tfName;
+    study->pre = backend_.preprocess(loaded.volume, options, &progress);
+    study->ct = std::move(loaded.volume);
+    if (cache_) {
+        progress.report("writing the cache", 1.0);
+        cache_->store(StudyCache::makeKey(request.path, request.seriesUid.value_or(""), options), *study);
+        // Also under the UID of the series actually loaded, so that naming it later hits too.
+        if (loaded.series && !request.seriesUid)
+            cache_->store(StudyCache::makeKey(request.path, loaded.series->uid, options), *study);
+    }
+    return study;
+}
+
+void StudyLoader::start(const OpenRequest& request) {
+    request_ = request;
+    pendingVolume_.reset();
+    auto [gen, progress] = begin();
+    future_ = QtConcurrent::run([this, gen = gen, request, progress = progress] {
+        runGuarded(gen, [&] {
+            QElapsedTimer clock;
+            clock.start();
+            PreprocessOptions options;
+            options.cleansing = request.cleansing;
+            options.tf = request.tf;
+            if (request.useCache && cache_) {
+                progress->report("reading the cache", 0.0);
+                const QString key = StudyCache::makeKey(request.path, request.seriesUid.value_or(""), options);
+                if (auto cached = cache_->load(key)) {
+                    auto study = std::make_shared<Study>(std::move(*cached));
+                    study->source = request.path;
+                    study->preprocessSeconds = static_cast<double>(clock.elapsed()) / 1000.0;
+                    finishJob(gen, [this, study] { emit finished(study); });
+                    return;
+                }
+            }
+            auto loaded = std::make_shared<io::LoadedVolume>();
+            progress->report("loading", 0.0);
+            if (request.path.isEmpty()) {
+                loaded->volume = backend_.builtInPhantom();
+                loaded->format = "phantom";
+            } else {
+                io::LoadOptions lo;
+                lo.seriesUid = request.seriesUid;
+                *loaded = backend_.load(request.path.toStdString(), lo);
+            }
+            if (progress->cancelled()) throw Cancelled();
+            if (request.askSeries && !request.seriesUid && loaded->series && !loaded->otherSeries.empty()) {
+                finishJob(gen, [this, loaded] {
+                    pendingVolume_ = loaded;
+                    emit seriesChoice(*loaded->series, loaded->otherSeries);
+                });
+                return;
+            }
+            auto study = buildStudy(request, *loaded, *progress);
+            study->preprocessSeconds = static_cast<double>(clock.elapsed()) / 1000.0;
+            finishJob(gen, [this, study] { emit finished(study); });
+        });
+    });
+}
+
+void StudyLoader::continueWith() {
+    auto loaded = pendingVolume_;
+    pendingVolume_.reset();
+    if (!loaded) return;
+    OpenRequest r = request_;
+    r.seriesUid = loaded->series ? std::optional<std::string>(loaded->series->uid) : std::nullopt;
+    r.askSeries = false;
+    // The volume is in memory already: preprocess it without reading the files again.
+    auto [gen, progress] = begin();
+    future_ = QtConcurrent::run([this, gen = gen, r, loaded, progress = progress] {
+        runGuarded(gen, [&] {
+            QElapsedTimer clock;
+            clock.start();
+            auto study = buildStudy(r, *loaded, *progress);
+            study->preprocessSeconds = static_cast<double>(clock.elapsed()) / 1000.0;
+            finishJob(gen, [this, study] { emit finished(study); });
+        });
+    });
+}
+
+void StudyLoader::retune(std::shared_ptr<const Study> study, const TransferFunction& tf, const std::string& name) {
+    auto [gen, progress] = begin();
+    const QString qname = QString::fromStdString(name);
+    future_ = QtConcurrent::run([this, gen = gen, study, tf, qname, progress = progress] {
+        runGuarded(gen, [&] {
+            auto field = std::make_shared<const FloatField>(
+                backend_.renderDistanceFor(study->pre.renderVolume, tf, progress.get()));
+            finishJob(gen, [this, study, field, tf, qname] { emit fieldReady(study, field, tf, qname); });
+        });
+    });
+}
+
+} // namespace vcnav::gui
