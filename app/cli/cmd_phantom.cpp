@@ -37,7 +37,7 @@ const char* kUsage =
     "  --no-path          do not write the flight path\n"
     "  --lumen-out L.mha  also write the true lumen mask (uint8, 1 = lumen)\n"
     "  --no-noise         no CT noise (pipe, colon)\n"
-    "  --scale S          spacing divided by S, same anatomy (pipe 0.2..2, colon 0.4..2)\n"
+    "  --scale S          spacing divided by S, same anatomy (pipe 0.2..2, colon 0.3..2)\n"
     "  --anisotropic      colon: 0.7 x 0.7 x 1.0 mm voxels instead of 1 mm\n"
     "  --fluid            colon: pools of tagged fluid (+550 HU) at the posterior side (supine)\n";
 

@@ -49,7 +49,7 @@
 //   (292 frames, 20 mm/s),
 //   up = anterior (-y) at the start, parallel-transported. Every fold, polyp and fluid level
 //   leaves >= 8 mm between the centre line and the lumen boundary, which is >= 2 voxel widths
-//   for every allowed scale (0.4 .. 2; at 0.4 the voxel width is 2.5 mm).
+//   for every allowed scale (0.3 .. 2; at 0.3 the voxel width is 3.33 mm).
 //
 // FLOATING OBJECTS (issue 5, paper sec. 6: "when we stepped back from the further rubber block
 //   ... we detected the closer rubber block ... as a new incoming object"). 101 x 101 x 201
@@ -689,7 +689,7 @@ private:
 } // namespace
 
 Phantom makeColonPhantom(const ColonPhantomOptions& o) {
-    checkScale(o.scale, 0.4, 2.0, "colon");
+    checkScale(o.scale, 0.3, 2.0, "colon");
     const glm::dvec3 spacing = scaledSpacing(o.anisotropic ? glm::dvec3(0.7, 0.7, 1.0) : glm::dvec3(1.0), o.scale);
     const auto dims = dimsFor(kColonExtent, spacing);
     const ColonGeometry geo = colonGeometry(o);

@@ -30,13 +30,21 @@ glm::ivec3 nearestVoxel(const Grid& g, glm::dvec3 world) {
     return v;
 }
 
-// Distance (mm) from the eye to the nearest feature voxel centre, bounded from below through
-// the exact EDT at the eye's nearest voxel: d(eye) >= d(v) - |eye - v| (distance is 1-Lipschitz).
-double clearanceAt(const FloatField& dist, glm::dvec3 eye) {
+// Distance (mm) from a point to the nearest feature voxel centre. The exact EDT at the point's
+// nearest voxel v bounds it: the feature voxel nearest to v lies within d(v) + |eye - v| of the
+// point, so a brute-force scan of that ball (pruned by the EDT) gives the exact value.
+double clearanceAt(const Mask& feature, const FloatField& dist, glm::dvec3 eye) {
     const Grid& g = dist.grid();
     const glm::ivec3 v = nearestVoxel(g, eye);
-    const glm::dvec3 vw = g.indexToWorld(glm::dvec3(v));
-    return dist.at(v.x, v.y, v.z) - glm::length(eye - vw);
+    const double reach = dist.at(v.x, v.y, v.z) + glm::length(eye - g.indexToWorld(glm::dvec3(v)));
+    if (!std::isfinite(reach)) return reach;
+    const glm::dvec3 lo = g.worldToIndex(eye - glm::dvec3(reach)), hi = g.worldToIndex(eye + glm::dvec3(reach));
+    double best = reach;
+    for (int k = std::max(0, static_cast<int>(std::floor(lo.z))); k <= std::min(g.dim(2) - 1, static_cast<int>(std::ceil(hi.z))); ++k)
+        for (int j = std::max(0, static_cast<int>(std::floor(lo.y))); j <= std::min(g.dim(1) - 1, static_cast<int>(std::ceil(hi.y))); ++j)
+            for (int i = std::max(0, static_cast<int>(std::floor(lo.x))); i <= std::min(g.dim(0) - 1, static_cast<int>(std::ceil(hi.x))); ++i)
+                if (feature.at(i, j, k)) best = std::min(best, glm::length(eye - g.indexToWorld(glm::dvec3(i, j, k))));
+    return best;
 }
 
 // Every eye lies in the lumen, at least `minVoxelWidths` voxel widths (DESIGN.md sec. 2: the
@@ -51,7 +59,7 @@ double expectClearPath(const Phantom& ph, const Mask& feature, double minVoxelWi
         EXPECT_TRUE(g.containsIndex(idx)) << "frame " << f;
         const glm::ivec3 v = nearestVoxel(g, eye);
         EXPECT_EQ(ph.lumen.at(v.x, v.y, v.z), 1) << "frame " << f << " eye not in the lumen";
-        const double c = clearanceAt(dist, eye);
+        const double c = clearanceAt(feature, dist, eye);
         EXPECT_GE(c, minVoxelWidths * g.voxelWidthAt(idx)) << "frame " << f;
         worst = std::min(worst, c);
     }
@@ -205,7 +213,8 @@ TEST(PipePhantom, ObjectsSitOnTheWallAndProtrude) {
     o.scale = 0.5; // 1 mm voxels, same geometry
     const Phantom ph = makePipePhantom(o);
     EXPECT_EQ(ph.volume.dims(), (std::array<int, 3>{256, 256, 54}));
-    const FloatField dist = distanceTransform(complement(ph.lumen));
+    const Mask wall = complement(ph.lumen);
+    const FloatField dist = distanceTransform(wall);
     for (const auto& obj : ph.objects) {
         // The path runs on the pipe's axis: the nearest eye gives the axis point.
         double best = 1e9;
@@ -219,7 +228,7 @@ TEST(PipePhantom, ObjectsSitOnTheWallAndProtrude) {
         // Attached: the object's bounding sphere reaches the inner wall (20 mm from the axis).
         EXPECT_GE(best + obj.radius, 20.0) << obj.kind;
         // Protrudes: from the axis the lumen boundary is nearer than the 20 mm wall.
-        EXPECT_LT(clearanceAt(dist, eye), 20.0 - 2.5) << obj.kind << " at " << obj.center.x << "," << obj.center.y;
+        EXPECT_LT(clearanceAt(wall, dist, eye), 20.0 - 2.5) << obj.kind << " at " << obj.center.x << "," << obj.center.y;
         // Rubber (+100 HU) 2 mm behind the object's surface (1 mm voxels).
         const glm::dvec3 dir = glm::normalize(obj.center - eye);
         const double t = marchToWall(ph.lumen, eye, dir);
@@ -227,7 +236,7 @@ TEST(PipePhantom, ObjectsSitOnTheWallAndProtrude) {
         EXPECT_NEAR(ph.volume.at(v.x, v.y, v.z), 100, 60) << obj.kind;
     }
     // Away from the objects the lumen radius is 20 mm: the frame 8 mm from the entry face.
-    EXPECT_NEAR(clearanceAt(dist, ph.path.frames[8].pose.eye), 20.0, 1.0);
+    EXPECT_NEAR(clearanceAt(wall, dist, ph.path.frames[8].pose.eye), 20.0, 0.5);
 }
 
 TEST(PipePhantom, DeterministicForASeedAndTheThreadCount) {
@@ -289,10 +298,11 @@ TEST(ColonPhantom, GeometryLumenBodyAndPath) {
     EXPECT_GT(ph.path.frames.back().t * 20.0, 600.0);
     expectClearPath(ph, complement(ph.lumen), 2.0);
     // The lumen radius varies along the colon (12-25 mm, folds and polyps make it narrower).
-    const FloatField dist = distanceTransform(complement(ph.lumen));
+    const Mask wall = complement(ph.lumen);
+    const FloatField dist = distanceTransform(wall);
     double lo = 1e9, hi = 0;
     for (const auto& fr : ph.path.frames) {
-        const double c = clearanceAt(dist, fr.pose.eye);
+        const double c = clearanceAt(wall, dist, fr.pose.eye);
         lo = std::min(lo, c);
         hi = std::max(hi, c);
     }
@@ -398,7 +408,7 @@ TEST(ColonPhantom, TaggedFluidLiesPosterior) {
 
 TEST(ColonPhantom, DeterministicForASeedAndTheThreadCount) {
     ColonPhantomOptions o;
-    o.scale = 0.4;
+    o.scale = 0.3;
     const Phantom a = withThreads(1, [&] { return makeColonPhantom(o); });
     const Phantom b = withThreads(2, [&] { return makeColonPhantom(o); });
     EXPECT_EQ(a.volume.values(), b.volume.values());
@@ -408,7 +418,7 @@ TEST(ColonPhantom, DeterministicForASeedAndTheThreadCount) {
     EXPECT_NE(a.volume.values(), c.volume.values());
     EXPECT_NE(a.lumen.values(), c.lumen.values()); // folds and polyps move with the seed
     EXPECT_NE(a.objects.front().center, c.objects.front().center);
-    expectClearPath(c, complement(c.lumen), 2.0); // 2.5 mm voxels, the coarsest allowed
+    expectClearPath(c, complement(c.lumen), 2.0); // 3.3 mm voxels, the coarsest allowed
     o.noise = false;
     const Phantom n = makeColonPhantom(o);
     expectLumenIsAir(n, -300, 0); // no noise: interior lumen voxels are exactly -1000
@@ -420,7 +430,7 @@ TEST(ColonPhantom, ClearanceHoldsAcrossSeeds) {
     for (std::uint64_t seed = 11; seed <= 16; ++seed) {
         ColonPhantomOptions o;
         o.seed = seed;
-        o.scale = 0.4;
+        o.scale = 0.3;
         o.taggedFluid = seed % 2 == 1;
         o.anisotropic = seed % 3 == 0;
         const Phantom ph = makeColonPhantom(o);
@@ -435,7 +445,7 @@ TEST(ColonPhantom, ClearanceHoldsAcrossSeeds) {
 
 TEST(ColonPhantom, RejectsBadScale) {
     ColonPhantomOptions o;
-    o.scale = 0.35;
+    o.scale = 0.25;
     EXPECT_THROW((void)makeColonPhantom(o), InputError);
     o.scale = std::nan("");
     EXPECT_THROW((void)makeColonPhantom(o), InputError);

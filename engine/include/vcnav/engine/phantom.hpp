@@ -48,7 +48,7 @@ struct ColonPhantomOptions {
     bool anisotropic = false; // 0.7 x 0.7 x 1.0 mm instead of cubic
     bool taggedFluid = false; // pools of tagged fluid (+550 HU) at the bottom of the lumen
     bool noise = true;        // CT noise
-    double scale = 1.0;       // < 1 gives a smaller, coarser volume for fast tests (0.4 .. 2)
+    double scale = 1.0;       // < 1 gives a smaller, coarser volume for fast tests (0.3 .. 2)
 };
 // A curved colon-like tube (a few hundred mm) with haustral folds, polyps, varying radius, a body
 // of soft tissue and fat around it, air outside the body, partial-volume blur and CT noise.
