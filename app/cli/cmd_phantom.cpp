@@ -21,19 +21,27 @@ namespace fs = std::filesystem;
 
 const char* kUsage =
     "usage: vcnav-cli phantom pipe|colon|floating -o OUT [options]\n"
-    "  pipe      the paper's phantom (sec. 6): 512x512x107 cubic 0.5 mm voxels, a plastic pipe of 20 mm\n"
+    "  pipe      the paper's phantom (sec. 6): 512x512x107 cubic 0.5 mm voxels, a plastic pipe of "
+    "20 mm\n"
     "            inner radius bent along a quarter circle of 160 mm radius, eight rubber objects\n"
     "            (simulated polyps and blocks) on its inner wall\n"
-    "  colon     a 758 mm colon (rectum to caecum) with haustral folds, 8 polyps (3-10 mm), radius\n"
-    "            14-25 mm, in a body of fat and soft tissue, air outside; 301x251x351 voxels of 1 mm\n"
-    "  floating  a straight tube with six objects floating inside and a flight that steps backward\n"
-    "            past them while looking forward (objects enter the view from behind); 101x101x201, 1 mm\n"
+    "  colon     a 758 mm colon (rectum to caecum) with haustral folds, 8 polyps (3-10 mm), "
+    "radius\n"
+    "            14-25 mm, in a body of fat and soft tissue, air outside; 301x251x351 voxels of 1 "
+    "mm\n"
+    "  floating  a straight tube with six objects floating inside and a flight that steps "
+    "backward\n"
+    "            past them while looking forward (objects enter the view from behind); "
+    "101x101x201, 1 mm\n"
     "options:\n"
-    "  -o OUT             OUT.mha (MetaImage) or a folder for a DICOM series (created; must be empty)\n"
+    "  -o OUT             OUT.mha (MetaImage) or a folder for a DICOM series (created; must be "
+    "empty)\n"
     "  --format mha|dicom default: mha when OUT ends in .mha, otherwise dicom\n"
-    "  --seed N           random seed, 0 .. 18446744073709551615 (default 1): noise; colon: also the\n"
+    "  --seed N           random seed, 0 .. 18446744073709551615 (default 1): noise; colon: also "
+    "the\n"
     "                     folds and polyps\n"
-    "  --path-out P.json  the flight path (default: OUT without .mha + .path.json, or OUT/path.json)\n"
+    "  --path-out P.json  the flight path (default: OUT without .mha + .path.json, or "
+    "OUT/path.json)\n"
     "  --no-path          do not write the flight path\n"
     "  --lumen-out L.mha  also write the true lumen mask (uint8, 1 = lumen)\n"
     "  --no-noise         no CT noise (pipe, colon)\n"
@@ -42,7 +50,8 @@ const char* kUsage =
     "  --fluid            colon: pools of tagged fluid (+550 HU) at the posterior side (supine)\n";
 
 std::uint64_t parseSeed(const std::string& text) {
-    if (text.empty() || text.size() > 20 || !std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c); }))
+    if (text.empty() || text.size() > 20 ||
+        !std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c); }))
         throw UsageError("--seed: '" + text + "' is not a non-negative integer");
     errno = 0;
     char* end = nullptr;
@@ -53,7 +62,8 @@ std::uint64_t parseSeed(const std::string& text) {
 }
 
 std::string lower(std::string s) {
-    for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    for (char& c : s)
+        c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     return s;
 }
 
@@ -80,22 +90,30 @@ int cmdPhantom(const ArgList& argv) {
     std::string format;
     if (auto f = args.value("--format")) {
         format = *f;
-        if (format != "mha" && format != "dicom") throw UsageError("--format: expected mha or dicom, got '" + format + "'");
+        if (format != "mha" && format != "dicom")
+            throw UsageError("--format: expected mha or dicom, got '" + format + "'");
     } else {
-        static const char* kOtherVolumeExts[] = {".mhd", ".nrrd", ".nhdr", ".nii", ".gz", ".raw", ".dcm", ".png", ".json"};
+        static const char* kOtherVolumeExts[] = {".mhd", ".nrrd", ".nhdr", ".nii", ".gz",
+                                                 ".raw", ".dcm",  ".png",  ".json"};
         for (const char* e : kOtherVolumeExts)
             if (ext == e)
-                throw UsageError("-o " + out.string() + ": phantoms are written as .mha or as a DICOM folder");
+                throw UsageError("-o " + out.string() +
+                                 ": phantoms are written as .mha or as a DICOM folder");
         format = ext == ".mha" ? "mha" : "dicom";
     }
     std::error_code ec;
-    if (format == "mha" && ext != ".mha") throw UsageError("-o " + out.string() + ": --format mha needs a file name ending in .mha");
+    if (format == "mha" && ext != ".mha")
+        throw UsageError("-o " + out.string() + ": --format mha needs a file name ending in .mha");
     if (format == "dicom") {
-        if (ext == ".mha") throw UsageError("-o " + out.string() + ": a DICOM series is written to a folder, not a .mha file");
+        if (ext == ".mha")
+            throw UsageError("-o " + out.string() +
+                             ": a DICOM series is written to a folder, not a .mha file");
         if (fs::exists(out, ec) && !fs::is_directory(out, ec))
             throw UsageError("-o " + out.string() + ": exists and is not a folder");
         if (fs::is_directory(out, ec) && !fs::is_empty(out, ec))
-            throw UsageError("-o " + out.string() + ": the folder is not empty (a DICOM series needs a folder of its own)");
+            throw UsageError(
+                "-o " + out.string() +
+                ": the folder is not empty (a DICOM series needs a folder of its own)");
     }
 
     // Options that belong to some phantoms only.
@@ -109,13 +127,15 @@ int cmdPhantom(const ArgList& argv) {
     only("--no-noise", kind != "floating", "pipe and colon phantoms");
     if (auto l = args.value("--lumen-out"); l && lower(fs::path(*l).extension().string()) != ".mha")
         throw UsageError("--lumen-out: expected a .mha file name, got '" + *l + "'");
-    if (args.has("--path-out") && args.flag("--no-path")) throw UsageError("--path-out and --no-path contradict each other");
+    if (args.has("--path-out") && args.flag("--no-path"))
+        throw UsageError("--path-out and --no-path contradict each other");
 
     // Fail before the (seconds long) generation when a file cannot go where it is asked to.
     auto folderExists = [&](const fs::path& file, const char* what) {
         const fs::path dir = file.parent_path();
         if (!dir.empty() && !fs::is_directory(dir, ec))
-            throw UsageError(std::string(what) + " " + file.string() + ": the folder " + dir.string() + " does not exist");
+            throw UsageError(std::string(what) + " " + file.string() + ": the folder " +
+                             dir.string() + " does not exist");
     };
     if (format == "mha") folderExists(out, "-o");
     if (auto l = args.value("--lumen-out")) folderExists(*l, "--lumen-out");
@@ -147,9 +167,11 @@ int cmdPhantom(const ArgList& argv) {
     if (format == "mha") {
         io::writeMha(out, ph.volume);
     } else {
-        io::writeDicomSeries(out, ph.volume, "vcnav " + kind + " phantom, seed " + std::to_string(seed));
+        io::writeDicomSeries(out, ph.volume,
+                             "vcnav " + kind + " phantom, seed " + std::to_string(seed));
     }
-    std::printf("volume: %s (%s)\n", out.string().c_str(), format == "mha" ? "MetaImage" : "DICOM series");
+    std::printf("volume: %s (%s)\n", out.string().c_str(),
+                format == "mha" ? "MetaImage" : "DICOM series");
     if (auto l = args.value("--lumen-out")) {
         io::writeMha(*l, ph.lumen);
         std::printf("lumen: %s\n", l->c_str());

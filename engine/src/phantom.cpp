@@ -96,7 +96,7 @@ std::uint64_t streamSeed(std::uint64_t seed, Stream stream, std::uint64_t index)
 // std::mt19937_64's output sequence is fixed by the standard; the distributions on top of it are
 // not (std::normal_distribution is implementation-defined), so they are implemented here.
 class Rng {
-public:
+  public:
     explicit Rng(std::uint64_t seed) : gen_(seed) {}
     // Uniform in [0, 1) from the top 53 bits.
     double uniform() { return static_cast<double>(gen_() >> 11) * 0x1.0p-53; }
@@ -115,7 +115,7 @@ public:
         return r * std::cos(2.0 * kPi * u2);
     }
 
-private:
+  private:
     std::mt19937_64 gen_;
     bool hasSpare_ = false;
     double spare_ = 0.0;
@@ -124,8 +124,12 @@ private:
 // ---- Shapes and partial volume ---------------------------------------------------------------
 
 // Box-filtered coverage of a voxel of width w by the region sd < 0.
-inline double occupancy(double sd, double w) { return std::clamp(0.5 - sd / w, 0.0, 1.0); }
-inline double paint(double hu, double material, double alpha) { return hu + (material - hu) * alpha; }
+inline double occupancy(double sd, double w) {
+    return std::clamp(0.5 - sd / w, 0.0, 1.0);
+}
+inline double paint(double hu, double material, double alpha) {
+    return hu + (material - hu) * alpha;
+}
 
 inline std::int16_t toHu(double hu) {
     return static_cast<std::int16_t>(std::clamp(std::lround(hu), -1024L, 3071L));
@@ -153,7 +157,8 @@ struct Shape {
             return (glm::length(q / half) - 1.0) * m;
         }
         const glm::dvec3 d = glm::abs(q) - (half - glm::dvec3(round));
-        return glm::length(glm::max(d, glm::dvec3(0.0))) + std::min(std::max({d.x, d.y, d.z}), 0.0) - round;
+        return glm::length(glm::max(d, glm::dvec3(0.0))) +
+               std::min(std::max({d.x, d.y, d.z}), 0.0) - round;
     }
 };
 
@@ -215,13 +220,16 @@ void checkScale(double scale, double lo, double hi, const char* what) {
 // base / scale, rounded to 1e-9 mm so that scales like 0.4 give 1.75 mm, not 1.7499999999999998.
 glm::dvec3 scaledSpacing(glm::dvec3 base, double scale) {
     glm::dvec3 s = base / scale;
-    for (int a = 0; a < 3; ++a) s[a] = std::round(s[a] * 1e9) / 1e9;
+    for (int a = 0; a < 3; ++a)
+        s[a] = std::round(s[a] * 1e9) / 1e9;
     return s;
 }
 
 std::array<int, 3> dimsFor(glm::dvec3 extent, glm::dvec3 spacing) {
     std::array<int, 3> d{};
-    for (int a = 0; a < 3; ++a) d[static_cast<std::size_t>(a)] = static_cast<int>(std::floor(extent[a] / spacing[a] + 1e-9)) + 1;
+    for (int a = 0; a < 3; ++a)
+        d[static_cast<std::size_t>(a)] =
+            static_cast<int>(std::floor(extent[a] / spacing[a] + 1e-9)) + 1;
     checkVolumeSize({d[0], d[1], d[2]}, 3); // int16 volume + uint8 mask
     return d;
 }
@@ -241,9 +249,9 @@ constexpr double kRubberHu = 100.0;
 
 constexpr double kPipeSpacing = 0.5;
 constexpr double kPipeExtentXY = 255.5, kPipeExtentZ = 53.0;
-constexpr double kPipeBend = 160.0;  // radius of the axis' quarter circle (mm)
-constexpr double kPipeInner = 20.0;  // paper: "a plastic pipe of 20 mm radius"
-constexpr double kPipeOuter = 23.0;  // 3 mm wall
+constexpr double kPipeBend = 160.0; // radius of the axis' quarter circle (mm)
+constexpr double kPipeInner = 20.0; // paper: "a plastic pipe of 20 mm radius"
+constexpr double kPipeOuter = 23.0; // 3 mm wall
 constexpr double kPipeNoise = 12.0;
 
 // Objects on the pipe's inner wall: arc length s along the axis, angle psi around the axis
@@ -266,8 +274,8 @@ constexpr WallObjectSpec kPipeObjects[] = {
 };
 
 struct PipeGeometry {
-    double zc;            // local z of the axis plane
-    glm::dvec3 origin;    // world origin
+    double zc;         // local z of the axis plane
+    glm::dvec3 origin; // world origin
     std::vector<Shape> objects;
 };
 
@@ -346,7 +354,8 @@ Phantom makePipePhantom(const PipePhantomOptions& options) {
                             sdObjects = std::min(sdObjects, std::max(s->sd(p), sdOuter));
                     const double aWall = occupancy(sdWall, w), aObj = occupancy(sdObjects, w);
                     if (aWall + aObj > 0.0) {
-                        const double solid = (aWall * kPlasticHu + aObj * kRubberHu) / (aWall + aObj);
+                        const double solid =
+                            (aWall * kPlasticHu + aObj * kRubberHu) / (aWall + aObj);
                         hu = paint(hu, solid, occupancy(std::min(sdWall, sdObjects), w));
                     }
                     lumen = r < kPipeInner && sdObjects > 0.0;
@@ -361,16 +370,20 @@ Phantom makePipePhantom(const PipePhantomOptions& options) {
 
     // Flight along the axis, 1 mm steps.
     std::vector<glm::dvec3> eyes;
-    for (double s = 10.0; s <= 241.0 + 1e-9; s += 1.0) eyes.push_back(geo.origin + pipeAxisPoint(s, geo.zc));
+    for (double s = 10.0; s <= 241.0 + 1e-9; s += 1.0)
+        eyes.push_back(geo.origin + pipeAxisPoint(s, geo.zc));
     ph.path = pathAlong(eyes, {0.0, 0.0, 1.0}, 20.0);
 
     for (std::size_t n = 0; n < geo.objects.size(); ++n) {
         const auto& s = geo.objects[n];
-        ph.objects.push_back({kPipeObjects[n].block ? "block" : "polyp", geo.origin + s.center, s.boundingRadius(), false});
+        ph.objects.push_back({kPipeObjects[n].block ? "block" : "polyp", geo.origin + s.center,
+                              s.boundingRadius(), false});
     }
     std::ostringstream d;
-    d << "pipe phantom (paper sec. 6): " << nx << "x" << ny << "x" << nz << " voxels, cubic " << fmt(sp, 3)
-      << " mm; plastic pipe (+250 HU) of inner radius 20 mm, wall 3 mm, its axis a quarter circle of radius "
+    d << "pipe phantom (paper sec. 6): " << nx << "x" << ny << "x" << nz << " voxels, cubic "
+      << fmt(sp, 3)
+      << " mm; plastic pipe (+250 HU) of inner radius 20 mm, wall 3 mm, its axis a quarter circle "
+         "of radius "
       << fmt(kPipeBend) << " mm in the plane z = " << fmt(geo.origin.z + geo.zc) << " mm (world); "
       << geo.objects.size() << " rubber objects (+100 HU) on the inner wall; air -1000 HU; noise "
       << (options.noise ? "sigma 12 HU" : "off") << "; seed " << options.seed << "; flight of "
@@ -435,7 +448,8 @@ std::vector<TubeSample> colonCentreLine(double step) {
     std::vector<glm::dvec4> q(m + 2);
     for (std::size_t i = 0; i < m; ++i) {
         const auto& c = kColonControl[i];
-        q[i + 1] = glm::dvec4(c[0] + kBodyCentre.x, c[1] + kBodyCentre.y, c[2] + kBodyCentre.z, c[3]);
+        q[i + 1] =
+            glm::dvec4(c[0] + kBodyCentre.x, c[1] + kBodyCentre.y, c[2] + kBodyCentre.z, c[3]);
     }
     q[0] = 2.0 * q[1] - q[2];
     q[m + 1] = 2.0 * q[m] - q[m - 1];
@@ -455,7 +469,8 @@ std::vector<TubeSample> colonCentreLine(double step) {
     std::vector<TubeSample> out;
     std::size_t j = 0;
     for (double s = 0.0; s <= len.back() + 1e-9; s += step) {
-        while (j + 2 < len.size() && len[j + 1] < s) ++j;
+        while (j + 2 < len.size() && len[j + 1] < s)
+            ++j;
         const double f = std::clamp((s - len[j]) / (len[j + 1] - len[j]), 0.0, 1.0);
         const glm::dvec4 v = dense[j] + f * (dense[j + 1] - dense[j]);
         TubeSample ts;
@@ -495,14 +510,15 @@ void checkColonLayout(const std::vector<TubeSample>& cs) {
             const double ra = cs[a].r + kColonWall, rb = cs[b].r + kColonWall;
             if (cs[b].s - cs[a].s < 2.5 * (ra + rb)) continue; // neighbours along the colon
             if (glm::length(cs[a].c - cs[b].c) < ra + rb + 4.0)
-                throw std::logic_error("colon phantom: colon stretches at s = " + fmt(cs[a].s) + " and " +
-                                       fmt(cs[b].s) + " mm touch");
+                throw std::logic_error("colon phantom: colon stretches at s = " + fmt(cs[a].s) +
+                                       " and " + fmt(cs[b].s) + " mm touch");
         }
     const glm::dvec3 lo = kColonOrigin, hi = kColonOrigin + kColonExtent;
     for (const auto& c : cs) {
         const double r = c.r + kColonWall + 2.0;
         if (glm::any(glm::lessThan(c.c - r, lo)) || glm::any(glm::greaterThan(c.c + r, hi)))
-            throw std::logic_error("colon phantom: the colon leaves the volume at s = " + fmt(c.s) + " mm");
+            throw std::logic_error("colon phantom: the colon leaves the volume at s = " + fmt(c.s) +
+                                   " mm");
     }
 }
 
@@ -532,7 +548,8 @@ struct FoldValue {
 FoldValue foldAt(const std::vector<Fold>& folds, double s, double phi) {
     FoldValue v;
     // Folds are > 2 half-widths apart: only the nearest one can reach s.
-    const auto it = std::lower_bound(folds.begin(), folds.end(), s, [](const Fold& f, double x) { return f.s < x; });
+    const auto it = std::lower_bound(folds.begin(), folds.end(), s,
+                                     [](const Fold& f, double x) { return f.s < x; });
     for (auto f = (it == folds.begin() ? it : it - 1); f != folds.end() && f <= it; ++f) {
         const double u = (s - f->s) / kFoldHalfWidth;
         if (std::abs(u) >= 1.0) continue;
@@ -552,11 +569,13 @@ ColonGeometry colonGeometry(const ColonPhantomOptions& o) {
     checkColonLayout(g.line);
     const double length = g.line.back().s;
     auto radiusAt = [&](double s) {
-        const auto i = static_cast<std::size_t>(std::clamp(std::lround(s / kSampleStep), 0L, static_cast<long>(g.line.size() - 1)));
+        const auto i = static_cast<std::size_t>(
+            std::clamp(std::lround(s / kSampleStep), 0L, static_cast<long>(g.line.size() - 1)));
         return g.line[i].r;
     };
     auto sampleAt = [&](double s) -> const TubeSample& {
-        return g.line[static_cast<std::size_t>(std::clamp(std::lround(s / kSampleStep), 0L, static_cast<long>(g.line.size() - 1)))];
+        return g.line[static_cast<std::size_t>(
+            std::clamp(std::lround(s / kSampleStep), 0L, static_cast<long>(g.line.size() - 1)))];
     };
 
     // Haustral folds.
@@ -599,11 +618,13 @@ ColonGeometry colonGeometry(const ColonPhantomOptions& o) {
     if (o.taggedFluid) {
         const std::size_t n = g.line.size();
         std::vector<double> bottom(n);
-        for (std::size_t i = 0; i < n; ++i) bottom[i] = g.line[i].c.y + g.line[i].r;
+        for (std::size_t i = 0; i < n; ++i)
+            bottom[i] = g.line[i].c.y + g.line[i].r;
         const auto window = static_cast<std::size_t>(40.0 / kSampleStep);
         for (std::size_t i = 10; i + 10 < n; ++i) {
             bool isMax = true;
-            for (std::size_t j = (i > window ? i - window : 0); j < std::min(n, i + window + 1); ++j)
+            for (std::size_t j = (i > window ? i - window : 0); j < std::min(n, i + window + 1);
+                 ++j)
                 if (bottom[j] > bottom[i] || (bottom[j] == bottom[i] && j < i)) isMax = false;
             if (!isMax) continue;
             bool inPool = false;
@@ -615,8 +636,10 @@ ColonGeometry colonGeometry(const ColonPhantomOptions& o) {
             for (double depth = 0.6 * g.line[i].r; depth >= 2.0; depth -= 0.5) {
                 const double level = bottom[i] - depth;
                 std::size_t a = i, b = i;
-                while (a > 0 && bottom[a - 1] > level) --a;
-                while (b + 1 < n && bottom[b + 1] > level) ++b;
+                while (a > 0 && bottom[a - 1] > level)
+                    --a;
+                while (b + 1 < n && bottom[b + 1] > level)
+                    ++b;
                 bool ok = a > 0 && b + 1 < n;
                 for (std::size_t j = a; j <= b && ok; ++j)
                     if (level - g.line[j].c.y < kMinClearance) ok = false;
@@ -633,7 +656,7 @@ ColonGeometry colonGeometry(const ColonPhantomOptions& o) {
 // The body outside the colon, painted from the outside in. The per-slice part (the body's
 // lateral semi-axis varies with z) is computed once per slice.
 class Body {
-public:
+  public:
     explicit Body(double zWorld, double w) : w_(w), qz_(zWorld - kBodyCentre.z) {
         ax_ = 138.0 + 4.0 * std::sin(2.0 * kPi * qz_ / 350.0);
     }
@@ -652,7 +675,10 @@ public:
         }
         // Psoas muscles beside the spine, the vertebral column (cancellous bone in a cortex).
         if (qy > 64.0 - 12.0 - w_ && qy < 64.0 + 12.0 + w_ && std::abs(qx) < 40.0 + 15.0 + w_)
-            hu = paint(hu, kMuscleHu, occupancy(std::min(ellipse(qx, qy, -40, 64, 15, 12), ellipse(qx, qy, 40, 64, 15, 12)), w_));
+            hu = paint(hu, kMuscleHu,
+                       occupancy(std::min(ellipse(qx, qy, -40, 64, 15, 12),
+                                          ellipse(qx, qy, 40, 64, 15, 12)),
+                                 w_));
         if (qy > 86.0 - 15.0 - w_ && std::abs(qx) < 17.0 + w_) {
             const double sdSpine = ellipse(qx, qy, 0, 86, 17, 15);
             hu = paint(hu, 700.0, occupancy(sdSpine, w_));
@@ -661,13 +687,17 @@ public:
         // Soft-tissue organs: small-bowel mass, liver, spleen, bladder.
         for (const auto& o : kOrgans) {
             const glm::dvec3 d = glm::dvec3(qx, qy, qz_) - o.c;
-            if (std::abs(d.x) > o.a.x + w_ || std::abs(d.y) > o.a.y + w_ || std::abs(d.z) > o.a.z + w_) continue;
-            hu = paint(hu, o.hu, occupancy((glm::length(d / o.a) - 1.0) * std::min({o.a.x, o.a.y, o.a.z}), w_));
+            if (std::abs(d.x) > o.a.x + w_ || std::abs(d.y) > o.a.y + w_ ||
+                std::abs(d.z) > o.a.z + w_)
+                continue;
+            hu = paint(
+                hu, o.hu,
+                occupancy((glm::length(d / o.a) - 1.0) * std::min({o.a.x, o.a.y, o.a.z}), w_));
         }
         return hu;
     }
 
-private:
+  private:
     static double ellipse(double qx, double qy, double cx, double cy, double a, double b) {
         const double u = (qx - cx) / a, v = (qy - cy) / b;
         return (std::sqrt(u * u + v * v) - 1.0) * std::min(a, b);
@@ -690,7 +720,8 @@ private:
 
 Phantom makeColonPhantom(const ColonPhantomOptions& o) {
     checkScale(o.scale, 0.3, 2.0, "colon");
-    const glm::dvec3 spacing = scaledSpacing(o.anisotropic ? glm::dvec3(0.7, 0.7, 1.0) : glm::dvec3(1.0), o.scale);
+    const glm::dvec3 spacing =
+        scaledSpacing(o.anisotropic ? glm::dvec3(0.7, 0.7, 1.0) : glm::dvec3(1.0), o.scale);
     const auto dims = dimsFor(kColonExtent, spacing);
     const ColonGeometry geo = colonGeometry(o);
     Phantom ph;
@@ -707,25 +738,33 @@ Phantom makeColonPhantom(const ColonPhantomOptions& o) {
         Rng rng(streamSeed(o.seed, kNoiseStream, static_cast<std::uint64_t>(k)));
         const double z = kColonOrigin.z + k * spacing.z;
         // Splat the union of spheres into this slice: best[] = min over samples of |p - c| - r.
-        std::vector<float> best(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny), std::numeric_limits<float>::infinity());
+        std::vector<float> best(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny),
+                                std::numeric_limits<float>::infinity());
         std::vector<int> arg(best.size(), -1);
         for (std::size_t si = 0; si < line.size(); ++si) {
             const TubeSample& ts = line[si];
             const double dz = z - ts.c.z, reach = ts.r + band;
             if (std::abs(dz) >= reach) continue;
             const double rd = std::sqrt(reach * reach - dz * dz);
-            const int j0 = std::max(0, static_cast<int>(std::ceil((ts.c.y - rd - kColonOrigin.y) / spacing.y)));
-            const int j1 = std::min(ny - 1, static_cast<int>(std::floor((ts.c.y + rd - kColonOrigin.y) / spacing.y)));
+            const int j0 = std::max(
+                0, static_cast<int>(std::ceil((ts.c.y - rd - kColonOrigin.y) / spacing.y)));
+            const int j1 = std::min(
+                ny - 1, static_cast<int>(std::floor((ts.c.y + rd - kColonOrigin.y) / spacing.y)));
             for (int j = j0; j <= j1; ++j) {
                 const double dy = kColonOrigin.y + j * spacing.y - ts.c.y;
                 if (dy * dy >= rd * rd) continue;
                 const double chord = std::sqrt(rd * rd - dy * dy);
-                const int i0 = std::max(0, static_cast<int>(std::ceil((ts.c.x - chord - kColonOrigin.x) / spacing.x)));
-                const int i1 = std::min(nx - 1, static_cast<int>(std::floor((ts.c.x + chord - kColonOrigin.x) / spacing.x)));
+                const int i0 = std::max(
+                    0, static_cast<int>(std::ceil((ts.c.x - chord - kColonOrigin.x) / spacing.x)));
+                const int i1 = std::min(
+                    nx - 1,
+                    static_cast<int>(std::floor((ts.c.x + chord - kColonOrigin.x) / spacing.x)));
                 for (int i = i0; i <= i1; ++i) {
                     const double dx = kColonOrigin.x + i * spacing.x - ts.c.x;
                     const double d = std::sqrt(dx * dx + dy * dy + dz * dz) - ts.r;
-                    const std::size_t idx = static_cast<std::size_t>(i) + static_cast<std::size_t>(nx) * static_cast<std::size_t>(j);
+                    const std::size_t idx =
+                        static_cast<std::size_t>(i) +
+                        static_cast<std::size_t>(nx) * static_cast<std::size_t>(j);
                     if (d < band && d < best[idx]) {
                         best[idx] = static_cast<float>(d);
                         arg[idx] = static_cast<int>(si);
@@ -739,7 +778,8 @@ Phantom makeColonPhantom(const ColonPhantomOptions& o) {
                 const glm::dvec3 p = kColonOrigin + glm::dvec3(i, j, k) * spacing;
                 double hu = body.hu(p.x, p.y);
                 bool lumen = false;
-                const int a = arg[static_cast<std::size_t>(i) + static_cast<std::size_t>(nx) * static_cast<std::size_t>(j)];
+                const int a = arg[static_cast<std::size_t>(i) +
+                                  static_cast<std::size_t>(nx) * static_cast<std::size_t>(j)];
                 if (a >= 0) {
                     const TubeSample& ts = line[static_cast<std::size_t>(a)];
                     const glm::dvec3 d = p - ts.c;
@@ -749,14 +789,17 @@ Phantom makeColonPhantom(const ColonPhantomOptions& o) {
                     hu = paint(hu, kWallHu, occupancy(sdOuter, w));
                     // Folds: the inner surface is rho = r - h(s, phi); dividing by the gradient
                     // norm of that implicit function gives a first-order distance.
-                    const double s = ts.s + std::clamp(glm::dot(d, ts.t), -0.5 * kSampleStep, 0.5 * kSampleStep);
+                    const double s =
+                        ts.s + std::clamp(glm::dot(d, ts.t), -0.5 * kSampleStep, 0.5 * kSampleStep);
                     const double phi = std::atan2(glm::dot(d, ts.b), glm::dot(d, ts.n));
                     const FoldValue f = foldAt(geo.folds, s, phi);
                     const double hphi = f.hphi / std::max(rho, 1.0);
-                    const double sdInner = (rho - (ts.r - f.h)) / std::sqrt(1.0 + f.hs * f.hs + hphi * hphi);
+                    const double sdInner =
+                        (rho - (ts.r - f.h)) / std::sqrt(1.0 + f.hs * f.hs + hphi * hphi);
                     double sdPolyps = std::numeric_limits<double>::infinity();
                     for (const auto& po : geo.polyps) {
-                        if (glm::length(p - po.shape.center) > po.shape.boundingRadius() + w) continue;
+                        if (glm::length(p - po.shape.center) > po.shape.boundingRadius() + w)
+                            continue;
                         const double sd = po.shape.sd(p);
                         sdPolyps = std::min(sdPolyps, sd);
                         hu = paint(hu, kPolypHu, occupancy(std::max(sd, sdOuter), w));
@@ -769,7 +812,8 @@ Phantom makeColonPhantom(const ColonPhantomOptions& o) {
                     if (aLumen > 0.0) {
                         double content = kAirHu;
                         for (const auto& pool : geo.pools)
-                            if (static_cast<std::size_t>(a) >= pool.i0 && static_cast<std::size_t>(a) <= pool.i1)
+                            if (static_cast<std::size_t>(a) >= pool.i0 &&
+                                static_cast<std::size_t>(a) <= pool.i1)
                                 content = paint(kAirHu, kFluidHu, occupancy(pool.level - p.y, w));
                         hu = paint(hu, content, aLumen);
                     }
@@ -787,28 +831,32 @@ Phantom makeColonPhantom(const ColonPhantomOptions& o) {
     // from the ends.
     std::vector<glm::dvec3> eyes;
     const double length = line.back().s;
-    for (double s = 15.0; s <= length - 15.0; s += 2.5)
-    {
+    for (double s = 15.0; s <= length - 15.0; s += 2.5) {
         const auto i = std::min(static_cast<std::size_t>(s / kSampleStep), line.size() - 2);
         const double f = s / kSampleStep - static_cast<double>(i);
         eyes.push_back(line[i].c + f * (line[i + 1].c - line[i].c));
     }
     ph.path = pathAlong(eyes, {0.0, -1.0, 0.0}, 20.0);
 
-    for (const auto& p : geo.polyps) ph.objects.push_back({"polyp", p.shape.center, p.shape.boundingRadius(), false});
+    for (const auto& p : geo.polyps)
+        ph.objects.push_back({"polyp", p.shape.center, p.shape.boundingRadius(), false});
     double rmin = 1e9, rmax = 0;
     for (const auto& t : line) {
         rmin = std::min(rmin, t.r);
         rmax = std::max(rmax, t.r);
     }
     std::ostringstream ds;
-    ds << "colon phantom: " << nx << "x" << ny << "x" << nz << " voxels, spacing " << fmt(spacing.x, 3) << " x "
-       << fmt(spacing.y, 3) << " x " << fmt(spacing.z, 3) << " mm, origin (-150, -125, -520); colon centre line "
-       << fmt(length) << " mm (rectum to caecum), lumen radius " << fmt(rmin) << "-" << fmt(rmax) << " mm, wall 2.5 mm (+40 HU), "
-       << geo.folds.size() << " haustral folds, " << geo.polyps.size() << " polyps (3-10 mm); body of fat and soft tissue, air outside; "
-       << (o.taggedFluid ? std::to_string(geo.pools.size()) + " tagged-fluid pools (+550 HU, posterior = +y)" : std::string("no tagged fluid"))
-       << "; noise " << (o.noise ? "sigma 20 HU" : "off") << "; seed " << o.seed << "; flight of " << ph.path.frames.size()
-       << " frames along the centre line, 2.5 mm apart";
+    ds << "colon phantom: " << nx << "x" << ny << "x" << nz << " voxels, spacing "
+       << fmt(spacing.x, 3) << " x " << fmt(spacing.y, 3) << " x " << fmt(spacing.z, 3)
+       << " mm, origin (-150, -125, -520); colon centre line " << fmt(length)
+       << " mm (rectum to caecum), lumen radius " << fmt(rmin) << "-" << fmt(rmax)
+       << " mm, wall 2.5 mm (+40 HU), " << geo.folds.size() << " haustral folds, "
+       << geo.polyps.size() << " polyps (3-10 mm); body of fat and soft tissue, air outside; "
+       << (o.taggedFluid
+               ? std::to_string(geo.pools.size()) + " tagged-fluid pools (+550 HU, posterior = +y)"
+               : std::string("no tagged fluid"))
+       << "; noise " << (o.noise ? "sigma 20 HU" : "off") << "; seed " << o.seed << "; flight of "
+       << ph.path.frames.size() << " frames along the centre line, 2.5 mm apart";
     ph.description = ds.str();
     return ph;
 }
@@ -858,7 +906,8 @@ Phantom makeFloatingObjectsPhantom(std::uint64_t seed) {
         s.half = {f.hr, f.hp, f.hz};
         s.round = f.round;
         shapes.push_back(s);
-        ph.objects.push_back({f.block ? "block" : "sphere", kFloatOrigin + s.center, s.boundingRadius(), true});
+        ph.objects.push_back(
+            {f.block ? "block" : "sphere", kFloatOrigin + s.center, s.boundingRadius(), true});
     }
     const int nx = dims[0], ny = dims[1], nz = dims[2];
 #pragma omp parallel for schedule(dynamic, 1)
@@ -901,10 +950,13 @@ Phantom makeFloatingObjectsPhantom(std::uint64_t seed) {
     ph.path.fovDeg = 90.0;
     std::ostringstream d;
     d << "floating-objects phantom: " << nx << "x" << ny << "x" << nz
-      << " voxels, cubic 1 mm, origin (-50, -50, -100); straight plastic tube (+250 HU) along z, inner radius 34 mm, "
+      << " voxels, cubic 1 mm, origin (-50, -50, -100); straight plastic tube (+250 HU) along z, "
+         "inner radius 34 mm, "
          "wall 4 mm, closed ends, lumen z = -88..88 mm (world); "
-      << shapes.size() << " floating rubber objects (+100 HU) 8-30 mm off the axis; noise sigma 10 HU; seed " << seed
-      << "; flight of " << ph.path.frames.size() << " frames stepping back along -z while looking along +z, 1.5 mm apart";
+      << shapes.size()
+      << " floating rubber objects (+100 HU) 8-30 mm off the axis; noise sigma 10 HU; seed " << seed
+      << "; flight of " << ph.path.frames.size()
+      << " frames stepping back along -z while looking along +z, 1.5 mm apart";
     ph.description = d.str();
     return ph;
 }

@@ -19,14 +19,16 @@ constexpr double kPi = 3.14159265358979323846;
 
 Mask complement(const Mask& m) {
     Mask out(m.grid(), 0);
-    for (std::size_t i = 0; i < m.size(); ++i) out.values()[i] = m.values()[i] ? 0 : 1;
+    for (std::size_t i = 0; i < m.size(); ++i)
+        out.values()[i] = m.values()[i] ? 0 : 1;
     return out;
 }
 
 glm::ivec3 nearestVoxel(const Grid& g, glm::dvec3 world) {
     const glm::dvec3 idx = g.worldToIndex(world);
     glm::ivec3 v;
-    for (int a = 0; a < 3; ++a) v[a] = std::clamp(static_cast<int>(std::lround(idx[a])), 0, g.dim(a) - 1);
+    for (int a = 0; a < 3; ++a)
+        v[a] = std::clamp(static_cast<int>(std::lround(idx[a])), 0, g.dim(a) - 1);
     return v;
 }
 
@@ -38,12 +40,17 @@ double clearanceAt(const Mask& feature, const FloatField& dist, glm::dvec3 eye) 
     const glm::ivec3 v = nearestVoxel(g, eye);
     const double reach = dist.at(v.x, v.y, v.z) + glm::length(eye - g.indexToWorld(glm::dvec3(v)));
     if (!std::isfinite(reach)) return reach;
-    const glm::dvec3 lo = g.worldToIndex(eye - glm::dvec3(reach)), hi = g.worldToIndex(eye + glm::dvec3(reach));
+    const glm::dvec3 lo = g.worldToIndex(eye - glm::dvec3(reach)),
+                     hi = g.worldToIndex(eye + glm::dvec3(reach));
     double best = reach;
-    for (int k = std::max(0, static_cast<int>(std::floor(lo.z))); k <= std::min(g.dim(2) - 1, static_cast<int>(std::ceil(hi.z))); ++k)
-        for (int j = std::max(0, static_cast<int>(std::floor(lo.y))); j <= std::min(g.dim(1) - 1, static_cast<int>(std::ceil(hi.y))); ++j)
-            for (int i = std::max(0, static_cast<int>(std::floor(lo.x))); i <= std::min(g.dim(0) - 1, static_cast<int>(std::ceil(hi.x))); ++i)
-                if (feature.at(i, j, k)) best = std::min(best, glm::length(eye - g.indexToWorld(glm::dvec3(i, j, k))));
+    for (int k = std::max(0, static_cast<int>(std::floor(lo.z)));
+         k <= std::min(g.dim(2) - 1, static_cast<int>(std::ceil(hi.z))); ++k)
+        for (int j = std::max(0, static_cast<int>(std::floor(lo.y)));
+             j <= std::min(g.dim(1) - 1, static_cast<int>(std::ceil(hi.y))); ++j)
+            for (int i = std::max(0, static_cast<int>(std::floor(lo.x)));
+                 i <= std::min(g.dim(0) - 1, static_cast<int>(std::ceil(hi.x))); ++i)
+                if (feature.at(i, j, k))
+                    best = std::min(best, glm::length(eye - g.indexToWorld(glm::dvec3(i, j, k))));
     return best;
 }
 
@@ -153,7 +160,8 @@ Flood floodLumen(const Mask& m, glm::ivec3 seed) {
 
 std::size_t count(const Mask& m) {
     std::size_t n = 0;
-    for (auto v : m.values()) n += v;
+    for (auto v : m.values())
+        n += v;
     return n;
 }
 
@@ -186,7 +194,8 @@ TEST(PipePhantom, FullSizeIsThePapersGeometry) {
     const Grid& g = ph.volume.grid();
     EXPECT_EQ(g.dims(), (std::array<int, 3>{512, 512, 107}));
     EXPECT_EQ(g.kind(), GridKind::Cubic);
-    for (int a = 0; a < 3; ++a) EXPECT_DOUBLE_EQ(g.spacing(a), 0.5);
+    for (int a = 0; a < 3; ++a)
+        EXPECT_DOUBLE_EQ(g.spacing(a), 0.5);
     EXPECT_TRUE(g.sameGeometry(ph.lumen.grid()));
     EXPECT_NEAR(g.origin().x, -127.75, 1e-9);
     EXPECT_NEAR(g.origin().z, -26.5, 1e-9);
@@ -228,7 +237,8 @@ TEST(PipePhantom, ObjectsSitOnTheWallAndProtrude) {
         // Attached: the object's bounding sphere reaches the inner wall (20 mm from the axis).
         EXPECT_GE(best + obj.radius, 20.0) << obj.kind;
         // Protrudes: from the axis the lumen boundary is nearer than the 20 mm wall.
-        EXPECT_LT(clearanceAt(wall, dist, eye), 20.0 - 2.5) << obj.kind << " at " << obj.center.x << "," << obj.center.y;
+        EXPECT_LT(clearanceAt(wall, dist, eye), 20.0 - 2.5)
+            << obj.kind << " at " << obj.center.x << "," << obj.center.y;
         // Rubber (+100 HU) 2 mm behind the object's surface (1 mm voxels).
         const glm::dvec3 dir = glm::normalize(obj.center - eye);
         const double t = marchToWall(ph.lumen, eye, dir);
@@ -325,7 +335,8 @@ TEST(ColonPhantom, FullSizePolypsAndFolds) {
         // the polyp's direction than 30 degrees around the colon to either side.
         const PathFrame* near = &ph.path.frames.front();
         for (const auto& f : ph.path.frames)
-            if (glm::length(f.pose.eye - obj.center) < glm::length(near->pose.eye - obj.center)) near = &f;
+            if (glm::length(f.pose.eye - obj.center) < glm::length(near->pose.eye - obj.center))
+                near = &f;
         const glm::dvec3 e = near->pose.eye, t = near->pose.forward;
         glm::dvec3 u = obj.center - e;
         u = glm::normalize(u - glm::dot(u, t) * t);
@@ -334,8 +345,9 @@ TEST(ColonPhantom, FullSizePolypsAndFolds) {
         const double dPolyp = marchToWall(ph.lumen, e, u);
         const double dLeft = marchToWall(ph.lumen, e, std::cos(a) * u + std::sin(a) * v);
         const double dRight = marchToWall(ph.lumen, e, std::cos(a) * u - std::sin(a) * v);
-        EXPECT_LT(dPolyp, std::min(dLeft, dRight) - 0.9) << "polyp of " << 2 * obj.radius << " mm at " << obj.center.x
-                                                        << "," << obj.center.y << "," << obj.center.z;
+        EXPECT_LT(dPolyp, std::min(dLeft, dRight) - 0.9)
+            << "polyp of " << 2 * obj.radius << " mm at " << obj.center.x << "," << obj.center.y
+            << "," << obj.center.z;
     }
     std::sort(diameters.begin(), diameters.end());
     EXPECT_NEAR(diameters.front(), 3.0, 1e-9);
@@ -480,7 +492,8 @@ TEST(FloatingObjectsPhantom, ObjectsFloatAndEnterTheViewFromBehind) {
         // Floating: a shell of lumen surrounds the object; its centre is rubber.
         for (int n = 0; n < 400; ++n) {
             const double th = std::acos(1.0 - 2.0 * (n + 0.5) / 400.0), ph2 = n * 2.39996323;
-            const glm::dvec3 dir(std::sin(th) * std::cos(ph2), std::sin(th) * std::sin(ph2), std::cos(th));
+            const glm::dvec3 dir(std::sin(th) * std::cos(ph2), std::sin(th) * std::sin(ph2),
+                                 std::cos(th));
             const glm::ivec3 v = nearestVoxel(g, obj.center + (obj.radius + 2.0) * dir);
             ASSERT_EQ(ph.lumen.at(v.x, v.y, v.z), 1) << obj.kind << " touches something";
         }
@@ -492,7 +505,8 @@ TEST(FloatingObjectsPhantom, ObjectsFloatAndEnterTheViewFromBehind) {
         for (const auto& f : ph.path.frames) {
             const glm::dvec3 d = obj.center - f.pose.eye;
             const double along = glm::dot(d, f.pose.forward);
-            const double angle = std::atan2(glm::length(d - along * f.pose.forward), along) * 180.0 / kPi;
+            const double angle =
+                std::atan2(glm::length(d - along * f.pose.forward), along) * 180.0 / kPi;
             if (stage == 0 && along < -obj.radius) stage = 1;
             if (stage == 1 && along > 0 && angle > 50.0) stage = 2;
             if (stage == 2 && angle < 40.0) stage = 3;
@@ -511,5 +525,6 @@ TEST(FloatingObjectsPhantom, DeterministicForTheThreadCount) {
     EXPECT_EQ(a.volume.values(), b.volume.values());
     EXPECT_EQ(a.lumen.values(), b.lumen.values());
     ASSERT_EQ(a.path.frames.size(), b.path.frames.size());
-    for (std::size_t i = 0; i < a.path.frames.size(); ++i) EXPECT_EQ(a.path.frames[i].pose.eye, b.path.frames[i].pose.eye);
+    for (std::size_t i = 0; i < a.path.frames.size(); ++i)
+        EXPECT_EQ(a.path.frames[i].pose.eye, b.path.frames[i].pose.eye);
 }
