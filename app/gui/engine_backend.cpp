@@ -21,7 +21,7 @@
 namespace vcnav::gui {
 namespace {
 
-[[noreturn]] void missing(const char* what) {
+[[noreturn, maybe_unused]] void missing(const char* what) {
     throw InputError(std::string("this build of vcnav has no ") + what + " yet (its module is not merged)");
 }
 
