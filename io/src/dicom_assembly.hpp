@@ -21,6 +21,8 @@ struct SliceHeader {
     // against the file size because GDCM pads a value that a truncated file cut short.
     std::int64_t pixelValueOffset = -1, pixelValueLength = -1, fileSize = -1;
     bool pixelDataPresent = false;
+    std::string transferSyntax;
+    bool walked = false; // the header fields above came from vcnav's own walk of the whole file
 };
 
 struct AssembledSeries {

@@ -33,7 +33,11 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <csetjmp>
+#include <csignal>
 #include <fstream>
+#include <functional>
+#include <mutex>
 #include <map>
 #include <sstream>
 
@@ -86,6 +90,8 @@ bool looksLikeDicom(const fs::path& p) {
 // GDCM pads a value that a truncated file cut short and reports success, so the reader checks
 // the declared length against the file size itself. Native data only; encapsulated
 // (compressed) data and deflated data sets are left to GDCM.
+// The same walk guards GDCM: Debian's GDCM is built with assertions on, and a file cut inside
+// its header makes gdcm::Reader abort the process; such a file never reaches GDCM.
 class ElementWalker {
 public:
     explicit ElementWalker(const fs::path& file) : in_(file, std::ios::binary) {}
@@ -121,6 +127,7 @@ public:
             if (len == kUndefined) return;
             pos_ += len;
         }
+        h.transferSyntax = ts;
         if (ts == "1.2.840.10008.1.2.1.99") return; // deflated
         explicit_ = ts != "1.2.840.10008.1.2";
         little_ = ts != "1.2.840.10008.1.2.2";
@@ -131,23 +138,72 @@ public:
             if (!header(explicit_, little_, len)) return;
             if (g == 0x7FE0 && e == 0x0010) {
                 h.pixelDataPresent = true;
-                if (len == kUndefined) return;
-                h.pixelValueOffset = static_cast<std::int64_t>(pos_);
-                h.pixelValueLength = len;
-                return;
+                if (len != kUndefined) {
+                    h.pixelValueOffset = static_cast<std::int64_t>(pos_);
+                    h.pixelValueLength = len;
+                }
+            } else if (len != kUndefined && len < 65536 && pos_ + len <= size_) {
+                capture(h, g, e, len);
             }
             if (!skip(len, 0)) return;
         }
+        h.walked = true;
     }
 
 private:
     static constexpr std::uint32_t kUndefined = 0xFFFFFFFFu;
 
+    // The top-level header fields the reader uses, straight from the file (pos_ at the value).
+    void capture(SliceHeader& h, std::uint16_t g, std::uint16_t e, std::uint32_t len) {
+        const std::uint32_t t = static_cast<std::uint32_t>(g) << 16 | e;
+        std::string* text = nullptr;
+        std::string* us = nullptr;
+        switch (t) {
+        case 0x00080016: text = &h.sopClassUid; break;
+        case 0x00080060: text = &h.modality; break;
+        case 0x0020000D: text = &h.studyUid; break;
+        case 0x0020000E: text = &h.seriesUid; break;
+        case 0x00200011: text = &h.seriesNumber; break;
+        case 0x0008103E: text = &h.seriesDescription; break;
+        case 0x00200013: text = &h.instanceNumber; break;
+        case 0x00200032: text = &h.imagePosition; break;
+        case 0x00200037: text = &h.imageOrientation; break;
+        case 0x00280030: text = &h.pixelSpacing; break;
+        case 0x00180050: text = &h.sliceThickness; break;
+        case 0x00280008: text = &h.numberOfFrames; break;
+        case 0x00281052: text = &h.rescaleIntercept; break;
+        case 0x00281053: text = &h.rescaleSlope; break;
+        case 0x00280010: us = &h.rows; break;
+        case 0x00280011: us = &h.columns; break;
+        case 0x00280002: us = &h.samplesPerPixel; break;
+        case 0x00280100: us = &h.bitsAllocated; break;
+        case 0x00280101: us = &h.bitsStored; break;
+        case 0x00280102: us = &h.highBit; break;
+        case 0x00280103: us = &h.pixelRepresentation; break;
+        default: return;
+        }
+        std::string v(len, '\0');
+        in_.clear();
+        in_.seekg(static_cast<std::streamoff>(pos_));
+        in_.read(v.data(), len);
+        if (static_cast<std::uint32_t>(in_.gcount()) != len) return;
+        if (text) {
+            *text = trim(v);
+        } else if (len == 2) {
+            *us = std::to_string(u16(reinterpret_cast<const unsigned char*>(v.data()), little_));
+        } else {
+            *us = "invalid"; // a US value must be 2 bytes
+        }
+    }
+
     bool read(unsigned char* b, std::size_t n) {
         in_.clear();
         in_.seekg(static_cast<std::streamoff>(pos_));
         in_.read(reinterpret_cast<char*>(b), static_cast<std::streamsize>(n));
-        if (static_cast<std::size_t>(in_.gcount()) != n) return false;
+        if (static_cast<std::size_t>(in_.gcount()) != n) {
+            truncated_ = true;
+            return false;
+        }
         pos_ += n;
         return true;
     }
@@ -175,6 +231,14 @@ private:
         }
         unsigned char vr[2];
         if (!read(vr, 2)) return false;
+        if (!std::isupper(vr[0]) || !std::isupper(vr[1])) {
+            // Not a VR: read it as implicit VR, as GDCM does with such files.
+            pos_ -= 2;
+            unsigned char b[4];
+            if (!read(b, 4)) return false;
+            len = u32(b, le);
+            return true;
+        }
         static const char* longForms[] = {"OB", "OW", "OF", "SQ", "UT", "UN", "OD", "OL", "OV", "UC", "UR", "SV", "UV"};
         bool isLong = false;
         for (const char* l : longForms)
@@ -194,19 +258,29 @@ private:
     bool skip(std::uint32_t len, int depth) {
         if (len != kUndefined) {
             pos_ += len;
+            if (pos_ > size_) truncated_ = true;
             return pos_ <= size_;
         }
-        if (depth > 32) return false;
+        if (depth > 32) {
+            malformed_ = true;
+            return false;
+        }
         for (;;) { // items until the sequence delimiter (FFFE,E0DD)
             std::uint16_t g = 0, e = 0;
             unsigned char b[4];
             if (!tag(little_, g, e) || !read(b, 4)) return false;
             const std::uint32_t ilen = u32(b, little_);
             if (g == 0xFFFE && e == 0xE0DD) return true;
-            if (g != 0xFFFE || e != 0xE000) return false;
+            if (g != 0xFFFE || e != 0xE000) {
+                malformed_ = true;
+                return false;
+            }
             if (ilen != kUndefined) {
                 pos_ += ilen;
-                if (pos_ > size_) return false;
+                if (pos_ > size_) {
+                    truncated_ = true;
+                    return false;
+                }
                 continue;
             }
             for (;;) { // elements until the item delimiter (FFFE,E00D)
@@ -221,13 +295,44 @@ private:
         }
     }
 
+public:
+    // True when an element's declared length runs past the end of the file.
+    [[nodiscard]] bool truncated() const { return truncated_; }
+    // True when the structure is not DICOM's (a sequence without items, nesting too deep).
+    [[nodiscard]] bool malformed() const { return malformed_; }
+
+private:
+    bool truncated_ = false, malformed_ = false;
     std::ifstream in_;
     std::uint64_t pos_ = 0, size_ = 0;
     bool explicit_ = true, little_ = true;
 };
 
-std::optional<SliceHeader> readHeader(const fs::path& file) {
+bool hasDicmMagic(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    char b[132] = {};
+    in.read(b, sizeof b);
+    return in.gcount() == 132 && std::memcmp(b + 128, "DICM", 4) == 0;
+}
+
+std::optional<SliceHeader> readHeaderUnguarded(const fs::path& file) {
     if (!looksLikeDicom(file)) return std::nullopt;
+    SliceHeader h;
+    h.file = file.string();
+    ElementWalker walker(file);
+    walker.locate(h);
+    if (walker.truncated() || walker.malformed()) {
+        if (hasDicmMagic(file))
+            throw DicomError(file.string() + (walker.truncated()
+                                                  ? ": damaged DICOM file (an element runs past the end of the file: truncated?)"
+                                                  : ": damaged DICOM file (malformed sequence structure)"));
+        return std::nullopt;
+    }
+    if (h.walked) {
+        // vcnav's walk read every field: GDCM never parses the header of such a file.
+        if (h.rows.empty() && h.columns.empty()) return std::nullopt; // not an image
+        return h;
+    }
     gdcm::Reader reader;
     reader.SetFileName(file.string().c_str());
     if (!reader.ReadUpToTag(gdcm::Tag(0x7fe0, 0x0010))) return std::nullopt;
@@ -241,8 +346,6 @@ std::optional<SliceHeader> readHeader(const fs::path& file) {
         if (de.IsEmpty() || de.IsUndefinedLength() || !de.GetByteValue()) return {};
         return trim(sf.ToString(t));
     };
-    SliceHeader h;
-    h.file = file.string();
     h.rows = str(0x0028, 0x0010);
     h.columns = str(0x0028, 0x0011);
     if (h.rows.empty() && h.columns.empty()) return std::nullopt; // not an image (SR, RT, DICOMDIR...)
@@ -265,7 +368,6 @@ std::optional<SliceHeader> readHeader(const fs::path& file) {
     h.pixelRepresentation = str(0x0028, 0x0103);
     h.rescaleIntercept = str(0x0028, 0x1052);
     h.rescaleSlope = str(0x0028, 0x1053);
-    ElementWalker(file).locate(h);
     return h;
 }
 
@@ -446,50 +548,24 @@ namespace {
 
 // Decodes one slice's stored values and converts them to HU into dst (rows*columns values).
 // Returns the number of values clamped to the int16 range.
-std::size_t decodeSlice(const SliceHeader& h, int rows, int columns, std::int16_t* dst) {
-    gdcm::ImageReader reader;
-    reader.SetFileName(h.file.c_str());
-    if (!reader.Read()) throw DicomError(h.file + ": cannot read the image (pixel data missing or damaged)");
-    const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
-    if (!ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0010)))
-        throw DicomError(h.file + ": the slice has no pixel data (7FE0,0010)");
-    if (h.pixelValueOffset >= 0 && h.fileSize >= 0 && h.pixelValueOffset + h.pixelValueLength > h.fileSize)
-        throw DicomError(h.file + ": the file ends inside the pixel data (truncated)");
-    // Native (uncompressed) pixel data must hold every pixel; GDCM would pad a short value.
-    const gdcm::DataElement& pxde = ds.GetDataElement(gdcm::Tag(0x7fe0, 0x0010));
-    const bool native = pxde.GetSequenceOfFragments() == nullptr;
-    if (native) {
-        const gdcm::ByteValue* bv = pxde.GetByteValue();
-        if (!bv || bv->GetLength() == 0) throw DicomError(h.file + ": the slice has empty pixel data (7FE0,0010)");
-        const std::uint64_t needBits = static_cast<std::uint64_t>(rows) * static_cast<std::uint64_t>(columns) *
-                                       static_cast<std::uint64_t>(reader.GetImage().GetPixelFormat().GetBitsAllocated());
-        if (static_cast<std::uint64_t>(bv->GetLength()) * 8u < needBits)
-            throw DicomError(h.file + ": the pixel data holds " + std::to_string(bv->GetLength()) + " bytes, " +
-                             std::to_string(needBits / 8u) + " are needed (truncated file?)");
-    }
-    const gdcm::Image& image = reader.GetImage();
-    const unsigned* dims = image.GetDimensions();
-    if (dims[0] != static_cast<unsigned>(columns) || dims[1] != static_cast<unsigned>(rows))
-        throw DicomError(h.file + ": the pixel data is " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
-                         ", the header says " + std::to_string(columns) + "x" + std::to_string(rows));
-    const gdcm::PixelFormat pf = image.GetPixelFormat();
-    if (pf.GetSamplesPerPixel() != 1) throw DicomError(h.file + ": colour pixel data is not CT");
-    const int alloc = pf.GetBitsAllocated();
-    const int stored = pf.GetBitsStored();
-    const int high = pf.GetHighBit();
-    const bool isSigned = pf.GetPixelRepresentation() == 1;
-    if (!(alloc == 8 || alloc == 16 || alloc == 32) || stored < 1 || stored > alloc || high < stored - 1 || high >= alloc)
-        throw DicomError(h.file + ": unsupported pixel format (bits allocated " + std::to_string(alloc) + ", stored " +
-                         std::to_string(stored) + ", high bit " + std::to_string(high) + ")");
-    const std::size_t count = static_cast<std::size_t>(rows) * static_cast<std::size_t>(columns);
-    const std::size_t bytes = count * static_cast<std::size_t>(alloc / 8);
-    const unsigned long len = image.GetBufferLength();
-    if (len < bytes)
-        throw DicomError(h.file + ": the pixel data is shorter than " + std::to_string(rows) + "x" +
-                         std::to_string(columns) + " pixels of " + std::to_string(alloc) + " bits");
-    std::vector<char> buf(len);
-    if (!image.GetBuffer(buf.data())) throw DicomError(h.file + ": cannot decode the pixel data (" +
-                                                       std::string(reader.GetFile().GetHeader().GetDataSetTransferSyntax().GetString() ? reader.GetFile().GetHeader().GetDataSetTransferSyntax().GetString() : "?") + ")");
+struct PixelLayout {
+    int alloc = 16, stored = 16, high = 15;
+    bool isSigned = true;
+    bool bigEndian = false;
+};
+
+void checkLayout(const SliceHeader& h, const PixelLayout& p) {
+    if (!(p.alloc == 8 || p.alloc == 16 || p.alloc == 32) || p.stored < 1 || p.stored > p.alloc ||
+        p.high < p.stored - 1 || p.high >= p.alloc)
+        throw DicomError(h.file + ": unsupported pixel format (bits allocated " + std::to_string(p.alloc) + ", stored " +
+                         std::to_string(p.stored) + ", high bit " + std::to_string(p.high) + ")");
+}
+
+// Stored values -> HU. Stored values sit in bits [high-stored+1, high] of each allocated word;
+// the other bits may carry overlays or garbage and are masked off; signed values are
+// sign-extended from bit 'high'. Returns the number of values clamped to the int16 range.
+std::size_t storedToHu(const SliceHeader& h, const unsigned char* buf, std::size_t count, const PixelLayout& p,
+                       std::int16_t* dst) {
     std::vector<double> v;
     double slope = 1.0, intercept = 0.0;
     if (!h.rescaleSlope.empty()) {
@@ -502,26 +578,154 @@ std::size_t decodeSlice(const SliceHeader& h, int rows, int columns, std::int16_
             throw DicomError(h.file + ": Rescale Intercept '" + h.rescaleIntercept + "' is not a valid number");
         intercept = v[0];
     }
-    // Stored values sit in bits [high-stored+1, high] of each allocated word; the other bits may
-    // carry overlays or garbage and are masked off, signed values are sign-extended from bit 'high'.
-    const int shift = high - stored + 1;
-    const std::uint64_t mask = stored >= 64 ? ~0ull : ((1ull << stored) - 1);
+    const int shift = p.high - p.stored + 1;
+    const std::uint64_t mask = (1ull << p.stored) - 1;
     std::size_t clamped = 0;
     for (std::size_t i = 0; i < count; ++i) {
         std::uint32_t word = 0;
-        if (alloc == 8) word = static_cast<unsigned char>(buf[i]);
-        else if (alloc == 16) {
-            std::uint16_t w;
-            std::memcpy(&w, buf.data() + 2 * i, 2);
-            word = w;
-        } else std::memcpy(&word, buf.data() + 4 * i, 4);
-        std::uint64_t u = (static_cast<std::uint64_t>(word) >> shift) & mask;
+        if (p.alloc == 8) {
+            word = buf[i];
+        } else if (p.alloc == 16) {
+            const unsigned char* q = buf + 2 * i;
+            word = p.bigEndian ? (std::uint32_t(q[0]) << 8 | q[1]) : (std::uint32_t(q[1]) << 8 | q[0]);
+        } else {
+            const unsigned char* q = buf + 4 * i;
+            word = p.bigEndian ? (std::uint32_t(q[0]) << 24 | std::uint32_t(q[1]) << 16 | std::uint32_t(q[2]) << 8 | q[3])
+                               : (std::uint32_t(q[3]) << 24 | std::uint32_t(q[2]) << 16 | std::uint32_t(q[1]) << 8 | q[0]);
+        }
+        const std::uint64_t u = (static_cast<std::uint64_t>(word) >> shift) & mask;
         std::int64_t value = static_cast<std::int64_t>(u);
-        if (isSigned && stored < 64 && (u >> (stored - 1)) & 1u) value -= static_cast<std::int64_t>(1ull << stored);
+        if (p.isSigned && ((u >> (p.stored - 1)) & 1u)) value -= static_cast<std::int64_t>(1ull << p.stored);
         const double hu = std::nearbyint(slope * static_cast<double>(value) + intercept);
         if (hu < -32768.0 || hu > 32767.0) ++clamped;
         dst[i] = static_cast<std::int16_t>(std::clamp(hu, -32768.0, 32767.0));
     }
+    return clamped;
+}
+
+bool isNativeSyntax(const std::string& ts) {
+    return ts == "1.2.840.10008.1.2" || ts == "1.2.840.10008.1.2.1" || ts == "1.2.840.10008.1.2.2";
+}
+
+// Uncompressed pixel data, read straight from where the header walk found it.
+std::size_t decodeNative(const SliceHeader& h, int rows, int columns, std::int16_t* dst) {
+    if (!h.pixelDataPresent) throw DicomError(h.file + ": the slice has no pixel data (7FE0,0010)");
+    if (h.pixelValueOffset < 0) throw DicomError(h.file + ": the pixel data has an undefined length in an uncompressed file");
+    PixelLayout p;
+    auto field = [&](const std::string& text, const char* name, int fallback) {
+        return parseIntField(text, h, name, 0, 64, fallback, false);
+    };
+    p.alloc = field(h.bitsAllocated, "Bits Allocated (0028,0100)", 16);
+    p.stored = field(h.bitsStored, "Bits Stored (0028,0101)", p.alloc);
+    p.high = field(h.highBit, "High Bit (0028,0102)", p.stored - 1);
+    p.isSigned = field(h.pixelRepresentation, "Pixel Representation (0028,0103)", 0) == 1;
+    p.bigEndian = h.transferSyntax == "1.2.840.10008.1.2.2";
+    checkLayout(h, p);
+    const std::size_t count = static_cast<std::size_t>(rows) * static_cast<std::size_t>(columns);
+    const std::size_t bytes = count * static_cast<std::size_t>(p.alloc / 8);
+    if (static_cast<std::uint64_t>(h.pixelValueLength) < bytes)
+        throw DicomError(h.file + ": the pixel data holds " + std::to_string(h.pixelValueLength) + " bytes, " +
+                         std::to_string(bytes) + " are needed");
+    std::vector<unsigned char> buf(bytes);
+    std::ifstream in(h.file, std::ios::binary);
+    in.seekg(static_cast<std::streamoff>(h.pixelValueOffset));
+    in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(bytes));
+    if (static_cast<std::size_t>(in.gcount()) != bytes)
+        throw DicomError(h.file + ": the file ends inside the pixel data (truncated)");
+    return storedToHu(h, buf.data(), count, p, dst);
+}
+
+// Compressed (encapsulated) pixel data and files the header walk could not follow: GDCM.
+std::size_t decodeSliceUnguarded(const SliceHeader& h, int rows, int columns, std::int16_t* dst) {
+    if (h.walked && isNativeSyntax(h.transferSyntax)) return decodeNative(h, rows, columns, dst);
+    if (h.walked && !h.pixelDataPresent) throw DicomError(h.file + ": the slice has no pixel data (7FE0,0010)");
+    gdcm::ImageReader reader;
+    reader.SetFileName(h.file.c_str());
+    if (!reader.Read()) throw DicomError(h.file + ": cannot read the image (pixel data missing or damaged)");
+    const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+    if (!ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0010)))
+        throw DicomError(h.file + ": the slice has no pixel data (7FE0,0010)");
+    const gdcm::Image& image = reader.GetImage();
+    const unsigned* dims = image.GetDimensions();
+    if (dims[0] != static_cast<unsigned>(columns) || dims[1] != static_cast<unsigned>(rows))
+        throw DicomError(h.file + ": the pixel data is " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
+                         ", the header says " + std::to_string(columns) + "x" + std::to_string(rows));
+    const gdcm::PixelFormat pf = image.GetPixelFormat();
+    if (pf.GetSamplesPerPixel() != 1) throw DicomError(h.file + ": colour pixel data is not CT");
+    PixelLayout p;
+    p.alloc = pf.GetBitsAllocated();
+    p.stored = pf.GetBitsStored();
+    p.high = pf.GetHighBit();
+    p.isSigned = pf.GetPixelRepresentation() == 1;
+    checkLayout(h, p);
+    const std::size_t count = static_cast<std::size_t>(rows) * static_cast<std::size_t>(columns);
+    const std::size_t bytes = count * static_cast<std::size_t>(p.alloc / 8);
+    const unsigned long len = image.GetBufferLength();
+    if (len < bytes || len > 4 * bytes + 4096)
+        throw DicomError(h.file + ": the decoded pixel data does not match " + std::to_string(rows) + "x" +
+                         std::to_string(columns) + " pixels of " + std::to_string(p.alloc) + " bits");
+    std::vector<unsigned char> buf(len);
+    if (!image.GetBuffer(reinterpret_cast<char*>(buf.data())))
+        throw DicomError(h.file + ": cannot decode the pixel data (transfer syntax " + h.transferSyntax + ")");
+    return storedToHu(h, buf.data(), count, p, dst); // GDCM hands decoded values over in host byte order
+}
+
+// Debian's GDCM is built with assertions on: some malformed files make it call abort() (found
+// by the corruption test in tests/io/test_dicom.cpp). While GDCM parses a file, SIGABRT jumps
+// back here instead, and the file is reported as damaged. What GDCM had allocated then leaks,
+// and no destructor of the abandoned frames runs; GDCM is not re-entered on the same objects.
+// glibc's abort() releases its lock before raising the signal, so leaving the handler by
+// siglongjmp leaves libc consistent. Calls are serialised: the handler is process-wide.
+thread_local sigjmp_buf* tlsAbortJump = nullptr;
+std::mutex gdcmMutex;
+
+extern "C" void onGdcmAbort(int) {
+    if (tlsAbortJump) siglongjmp(*tlsAbortJump, 1);
+    std::signal(SIGABRT, SIG_DFL); // an abort elsewhere: keep its meaning
+    std::raise(SIGABRT);
+}
+
+// Runs fn; false when GDCM aborted inside it. Exceptions from fn propagate.
+bool runGuarded(const std::function<void()>& fn) {
+    std::lock_guard<std::mutex> lock(gdcmMutex);
+    struct sigaction act {}, old {};
+    act.sa_handler = onGdcmAbort;
+    sigemptyset(&act.sa_mask);
+    act.sa_flags = SA_NODEFER;
+    sigaction(SIGABRT, &act, &old);
+    sigjmp_buf env;
+    volatile bool ok = true;
+    try {
+        if (sigsetjmp(env, 1) == 0) {
+            tlsAbortJump = &env;
+            fn();
+        } else {
+            ok = false;
+        }
+    } catch (...) {
+        tlsAbortJump = nullptr;
+        sigaction(SIGABRT, &old, nullptr);
+        throw;
+    }
+    tlsAbortJump = nullptr;
+    sigaction(SIGABRT, &old, nullptr);
+    return ok;
+}
+
+std::optional<SliceHeader> readHeader(const fs::path& file) {
+    std::optional<SliceHeader> out;
+    if (!runGuarded([&] { out = readHeaderUnguarded(file); })) {
+        if (hasDicmMagic(file))
+            throw DicomError(file.string() + ": damaged DICOM file (GDCM cannot parse its header)");
+        return std::nullopt;
+    }
+    return out;
+}
+
+std::size_t decodeSlice(const SliceHeader& h, int rows, int columns, std::int16_t* dst) {
+    std::size_t clamped = 0;
+    if (!runGuarded([&] { clamped = decodeSliceUnguarded(h, rows, columns, dst); }))
+        throw DicomError(h.file + ": damaged DICOM file (GDCM cannot decode its pixel data)");
     return clamped;
 }
 

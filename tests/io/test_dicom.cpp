@@ -9,7 +9,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <random>
 
@@ -354,8 +357,21 @@ TEST(DicomBroken, Refusals) {
             test::spit(e.path(), bytes.substr(0, bytes.size() - 7));
             break;
         }
-        const std::string m = dicomError(dir.path());
-        EXPECT_TRUE(m.find("pixel data") != std::string::npos || m.find("cannot read") != std::string::npos) << m;
+        EXPECT_CONTAINS(dicomError(dir.path()), "truncated");
+    }
+    {
+        // Cut inside the header: Debian's GDCM asserts (aborts) on such a file, so the reader
+        // must refuse it before GDCM parses it. Every cut position in the first 400 bytes.
+        TempDir dir;
+        writeSeries(dir.path(), "2.12", {0}, rng);
+        const fs::path one = fs::directory_iterator(dir.path())->path();
+        const std::string bytes = test::slurp(one);
+        for (std::size_t cut = 0; cut < std::min<std::size_t>(400, bytes.size()); cut += 7) {
+            test::spit(one, bytes.substr(0, cut));
+            const std::string m = dicomError(dir.path());
+            EXPECT_TRUE(m.find("truncated") != std::string::npos || m.find("no DICOM images") != std::string::npos)
+                << "cut at " << cut << ": " << m;
+        }
     }
     {
         TempDir dir;
@@ -419,4 +435,36 @@ TEST(DicomRealData, Jpeg2000EmptySeriesUid) {
     TempDir dir;
     writeMha(dir / "j.mha", l.volume);
     EXPECT_TRUE(loadVolume(dir / "j.mha").volume.grid().sameGeometry(g));
+}
+
+TEST(DicomBroken, RandomByteCorruptionNeverCrashes) {
+    // Hostile input: bytes of a valid slice overwritten at random. Loading must either succeed
+    // or throw an InputError; an abort or a crash fails the whole test program.
+    std::mt19937 rng(1234);
+    TempDir dir;
+    writeSeries(dir.path(), "3.1", {0, 1}, rng);
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(dir.path())) files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    const std::string original = test::slurp(files[0]);
+    int errors = 0, loads = 0;
+    for (int trial = 0; trial < 300; ++trial) {
+        std::string b = original;
+        const int flips = 1 + static_cast<int>(rng() % 4);
+        for (int f = 0; f < flips; ++f) b[rng() % b.size()] = static_cast<char>(rng() & 0xff);
+        test::spit(files[0], b);
+        const auto t0 = std::chrono::steady_clock::now();
+        try {
+            (void)loadVolume(dir.path());
+            ++loads;
+        } catch (const InputError& e) {
+            ++errors;
+            if (std::getenv("VCNAV_TEST_VERBOSE")) std::printf("%s\n", e.what());
+        }
+        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        EXPECT_LT(secs, 2.0) << "trial " << trial;
+        if (secs > 2.0 && std::getenv("VCNAV_TEST_VERBOSE")) test::spit("/tmp/slow_" + std::to_string(trial) + ".dcm", b);
+        if (std::getenv("VCNAV_TEST_VERBOSE")) std::printf("trial %d %.3f s\n", trial, secs);
+    }
+    EXPECT_EQ(errors + loads, 300);
 }
