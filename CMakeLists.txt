@@ -33,10 +33,23 @@ if(VCNAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(VCNAV_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VCNAV_BUILD_FUZZERS needs clang (libFuzzer): configure with CXX=clang++")
+  endif()
+  # Coverage instrumentation for everything the fuzzers link; the fuzzer targets add the driver.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 add_subdirectory(engine)
 add_subdirectory(camera)
 add_subdirectory(io)
+if(VCNAV_BUILD_FUZZERS)
+  # The fuzzing build (clang) holds only the ITK-free parsers and their fuzz targets.
+  enable_testing()
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(app)
 
 if(VCNAV_BUILD_TESTS)
