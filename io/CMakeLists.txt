@@ -8,7 +8,10 @@
 find_package(nlohmann_json REQUIRED)
 set(_formats_srcs
     ${CMAKE_CURRENT_SOURCE_DIR}/src/atomic_file.cpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/src/json_files.cpp)
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/json_files.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/files.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/raw_read.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/dicom_assembly.cpp)
 add_library(vcnav_io_formats STATIC ${_formats_srcs})
 target_include_directories(vcnav_io_formats PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 set_target_properties(vcnav_io_formats PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -11,6 +11,7 @@
 #include "internal.hpp"
 #include "vcnav/io/errors.hpp"
 #include "vcnav/io/json_files.hpp"
+#include "vcnav/io/raw_sidecar.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -20,7 +21,8 @@
 #include <limits>
 #include <sstream>
 
-namespace vcnav::io::detail {
+namespace vcnav::io {
+namespace detail {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -91,9 +93,10 @@ double optionalNumber(const json& root, const char* key, double fallback, const 
 
 } // namespace
 
-LoadedVolume loadRawVolume(const fs::path& data, const fs::path& sidecar) {
-    const std::string where = sidecar.string() + ": ";
-    const std::string text = readTextFile(sidecar, 1u << 20);
+} // namespace detail
+
+RawSidecar parseRawSidecar(std::string_view text, const std::string& where) {
+    using namespace detail;
     // The same parser guards as the other JSON files (depth pre-scan in parsePath's helpers is
     // not reachable from here, so check nesting the simple way: a sidecar is flat).
     int depth = 0, maxDepth = 0;
@@ -110,7 +113,7 @@ LoadedVolume loadRawVolume(const fs::path& data, const fs::path& sidecar) {
     }
     json root;
     try {
-        root = json::parse(text);
+        root = json::parse(text.begin(), text.end());
     } catch (const json::exception& e) {
         std::string msg = e.what();
         if (const auto p = msg.find("] "); p != std::string::npos) msg = msg.substr(p + 2);
@@ -194,6 +197,41 @@ LoadedVolume loadRawVolume(const fs::path& data, const fs::path& sidecar) {
     std::uint64_t need = 0;
     if (__builtin_add_overflow(dataBytes, headerBytes, &need))
         throw FormatError(where + "'header_bytes' is absurdly large");
+    RawSidecar sc;
+    sc.dims = {static_cast<int>(dims64[0]), static_cast<int>(dims64[1]), static_cast<int>(dims64[2])};
+    sc.spacing = {spacing[0], spacing[1], spacing[2]};
+    sc.origin = {origin[0], origin[1], origin[2]};
+    sc.direction = dir;
+    sc.type = typeName;
+    sc.bytesPerVoxel = type->bytes;
+    sc.bigEndian = swap;
+    sc.headerBytes = headerBytes;
+    sc.slope = slope;
+    sc.intercept = intercept;
+    sc.expectedFileBytes = need;
+    try {
+        (void)Grid::uniform(sc.dims, sc.spacing, sc.origin, sc.direction); // orthonormal direction
+    } catch (const InputError& e) {
+        throw FormatError(where + e.what());
+    }
+    return sc;
+}
+
+namespace detail {
+
+LoadedVolume loadRawVolume(const fs::path& data, const fs::path& sidecar) {
+    const std::string where = sidecar.string() + ": ";
+    const RawSidecar sc = parseRawSidecar(readTextFile(sidecar, 1u << 20), where);
+    const std::array<std::int64_t, 3> dims64{sc.dims[0], sc.dims[1], sc.dims[2]};
+    const std::size_t count = static_cast<std::size_t>(dims64[0] * dims64[1] * dims64[2]);
+    const std::uint64_t need = sc.expectedFileBytes, headerBytes = sc.headerBytes;
+    const std::string& typeName = sc.type;
+    const bool swap = sc.bigEndian;
+    const double slope = sc.slope, intercept = sc.intercept;
+    RawType rawType = RawType::I16;
+    for (const auto& t : kTypes)
+        if (sc.type == t.name) rawType = t.type;
+    const std::size_t typeBytes = sc.bytesPerVoxel;
     const auto have = fileSizeOrThrow(data);
     if (have != need) {
         std::ostringstream s;
@@ -206,8 +244,7 @@ LoadedVolume loadRawVolume(const fs::path& data, const fs::path& sidecar) {
 
     Grid grid;
     try {
-        grid = Grid::uniform({static_cast<int>(dims64[0]), static_cast<int>(dims64[1]), static_cast<int>(dims64[2])},
-                             {spacing[0], spacing[1], spacing[2]}, {origin[0], origin[1], origin[2]}, dir);
+        grid = Grid::uniform(sc.dims, sc.spacing, sc.origin, sc.direction);
     } catch (const InputError& e) {
         throw FormatError(where + e.what());
     }
@@ -217,15 +254,15 @@ LoadedVolume loadRawVolume(const fs::path& data, const fs::path& sidecar) {
     in.seekg(static_cast<std::streamoff>(headerBytes));
     std::int16_t* dst = out.volume.data();
     std::vector<unsigned char> buf(std::size_t{1} << 20);
-    const std::size_t perChunk = buf.size() / type->bytes;
+    const std::size_t perChunk = buf.size() / typeBytes;
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (std::size_t done = 0; done < count;) {
         const std::size_t n = std::min(perChunk, count - done);
-        in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(n * type->bytes));
-        if (static_cast<std::size_t>(in.gcount()) != n * type->bytes)
+        in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(n * typeBytes));
+        if (static_cast<std::size_t>(in.gcount()) != n * typeBytes)
             throw FileError("cannot read " + data.string() + ": the file ended early (changed while reading?)");
         for (std::size_t i = 0; i < n; ++i) {
-            const double raw = decodeAny(type->type, buf.data() + i * type->bytes, swap);
+            const double raw = decodeAny(rawType, buf.data() + i * typeBytes, swap);
             if (!std::isfinite(raw))
                 throw FormatError(data.string() + ": voxel " + std::to_string(done + i) + " is not finite");
             const double hu = std::nearbyint(slope * raw + intercept);
@@ -244,4 +281,5 @@ LoadedVolume loadRawVolume(const fs::path& data, const fs::path& sidecar) {
     return out;
 }
 
-} // namespace vcnav::io::detail
+} // namespace detail
+} // namespace vcnav::io

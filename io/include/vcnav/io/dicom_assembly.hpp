@@ -1,4 +1,5 @@
 #pragma once
+// Internal to vcnav_io (namespace detail), public only so that the fuzz target can reach it.
 // The DICOM series assembly, separated from file access so that it can be tested and fuzzed on
 // header values alone (issue 8): header strings in, slice order and geometry out, or DicomError.
 #include <glm/glm.hpp>
@@ -36,6 +37,15 @@ struct AssembledSeries {
     double singleSliceThickness = 1.0;
     std::vector<std::string> notes;
 };
+
+// Helpers shared with the reader: trimmed text, DS/IS multi-values ("1.5\\-2\\3", false when any
+// is not a finite number), and integer fields checked against a range (DicomError naming h.file).
+[[nodiscard]] std::string trim(std::string s);
+[[nodiscard]] bool parseNumbers(const std::string& text, std::vector<double>& out);
+[[nodiscard]] int parseIntField(const std::string& text, const SliceHeader& h, const char* name, int lo, int hi,
+                                int fallback, bool required);
+[[nodiscard]] std::vector<double> parseVector(const std::string& text, const SliceHeader& h, const char* name,
+                                              std::size_t n);
 
 // Key that groups slices into series (Series Instance UID, or a fallback when it is empty).
 [[nodiscard]] std::string groupKey(const SliceHeader& h);
