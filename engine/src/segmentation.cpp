@@ -27,41 +27,55 @@ constexpr std::uint8_t kCand = 128;    // lumen candidate
 using Box = std::array<int, 3>;
 
 // Box dilation of bit src into bit dst (Chebyshev radius r) inside [lo, hi], separable: three
-// passes of (2r+1)-wide ORs along x, y, z, each over whole contiguous rows.
+// passes of (2r+1)-wide ORs along x, y, z, each done on whole rows (vectorisable) and split
+// over the axis it does not read along, so no thread reads a row that another one writes.
 void dilateBit(Mask& m, std::uint8_t src, std::uint8_t dst, int r, Box lo, Box hi) {
     const auto& d = m.dims();
     const long nx = d[0], nxy = static_cast<long>(d[0]) * d[1];
     std::uint8_t* p = m.data();
-    // Each pass is split over the axis it does not read along, so no thread reads a byte that
-    // another one writes.
+    const int x0 = lo[0], w = hi[0] - lo[0] + 1;
     auto pass = [&](std::uint8_t from, std::uint8_t to, int axis) {
-        const long stride = axis == 0 ? 1 : axis == 1 ? nx : nxy;
         const int par = axis == 2 ? 1 : 2, other = axis == 2 ? 2 : 1;
-#pragma omp parallel for schedule(dynamic, 1)
-        for (int a = lo[static_cast<std::size_t>(par)]; a <= hi[static_cast<std::size_t>(par)]; ++a)
-            for (int b = lo[static_cast<std::size_t>(other)]; b <= hi[static_cast<std::size_t>(other)]; ++b) {
-                const int j = par == 1 ? a : b, k = par == 1 ? b : a;
-                for (int i = lo[0]; i <= hi[0]; ++i) {
-                    const int pos = axis == 0 ? i : axis == 1 ? j : k;
-                    const int q0 = std::max(pos - r, lo[static_cast<std::size_t>(axis)]),
-                              q1 = std::min(pos + r, hi[static_cast<std::size_t>(axis)]);
-                    const long v = i + nx * j + nxy * k;
-                    bool any = false;
-                    for (int q = q0; q <= q1 && !any; ++q) any = (p[v + (q - pos) * stride] & from) != 0;
-                    p[v] = static_cast<std::uint8_t>(any ? (p[v] | to) : (p[v] & ~to));
+#pragma omp parallel
+        {
+            std::vector<std::uint8_t> acc(static_cast<std::size_t>(w));
+#pragma omp for schedule(dynamic, 1)
+            for (int a = lo[static_cast<std::size_t>(par)]; a <= hi[static_cast<std::size_t>(par)]; ++a)
+                for (int b = lo[static_cast<std::size_t>(other)]; b <= hi[static_cast<std::size_t>(other)]; ++b) {
+                    const int j = par == 1 ? a : b, k = par == 1 ? b : a;
+                    std::uint8_t* row = p + x0 + nx * j + nxy * k;
+                    std::fill(acc.begin(), acc.end(), 0);
+                    if (axis == 0) {
+                        for (int s = -r; s <= r; ++s) {
+                            const int i0 = std::max(0, -s), i1 = std::min(w, w - s);
+                            for (int i = i0; i < i1; ++i) acc[static_cast<std::size_t>(i)] |= row[i + s] & from;
+                        }
+                    } else {
+                        const int pos = axis == 1 ? j : k;
+                        const long stride = axis == 1 ? nx : nxy;
+                        const int q0 = std::max(pos - r, lo[static_cast<std::size_t>(axis)]),
+                                  q1 = std::min(pos + r, hi[static_cast<std::size_t>(axis)]);
+                        for (int q = q0; q <= q1; ++q) {
+                            const std::uint8_t* rq = row + (q - pos) * stride;
+                            for (int i = 0; i < w; ++i) acc[static_cast<std::size_t>(i)] |= rq[i] & from;
+                        }
+                    }
+                    const std::uint8_t keep = static_cast<std::uint8_t>(~to);
+                    for (int i = 0; i < w; ++i)
+                        row[i] = static_cast<std::uint8_t>((row[i] & keep) | (acc[static_cast<std::size_t>(i)] ? to : 0));
                 }
-            }
+        }
     };
     pass(src, kTmp, 0);
     pass(kTmp, dst, 1);
-    pass(dst, kTmp, 2); // z pass reads dst, writes kTmp ...
+    pass(dst, kTmp, 2); // the z pass reads dst and writes kTmp ...
 #pragma omp parallel for schedule(static)
     for (int k = lo[2]; k <= hi[2]; ++k) // ... and kTmp becomes dst
-        for (int j = lo[1]; j <= hi[1]; ++j)
-            for (int i = lo[0]; i <= hi[0]; ++i) {
-                std::uint8_t& v = p[i + nx * j + nxy * k];
-                v = static_cast<std::uint8_t>(((v & kTmp) ? (v | dst) : (v & ~dst)) & ~kTmp);
-            }
+        for (int j = lo[1]; j <= hi[1]; ++j) {
+            std::uint8_t* row = p + x0 + nx * j + nxy * k;
+            for (int i = 0; i < w; ++i)
+                row[i] = static_cast<std::uint8_t>(((row[i] & kTmp) ? (row[i] | dst) : (row[i] & ~dst)) & ~kTmp);
+        }
 }
 
 // Air connected to the border of its axial slice is outside the body. Done per 2-D slice, not
@@ -264,20 +278,34 @@ Segmentation segmentLumen(const Volume& ct, const SegmentationOptions& o, Volume
         }
         RunSet fluid = detail::extractRuns(work, kFluid, fLo, fHi);
         if (fluid.runs() > 0) {
-            dilateBit(work, kInterior, kNearAir, kTouch, fLo, fHi);
             labelRuns(fluid, false);
+            // A pool lies below the air (gravity): keep a fluid component when interior air is
+            // within kTouch + 1 voxels straight above one of its voxels (anterior, world -y, for
+            // the supine patient of a CT colonography). Bone next to the lungs or the bowel
+            // has no air above it in that sense and is not taken for fluid.
+            int ay = 1;
+            for (int a = 0; a < 3; ++a)
+                if (std::abs(g.direction()[a][1]) > std::abs(g.direction()[ay][1])) ay = a;
+            const int up = g.direction()[ay][1] > 0 ? -1 : 1; // index step toward world -y
+            const long strideUp = (ay == 0 ? 1L : ay == 1 ? static_cast<long>(d[0]) : static_cast<long>(d[0]) * d[1]) * up;
             std::vector<char> keep(static_cast<std::size_t>(fluid.components), 0);
             const int ny = d[1];
             for (long r = 0; r + 1 < static_cast<long>(fluid.rowStart.size()); ++r) {
                 const int j = static_cast<int>(r % ny), k = static_cast<int>(r / ny);
                 for (std::size_t q = fluid.rowStart[static_cast<std::size_t>(r)]; q < fluid.rowStart[static_cast<std::size_t>(r) + 1]; ++q) {
                     if (keep[static_cast<std::size_t>(fluid.label[q])]) continue;
-                    const std::uint8_t* row = &work.at(0, j, k);
-                    for (int i = fluid.x0[q]; i <= fluid.x1[q]; ++i)
-                        if (row[i] & kNearAir) {
-                            keep[static_cast<std::size_t>(fluid.label[q])] = 1;
-                            break;
+                    for (int i = fluid.x0[q]; i <= fluid.x1[q] && !keep[static_cast<std::size_t>(fluid.label[q])]; ++i) {
+                        const int c[3] = {i, j, k};
+                        const long v = static_cast<long>(work.index(i, j, k));
+                        for (int t = 1; t <= kTouch + 1; ++t) {
+                            const int ct2 = c[ay] + t * up;
+                            if (ct2 < 0 || ct2 >= d[static_cast<std::size_t>(ay)]) break;
+                            if (work.data()[v + t * strideUp] & kInterior) {
+                                keep[static_cast<std::size_t>(fluid.label[q])] = 1;
+                                break;
+                            }
                         }
+                    }
                 }
             }
             // Drop fluid bits of components that do not touch air (bone, calcifications).
@@ -399,7 +427,8 @@ Segmentation segmentLumen(const Volume& ct, const SegmentationOptions& o, Volume
             const double ml = static_cast<double>(s.voxels) * voxMm3 / 1000.0;
             if (ml < o.minComponentMl) continue;  // bubbles, noise
             if (lungLike(c)) continue;
-            picks.push_back({&cand, c, describe(s, meanAir(c), "bowel gas")});
+            if (s.airVoxels == 0) continue; // fluid without air: not a lumen we can tell
+            picks.push_back({&cand, c, describe(s, meanAir(c), "air")});
         }
         if (picks.empty()) {
             // No bowel-like air (e.g. a chest CT): the airway tree, the largest dark-air region.

@@ -110,7 +110,7 @@ TEST(Segmentation, KeepsTheTubeAndDiscardsLungsBubblesAndOutside) {
     const SynthScene s = makeScene(kGrid, false);
     const Segmentation seg = segmentLumen(s.ct, {});
     ASSERT_EQ(seg.components.size(), 1u);
-    EXPECT_EQ(seg.components[0].reason, "bowel gas");
+    EXPECT_EQ(seg.components[0].reason, "air");
     EXPECT_GT(dice(seg.lumen, s.tube), 0.95);
     EXPECT_EQ(overlap(seg.lumen, s.lungs), 0u);
     EXPECT_EQ(seg.lumen.at(0, 0, 0), 0); // outside air
