@@ -3,7 +3,10 @@
 #include "cli/commands.hpp"
 #include "vcnav/engine/errors.hpp"
 
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <new>
@@ -40,9 +43,26 @@ void printError(const char* cmd, const char* what) {
     std::fprintf(stderr, "vcnav-cli %s: %s\n", cmd, msg.c_str());
 }
 
+// Transparent huge pages for the large buffers (volumes, masks, distance fields). Each first
+// touch of a 4 KiB page is a page fault, and on virtual machines a fault is expensive: filling a
+// 430 MB float field measured 1.1-2.4 s with 4 KiB pages and 0.08 s with huge pages on the
+// development machine, more than the distance transform itself. glibc uses huge pages for its
+// large allocations only when the tunable is set at start-up, so vcnav-cli sets it and
+// re-executes itself once (VCNAV_NO_HUGEPAGES=1 turns this off). If exec fails, it just runs on.
+void enableHugePages(char** argv) {
+    if (std::getenv("VCNAV_NO_HUGEPAGES") || std::getenv("VCNAV_HUGEPAGES_SET")) return;
+    const char* old = std::getenv("GLIBC_TUNABLES");
+    if (old && std::strstr(old, "glibc.malloc.hugetlb")) return;
+    std::string tun = old && *old ? std::string(old) + ":glibc.malloc.hugetlb=1" : "glibc.malloc.hugetlb=1";
+    if (setenv("GLIBC_TUNABLES", tun.c_str(), 1) != 0 || setenv("VCNAV_HUGEPAGES_SET", "1", 1) != 0) return;
+    execv("/proc/self/exe", argv);
+    // exec failed: carry on with normal pages.
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
+    enableHugePages(argv);
     if (argc < 2) {
         usage(stderr);
         return 2;

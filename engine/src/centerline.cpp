@@ -35,67 +35,55 @@ namespace {
 
 using detail::RunSet;
 
-// Compact indexing of the lumen voxels (the runs of nav > 0): voxel id = first id of its run
-// plus the offset along x. Memory is per lumen voxel, not per voxel of the box.
-struct LumenGraph {
-    RunSet rs;
-    std::vector<std::size_t> runFirst; // id of the first voxel of each run
-    std::vector<int> runRow;           // row of each run
-    std::vector<int> voxRun;           // run of each voxel id
-    std::size_t voxels = 0;
-    int ny = 0;
-
-    [[nodiscard]] glm::ivec3 coordOf(std::size_t id) const {
-        const int q = voxRun[id];
-        const int r = runRow[static_cast<std::size_t>(q)];
-        return {rs.x0[static_cast<std::size_t>(q)] + static_cast<int>(id - runFirst[static_cast<std::size_t>(q)]), r % ny, r / ny};
+// The graph the path is searched on: the navigation box taken every `stride` voxels (dense
+// arrays over that coarse box, so a neighbour is an index offset). A coarse voxel is passable
+// when its (exact, it is a voxel of the fine field) distance to the wall exceeds half the
+// longest step between coarse neighbours: then the straight step between two passable
+// neighbours never crosses non-lumen voxels (the distance is 1-Lipschitz), so coarsening cannot
+// leak through a thin wall. Stride 1 (every lumen voxel passable) on small lumens; 2 or 3 on
+// CT-colonography-sized ones, where the graph would otherwise have millions of voxels.
+struct CoarseGraph {
+    int s = 1;
+    std::array<int, 3> n{0, 0, 0};
+    std::vector<float> d;     // fine distance at the coarse voxel
+    std::vector<int> label;   // component (fine lumen run label) of passable voxels, else -1
+    [[nodiscard]] std::size_t idx(int i, int j, int k) const {
+        return static_cast<std::size_t>(i) + static_cast<std::size_t>(n[0]) * (static_cast<std::size_t>(j) + static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(k));
     }
-    // Id of voxel (i,j,k) or -1 when it is not a lumen voxel.
-    [[nodiscard]] long idOf(int i, int j, int k) const {
-        if (j < 0 || k < 0 || j >= rs.dims[1] || k >= rs.dims[2] || i < 0 || i >= rs.dims[0]) return -1;
-        const std::size_t r = static_cast<std::size_t>(j) + static_cast<std::size_t>(ny) * static_cast<std::size_t>(k);
-        const std::size_t b = rs.rowStart[r], e = rs.rowStart[r + 1];
-        if (b == e) return -1;
-        // The last run starting at or before i.
-        const auto it = std::upper_bound(rs.x0.begin() + static_cast<long>(b), rs.x0.begin() + static_cast<long>(e), i);
-        if (it == rs.x0.begin() + static_cast<long>(b)) return -1;
-        const std::size_t q = static_cast<std::size_t>(it - rs.x0.begin()) - 1;
-        if (i > rs.x1[q]) return -1;
-        return static_cast<long>(runFirst[q] + static_cast<std::size_t>(i - rs.x0[q]));
+    [[nodiscard]] glm::ivec3 coord(std::size_t id) const {
+        const std::size_t nx = static_cast<std::size_t>(n[0]), ny = static_cast<std::size_t>(n[1]);
+        return {static_cast<int>(id % nx), static_cast<int>((id / nx) % ny), static_cast<int>(id / (nx * ny))};
     }
 };
 
-LumenGraph buildGraph(const FloatField& nav) {
-    LumenGraph lg;
-    Mask m(nav.grid(), 0);
-    for (std::size_t i = 0; i < nav.size(); ++i) m.values()[i] = nav.values()[i] > 0.0f ? 1 : 0;
-    lg.rs = detail::extractRuns(m, 1);
-    labelRuns(lg.rs, false);
-    lg.ny = nav.grid().dim(1);
-    const std::size_t runs = lg.rs.runs();
-    lg.runFirst.resize(runs);
-    lg.runRow.resize(runs);
-    std::size_t id = 0;
-    for (std::size_t r = 0; r + 1 < lg.rs.rowStart.size(); ++r)
-        for (std::size_t q = lg.rs.rowStart[r]; q < lg.rs.rowStart[r + 1]; ++q) {
-            lg.runFirst[q] = id;
-            lg.runRow[q] = static_cast<int>(r);
-            id += static_cast<std::size_t>(lg.rs.x1[q] - lg.rs.x0[q] + 1);
-        }
-    lg.voxels = id;
-    lg.voxRun.resize(id);
-    for (std::size_t q = 0; q < runs; ++q)
-        std::fill(lg.voxRun.begin() + static_cast<long>(lg.runFirst[q]),
-                  lg.voxRun.begin() + static_cast<long>(lg.runFirst[q] + static_cast<std::size_t>(lg.rs.x1[q] - lg.rs.x0[q] + 1)),
-                  static_cast<int>(q));
-    return lg;
+CoarseGraph buildGraph(const FloatField& nav, std::size_t lumenVoxels, const RunSet& fineRuns) {
+    CoarseGraph cg;
+    cg.s = lumenVoxels <= 1500000 ? 1 : lumenVoxels <= 12000000 ? 2 : 3;
+    const Grid& g = nav.grid();
+    for (int a = 0; a < 3; ++a) cg.n[static_cast<std::size_t>(a)] = (g.dim(a) + cg.s - 1) / cg.s;
+    const std::size_t total = static_cast<std::size_t>(cg.n[0]) * static_cast<std::size_t>(cg.n[1]) * static_cast<std::size_t>(cg.n[2]);
+    cg.d.assign(total, 0.0f);
+    cg.label.assign(total, -1);
+    double maxStep = 0.0;
+    for (int a = 0; a < 3; ++a) maxStep += std::pow(cg.s * g.maxGap(a), 2.0);
+    const float pass = cg.s == 1 ? 0.0f : static_cast<float>(0.5 * std::sqrt(maxStep));
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int k = 0; k < cg.n[2]; ++k)
+        for (int j = 0; j < cg.n[1]; ++j)
+            for (int i = 0; i < cg.n[0]; ++i) {
+                const float v = nav.at(i * cg.s, j * cg.s, k * cg.s);
+                const std::size_t id = cg.idx(i, j, k);
+                cg.d[id] = v;
+                if (v > pass) cg.label[id] = detail::componentAt(fineRuns, i * cg.s, j * cg.s, k * cg.s);
+            }
+    return cg;
 }
 
-// Breadth-first sweep (6-neighbours) from start; returns the last voxel reached (a farthest one
-// in hop count), visiting only voxels of start's component.
-std::size_t farthestByBfs(const LumenGraph& lg, std::size_t start, std::vector<int>& hops) {
-    std::fill(hops.begin(), hops.end(), -1);
-    std::vector<std::size_t> queue;
+// Breadth-first sweep (6-neighbours) over the passable voxels of one label; returns the last
+// voxel reached (a farthest one in hop count).
+std::size_t farthestByBfs(const CoarseGraph& cg, std::size_t start, std::vector<int>& hops, std::vector<std::size_t>& queue) {
+    const int label = cg.label[start];
+    queue.clear();
     queue.push_back(start);
     hops[start] = 0;
     std::size_t head = 0, last = start;
@@ -103,23 +91,26 @@ std::size_t farthestByBfs(const LumenGraph& lg, std::size_t start, std::vector<i
     while (head < queue.size()) {
         const std::size_t v = queue[head++];
         last = v;
-        const glm::ivec3 c = lg.coordOf(v);
-        for (const auto& n : kN) {
-            const long u = lg.idOf(c.x + n[0], c.y + n[1], c.z + n[2]);
-            if (u < 0 || hops[static_cast<std::size_t>(u)] >= 0) continue;
-            hops[static_cast<std::size_t>(u)] = hops[v] + 1;
-            queue.push_back(static_cast<std::size_t>(u));
+        const glm::ivec3 c = cg.coord(v);
+        for (const auto& nb : kN) {
+            const int i = c.x + nb[0], j = c.y + nb[1], k = c.z + nb[2];
+            if (i < 0 || j < 0 || k < 0 || i >= cg.n[0] || j >= cg.n[1] || k >= cg.n[2]) continue;
+            const std::size_t u = cg.idx(i, j, k);
+            if (cg.label[u] != label || hops[u] >= 0) continue;
+            hops[u] = hops[v] + 1;
+            queue.push_back(u);
         }
     }
+    for (std::size_t v : queue) hops[v] = -1; // reset for the next sweep
     return last;
 }
 
 // Shortest path from a to b (26-neighbours) with edge cost length / (eps + d)^2, d the mean
-// navigation distance of the two voxels: the path prefers the middle of the lumen.
-std::vector<std::size_t> centeredPath(const LumenGraph& lg, const FloatField& nav, std::size_t a, std::size_t b) {
-    const Grid& g = nav.grid();
-    std::vector<float> dist(lg.voxels, std::numeric_limits<float>::infinity());
-    std::vector<int> parent(lg.voxels, -1);
+// distance to the wall of the two voxels: the path prefers the middle of the lumen.
+std::vector<std::size_t> centeredPath(const CoarseGraph& cg, const Grid& g, std::size_t a, std::size_t b) {
+    const int label = cg.label[a];
+    std::vector<float> dist(cg.d.size(), std::numeric_limits<float>::infinity());
+    std::vector<int> parent(cg.d.size(), -1);
     using Item = std::pair<float, std::size_t>;
     std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
     dist[a] = 0.0f;
@@ -130,29 +121,28 @@ std::vector<std::size_t> centeredPath(const LumenGraph& lg, const FloatField& na
         heap.pop();
         if (dv > dist[v]) continue;
         if (v == b) break;
-        const glm::ivec3 c = lg.coordOf(v);
-        const double nv = nav.at(c.x, c.y, c.z);
+        const glm::ivec3 c = cg.coord(v);
+        const double nv = cg.d[v];
         for (int dk = -1; dk <= 1; ++dk)
-            for (int dj = -1; dj <= 1; ++dj) {
-                const int j = c.y + dj, k = c.z + dk;
-                if (j < 0 || k < 0 || j >= g.dim(1) || k >= g.dim(2)) continue;
+            for (int dj = -1; dj <= 1; ++dj)
                 for (int di = -1; di <= 1; ++di) {
                     if (!di && !dj && !dk) continue;
-                    const int i = c.x + di;
-                    const long u = lg.idOf(i, j, k);
-                    if (u < 0) continue;
-                    const double lx = g.coord(0, i) - g.coord(0, c.x), ly = g.coord(1, j) - g.coord(1, c.y),
-                                 lz = g.coord(2, k) - g.coord(2, c.z);
+                    const int i = c.x + di, j = c.y + dj, k = c.z + dk;
+                    if (i < 0 || j < 0 || k < 0 || i >= cg.n[0] || j >= cg.n[1] || k >= cg.n[2]) continue;
+                    const std::size_t u = cg.idx(i, j, k);
+                    if (cg.label[u] != label) continue;
+                    const int s = cg.s;
+                    const double lx = g.coord(0, i * s) - g.coord(0, c.x * s), ly = g.coord(1, j * s) - g.coord(1, c.y * s),
+                                 lz = g.coord(2, k * s) - g.coord(2, c.z * s);
                     const double len = std::sqrt(lx * lx + ly * ly + lz * lz);
-                    const double dm = kEps + 0.5 * (nv + nav.at(i, j, k));
+                    const double dm = kEps + 0.5 * (nv + cg.d[u]);
                     const float nd = static_cast<float>(dv + len / (dm * dm));
-                    if (nd < dist[static_cast<std::size_t>(u)]) {
-                        dist[static_cast<std::size_t>(u)] = nd;
-                        parent[static_cast<std::size_t>(u)] = static_cast<int>(v);
-                        heap.push({nd, static_cast<std::size_t>(u)});
+                    if (nd < dist[u]) {
+                        dist[u] = nd;
+                        parent[u] = static_cast<int>(v);
+                        heap.push({nd, u});
                     }
                 }
-            }
     }
     std::vector<std::size_t> path;
     if (parent[b] < 0 && a != b) return path;
@@ -242,8 +232,18 @@ CenterlineResult computeCenterline(const Mask& lumen, const FloatField& nav, std
     (void)lumen;
     if (nav.empty() || componentVoxels.empty()) return res;
     const Grid& g = nav.grid();
-    const LumenGraph lg = buildGraph(nav);
-    std::vector<int> hops(lg.voxels);
+    Mask fineLumen(g, 0);
+    std::size_t lumenVoxels = 0;
+    for (std::size_t i = 0; i < nav.size(); ++i) {
+        fineLumen.values()[i] = nav.values()[i] > 0.0f ? 1 : 0;
+        lumenVoxels += fineLumen.values()[i];
+    }
+    RunSet fineRuns = detail::extractRuns(fineLumen, 1);
+    labelRuns(fineRuns, false);
+    fineLumen = Mask();
+    const CoarseGraph cg = buildGraph(nav, lumenVoxels, fineRuns);
+    std::vector<int> hops(cg.d.size(), -1);
+    std::vector<std::size_t> queue;
     const double step = std::min(0.5, 0.5 * o.sampleMm);
 
     std::vector<std::vector<glm::dvec3>> lines;
@@ -251,20 +251,27 @@ CenterlineResult computeCenterline(const Mask& lumen, const FloatField& nav, std
     for (std::size_t ci = 0; ci < componentVoxels.size(); ++ci) {
         if (isCancelled(progress)) throw Cancelled();
         const auto& cv = componentVoxels[ci];
-        const long start = lg.idOf(cv[0] - off[0], cv[1] - off[1], cv[2] - off[2]);
-        if (start < 0) {
+        const int label = detail::componentAt(fineRuns, cv[0] - off[0], cv[1] - off[1], cv[2] - off[2]);
+        if (label < 0) {
             res.notes.push_back("component " + std::to_string(ci + 1) + ": its voxel is not in the lumen");
             continue;
         }
-        const int label = lg.rs.label[static_cast<std::size_t>(lg.voxRun[static_cast<std::size_t>(start)])];
         if (std::find(seenLabels.begin(), seenLabels.end(), label) != seenLabels.end()) continue;
         seenLabels.push_back(label);
-        // Double sweep: the farthest voxel from any voxel is one end, the farthest from it the other.
-        const std::size_t a = farthestByBfs(lg, static_cast<std::size_t>(start), hops);
-        const std::size_t b = farthestByBfs(lg, a, hops);
-        const std::vector<std::size_t> ids = centeredPath(lg, nav, a, b);
+        // Start at the component's deepest passable voxel; double sweep from there: the farthest
+        // voxel from it is one end, the farthest from that end the other.
+        long start = -1;
+        for (std::size_t id = 0; id < cg.d.size(); ++id)
+            if (cg.label[id] == label && (start < 0 || cg.d[id] > cg.d[static_cast<std::size_t>(start)])) start = static_cast<long>(id);
+        if (start < 0) {
+            res.notes.push_back("component " + std::to_string(ci + 1) + ": too narrow for a path, skipped");
+            continue;
+        }
+        const std::size_t a = farthestByBfs(cg, static_cast<std::size_t>(start), hops, queue);
+        const std::size_t b = farthestByBfs(cg, a, hops, queue);
+        const std::vector<std::size_t> ids = centeredPath(cg, g, a, b);
         std::vector<glm::dvec3> pts;
-        for (std::size_t id : ids) pts.push_back(g.indexToWorld(glm::dvec3(lg.coordOf(id))));
+        for (std::size_t id : ids) pts.push_back(g.indexToWorld(glm::dvec3(cg.coord(id) * cg.s)));
         if (pts.size() < 2) continue;
         // The ends of the sweep lie at the tips of the lumen, against the wall: trim them back to
         // where the path is clear of the wall.

@@ -25,12 +25,17 @@ Mask computeEmptyMask(const Volume& volume, const TransferFunction& tf) {
 
     // Visibility per HU interval is answered by a table over int16 so the hot loop is a lookup:
     // visibleFrom[lo - minHU] = smallest hi >= lo for which [lo, hi] is visible.
-    std::int16_t minHU = 32767, maxHU = -32768;
-    for (std::int16_t v : volume.values()) {
-        minHU = std::min(minHU, v);
-        maxHU = std::max(maxHU, v);
-    }
     if (volume.empty()) return empty;
+    std::int16_t minHU = 32767, maxHU = -32768;
+    {
+        const std::int16_t* v = volume.data();
+        const long n = static_cast<long>(volume.size());
+#pragma omp parallel for schedule(static) reduction(min : minHU) reduction(max : maxHU)
+        for (long i = 0; i < n; ++i) {
+            minHU = std::min(minHU, v[i]);
+            maxHU = std::max(maxHU, v[i]);
+        }
+    }
     const int range = maxHU - minHU + 1;
     std::vector<int> visibleFrom(static_cast<std::size_t>(range));
     {
@@ -43,43 +48,59 @@ Mask computeEmptyMask(const Volume& volume, const TransferFunction& tf) {
             visibleFrom[static_cast<std::size_t>(h - minHU)] = next;
         }
     }
-    auto cellVisible = [&](int i, int j, int k) {
-        // Cells are indexed by their lowest corner; a grid with one voxel on an axis has
-        // degenerate cells on it (the voxel itself).
-        const int i1 = std::min(i + 1, nx - 1), j1 = std::min(j + 1, ny - 1), k1 = std::min(k + 1, nz - 1);
-        const std::int16_t c[8] = {volume.at(i, j, k),  volume.at(i1, j, k),  volume.at(i, j1, k),
-                                   volume.at(i1, j1, k), volume.at(i, j, k1),  volume.at(i1, j, k1),
-                                   volume.at(i, j1, k1), volume.at(i1, j1, k1)};
-        const auto [lo, hi] = std::minmax_element(c, c + 8);
-        return visibleFrom[static_cast<std::size_t>(*lo - minHU)] <= *hi;
-    };
+    // Row-wise (vectorisable) instead of per cell: for a row of cells (j, k) the 8-corner
+    // min/max is the min/max over the four voxel rows (j|j+1, k|k+1) and then over i|i+1; a
+    // voxel of those rows is non-empty when the cell before or after it on x is visible.
     const int cx = std::max(1, nx - 1), cy = std::max(1, ny - 1), cz = std::max(1, nz - 1);
-    // Each thread writes whole z-slabs of cells; corners shared between slabs k and k+1 are
-    // written with the same value 0, so the race is benign only in theory: avoid it by doing
-    // even and odd slabs in two rounds.
+    // Each thread takes whole z-slabs of cells; slabs k and k+1 share voxel rows, so even and
+    // odd slabs go in two rounds and no two threads write the same row at once.
     for (int parity = 0; parity < 2; ++parity) {
-#pragma omp parallel for schedule(dynamic, 1)
-        for (int k = parity; k < cz; k += 2) {
-            for (int j = 0; j < cy; ++j)
-                for (int i = 0; i < cx; ++i) {
-                    if (!cellVisible(i, j, k)) continue;
-                    const int i1 = std::min(i + 1, nx - 1), j1 = std::min(j + 1, ny - 1),
-                              k1 = std::min(k + 1, nz - 1);
-                    empty.at(i, j, k) = empty.at(i1, j, k) = empty.at(i, j1, k) = empty.at(i1, j1, k) = 0;
-                    empty.at(i, j, k1) = empty.at(i1, j, k1) = empty.at(i, j1, k1) = empty.at(i1, j1, k1) = 0;
+#pragma omp parallel
+        {
+            std::vector<std::int16_t> colMin(static_cast<std::size_t>(nx)), colMax(static_cast<std::size_t>(nx));
+            std::vector<std::uint8_t> vis(static_cast<std::size_t>(nx) + 1), mark(static_cast<std::size_t>(nx));
+#pragma omp for schedule(dynamic, 1)
+            for (int k = parity; k < cz; k += 2) {
+                // A grid with one voxel on an axis has degenerate cells on it (the voxel itself).
+                const int k1 = std::min(k + 1, nz - 1);
+                for (int j = 0; j < cy; ++j) {
+                    const int j1 = std::min(j + 1, ny - 1);
+                    const std::int16_t* r00 = &volume.at(0, j, k);
+                    const std::int16_t* r10 = &volume.at(0, j1, k);
+                    const std::int16_t* r01 = &volume.at(0, j, k1);
+                    const std::int16_t* r11 = &volume.at(0, j1, k1);
+                    for (int i = 0; i < nx; ++i) {
+                        colMin[static_cast<std::size_t>(i)] = std::min(std::min(r00[i], r10[i]), std::min(r01[i], r11[i]));
+                        colMax[static_cast<std::size_t>(i)] = std::max(std::max(r00[i], r10[i]), std::max(r01[i], r11[i]));
+                    }
+                    bool any = false;
+                    for (int i = 0; i < cx; ++i) {
+                        const int i1 = std::min(i + 1, nx - 1);
+                        const int lo = std::min(colMin[static_cast<std::size_t>(i)], colMin[static_cast<std::size_t>(i1)]);
+                        const int hi = std::max(colMax[static_cast<std::size_t>(i)], colMax[static_cast<std::size_t>(i1)]);
+                        const bool v = visibleFrom[static_cast<std::size_t>(lo - minHU)] <= hi;
+                        vis[static_cast<std::size_t>(i)] = v ? 1 : 0;
+                        any |= v;
+                    }
+                    if (!any) continue;
+                    // Voxel i is a corner of cells i - 1 and i (those that exist).
+                    for (int i = 0; i < nx; ++i)
+                        mark[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(
+                            (i < cx && vis[static_cast<std::size_t>(i)]) || (i >= 1 && i - 1 < cx && vis[static_cast<std::size_t>(i - 1)]));
+                    std::uint8_t* rows[4] = {&empty.at(0, j, k), &empty.at(0, j1, k), &empty.at(0, j, k1), &empty.at(0, j1, k1)};
+                    for (std::uint8_t* row : rows)
+                        for (int i = 0; i < nx; ++i)
+                            row[i] = static_cast<std::uint8_t>(row[i] & (mark[static_cast<std::size_t>(i)] ^ 1u));
                 }
+            }
         }
     }
     return empty;
 }
 
 FloatField computeRenderDistance(const Volume& volume, const TransferFunction& tf) {
-    const Mask empty = computeEmptyMask(volume, tf);
-    Mask feature(empty.grid(), 0);
-    auto& f = feature.values();
-    const auto& e = empty.values();
-    for (std::size_t i = 0; i < e.size(); ++i) f[i] = e[i] ? 0 : 1;
-    return distanceTransform(feature);
+    // Distance to the nearest non-empty voxel = to the nearest 0 of the empty mask.
+    return distanceToZeros(computeEmptyMask(volume, tf));
 }
 
 } // namespace vcnav

@@ -7,3 +7,9 @@ include(${ITK_USE_FILE})
 add_executable(bench_distance_transform bench_distance_transform.cpp)
 target_link_libraries(bench_distance_transform PRIVATE vcnav_engine ${ITK_LIBRARIES})
 vcnav_strict_warnings(bench_distance_transform)
+
+# Whole preprocess (segmentation, cleansing, both distance fields, centerline) on a synthetic
+# CT colonography of a chosen size; prints the stage timings and the peak memory.
+add_executable(bench_preprocess bench_preprocess.cpp)
+target_link_libraries(bench_preprocess PRIVATE vcnav_engine)
+vcnav_strict_warnings(bench_preprocess)
