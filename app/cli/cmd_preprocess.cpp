@@ -121,7 +121,10 @@ int cmdPreprocess(const ArgList& argv) {
         j << ",\n    " << jsonString(t.stage) << ": " << num(t.seconds);
         stagesS += t.seconds;
     }
-    j << ",\n    \"write\": " << num(writeS) << "\n  },\n";
+    j << ",\n    \"write\": " << num(writeS) << "\n  },\n  \"cpu_s\": {";
+    for (std::size_t i = 0; i < r.timings.size(); ++i)
+        j << (i ? "," : "") << "\n    " << jsonString(r.timings[i].stage) << ": " << num(r.timings[i].cpuSeconds);
+    j << "\n  },\n";
     j << "  \"preprocess_s\": " << num(stagesS) << ",\n  \"total_s\": " << num(totalS) << ",\n";
     j << "  \"peak_memory_bytes\": " << peak << ",\n  \"peak_memory_bytes_preprocess\": " << r.peakMemoryBytes << ",\n";
     j << "  \"int16_volume_bytes\": " << int16Bytes << ",\n";

@@ -32,18 +32,30 @@ Grid subGrid(const Grid& g, std::array<int, 3> lo, std::array<int, 3> dims) {
     return Grid::rectilinear(c, g.origin(), g.direction());
 }
 
+double cpuNow() {
+    rusage u{};
+    if (getrusage(RUSAGE_SELF, &u) != 0) return 0.0;
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+// Wall and CPU time per stage: on a shared machine the wall time depends on the load, the CPU
+// time much less (wall on an idle machine with N cores >= CPU / N).
 class Stopwatch {
 public:
     explicit Stopwatch(std::vector<StageTiming>& out) : out_(out) {}
     void lap(const std::string& stage) {
         const auto now = std::chrono::steady_clock::now();
-        out_.push_back({stage, std::chrono::duration<double>(now - t_).count()});
+        const double cpu = cpuNow();
+        out_.push_back({stage, std::chrono::duration<double>(now - t_).count(), cpu - cpu_});
         t_ = now;
+        cpu_ = cpu;
     }
 
 private:
     std::vector<StageTiming>& out_;
     std::chrono::steady_clock::time_point t_ = std::chrono::steady_clock::now();
+    double cpu_ = cpuNow();
 };
 
 void computeRenderField(PreprocessResult& r, const TransferFunction& tf, Progress* progress) {

@@ -119,7 +119,12 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     const PreprocessResult r = preprocess(std::move(ct), {});
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (const auto& t : r.timings) std::printf("  %-18s %.3f s\n", t.stage.c_str(), t.seconds);
+    double cpu = 0.0;
+    for (const auto& t : r.timings) {
+        std::printf("  %-18s %.3f s wall  %.3f s CPU\n", t.stage.c_str(), t.seconds, t.cpuSeconds);
+        cpu += t.cpuSeconds;
+    }
+    std::printf("preprocess CPU     %.3f s (all threads)\n", cpu);
     std::printf("preprocess total   %.3f s\npeak memory        %.0f MiB = %.2fx the int16 volume\n", total, rssMiB(),
                 rssMiB() / volMiB);
     std::printf("lumen %.0f ml in %d component(s), fluid voxels %zu, centerline %.0f mm, min clearance %.2f voxels\n",

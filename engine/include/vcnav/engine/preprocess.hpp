@@ -24,7 +24,8 @@ struct PreprocessOptions {
 
 struct StageTiming {
     std::string stage;
-    double seconds = 0.0;
+    double seconds = 0.0;    // wall time
+    double cpuSeconds = 0.0; // CPU time of the process (all threads, user + system) in the stage
 };
 
 struct PreprocessResult {
