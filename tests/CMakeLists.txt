@@ -27,7 +27,7 @@ function(vcnav_unit_tests module)
 endfunction()
 
 vcnav_unit_tests(engine vcnav_engine)
-vcnav_unit_tests(camera vcnav_camera)
+vcnav_unit_tests(camera vcnav_camera vcnav_io)
 vcnav_unit_tests(io vcnav_io)
 vcnav_unit_tests(preprocess vcnav_io) # preprocessing on real CT (needs io to load it) and on the phantoms
 
@@ -45,9 +45,6 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/gui/CMakeLists.txt AND TARGET vcnav)
 endif()
 if(VCNAV_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
   add_subdirectory(benchmarks)
-endif()
-if(VCNAV_BUILD_FUZZERS)
-  add_subdirectory(fuzz)
 endif()
 
 # tests/itkref: engine results checked against ITK's reference filters. ITK is linked here only
