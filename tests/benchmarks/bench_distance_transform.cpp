@@ -14,6 +14,7 @@
 #include <itkMultiThreaderBase.h>
 #include <itkSignedMaurerDistanceMapImageFilter.h>
 #include <omp.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -87,6 +88,14 @@ double seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_cloc
     return std::chrono::duration<double>(b - a).count();
 }
 
+// CPU time of the process (all threads): on a loaded machine wall time measures the load.
+double cpuNow() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -112,19 +121,23 @@ int main(int argc, char** argv) {
     std::printf("volume %dx%dx%d spacing %.3gx%.3gx%.3g mm, %d threads, best of %d\n", dims[0], dims[1], dims[2], sp.x,
                 sp.y, sp.z, threads, reps);
 
-    double best = 1e30;
+    double best = 1e30, bestCpu = 1e30;
     FloatField ours;
     for (int r = 0; r < reps; ++r) {
+        ours = FloatField(); // free first: each repetition allocates (and faults in) its output
+        const double c0 = cpuNow();
         const auto t0 = std::chrono::steady_clock::now();
         ours = distanceTransform(mask);
         best = std::min(best, seconds(t0, std::chrono::steady_clock::now()));
+        bestCpu = std::min(bestCpu, cpuNow() - c0);
     }
 
     const ItkMask::Pointer img = toItk(mask);
     using Filter = itk::SignedMaurerDistanceMapImageFilter<ItkMask, ItkField>;
-    double bestItk = 1e30;
+    double bestItk = 1e30, bestItkCpu = 1e30;
     ItkField::Pointer ref;
     for (int r = 0; r < reps; ++r) {
+        ref = nullptr;
         auto f = Filter::New();
         f->SetInput(img);
         f->SetUseImageSpacing(true);
@@ -132,9 +145,11 @@ int main(int argc, char** argv) {
         f->SetInsideIsPositive(false);
         f->SetBackgroundValue(0);
         f->SetNumberOfWorkUnits(static_cast<itk::ThreadIdType>(threads));
+        const double c0 = cpuNow();
         const auto t0 = std::chrono::steady_clock::now();
         f->Update();
         bestItk = std::min(bestItk, seconds(t0, std::chrono::steady_clock::now()));
+        bestItkCpu = std::min(bestItkCpu, cpuNow() - c0);
         ref = f->GetOutput();
     }
 
@@ -151,8 +166,8 @@ int main(int argc, char** argv) {
         maxAbs = std::max(maxAbs, a);
         maxDiff = std::max(maxDiff, a / std::max(1.0, r));
     }
-    std::printf("vcnav EDT      %.3f s\nITK Maurer     %.3f s\nratio          %.2fx faster\n"
-                "max diff       %.2e mm (relative %.2e)\n",
-                best, bestItk, bestItk / best, maxAbs, maxDiff);
+    std::printf("vcnav EDT      %.3f s wall  %.3f s CPU\nITK Maurer     %.3f s wall  %.3f s CPU\n"
+                "ratio          %.2fx faster (wall), %.2fx (CPU)\nmax diff       %.2e mm (relative %.2e)\n",
+                best, bestCpu, bestItk, bestItkCpu, bestItk / best, bestItkCpu / bestCpu, maxAbs, maxDiff);
     return maxDiff < 1e-4 ? 0 : 1;
 }
