@@ -131,6 +131,45 @@ Renderer::Impl::Impl(const Scene& scene) {
         }
     }
     buildLut(0.5);
+    buildCellVisibility();
+}
+
+void Renderer::Impl::buildCellVisibility() {
+    // visible(lo, hi) for integer corner HU: the point lo itself when lo == hi, else some HU
+    // bucket [h, h+1] in [lo, hi] with opacity > 0 (prefix counts over lutClass).
+    const std::size_t range = static_cast<std::size_t>(maxHU - minHU + 1);
+    std::vector<std::uint32_t> prefix(range + 1, 0);
+    for (std::size_t h = 0; h < range; ++h) prefix[h + 1] = prefix[h] + (lutClass[h] != detail::kZero ? 1u : 0u);
+    std::vector<std::uint8_t> pointVisible(range);
+    for (std::size_t h = 0; h < range; ++h)
+        pointVisible[h] = tf.opacityAt(static_cast<double>(minHU) + static_cast<double>(h)) > 0.0 ? 1 : 0;
+    const std::size_t n = vol->size();
+    cellVisible.assign((n + 63) / 64, 0);
+    const std::size_t snx = static_cast<std::size_t>(nx), sny = static_cast<std::size_t>(ny);
+    const std::int16_t* v = vol->data();
+    const long words = static_cast<long>(cellVisible.size());
+#pragma omp parallel for schedule(static, 256)
+    for (long wd = 0; wd < words; ++wd) {
+        std::uint64_t bits = 0;
+        for (std::size_t b = 0; b < 64; ++b) {
+            const std::size_t idx = static_cast<std::size_t>(wd) * 64 + b;
+            if (idx >= n) break;
+            const std::size_t i = idx % snx, j = (idx / snx) % sny, k = idx / (snx * sny);
+            // Only cells locate() can name: i <= nx-2 (or 0 on a one-voxel axis).
+            if ((ox && i + 1 >= snx) || (oy && j + 1 >= sny) || (oz && k + 1 >= static_cast<std::size_t>(nz))) continue;
+            const std::int16_t* p = v + idx;
+            const std::int16_t c[8] = {p[0], p[ox], p[oy], p[oy + ox], p[oz], p[oz + ox], p[oz + oy], p[oz + oy + ox]};
+            std::int16_t lo = c[0], hi = c[0];
+            for (int q = 1; q < 8; ++q) {
+                lo = std::min(lo, c[q]);
+                hi = std::max(hi, c[q]);
+            }
+            const std::size_t l = static_cast<std::size_t>(lo - minHU), h = static_cast<std::size_t>(hi - minHU);
+            const bool vis = l == h ? pointVisible[l] != 0 : prefix[h] > prefix[l];
+            if (vis) bits |= std::uint64_t{1} << b;
+        }
+        cellVisible[static_cast<std::size_t>(wd)] = bits;
+    }
 }
 
 float Renderer::Impl::correctedAlpha(double a) const {
@@ -195,9 +234,9 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
     const int tilesX = (c.W + ts - 1) / ts, tilesY = (c.H + ts - 1) / ts;
     const int tiles = tilesX * tilesY;
     const int threads = s.threads > 0 ? s.threads : omp_get_max_threads();
-    std::uint64_t samples = 0, shaded = 0, jumps = 0;
+    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
     bool cancelled = false;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps) \
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps, approach) \
     reduction(|| : cancelled)
     for (int tile = 0; tile < tiles; ++tile) {
         if (cancel && cancel->load(std::memory_order_relaxed)) {
@@ -222,6 +261,7 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
                         if (visit(c, ray, ks[q], acc)) break;
                 }
                 samples += acc.samples;
+                approach += acc.approach;
                 shaded += acc.shaded;
                 jumps += acc.jumps;
                 writePixel(out, idx, acc);
@@ -230,6 +270,7 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
     out.stats.samples += samples;
     out.stats.shadedSamples += shaded;
     out.stats.jumps += jumps;
+    out.stats.approachSamples += approach;
     out.stats.cancelled = out.stats.cancelled || cancelled;
 }
 

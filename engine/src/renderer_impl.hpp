@@ -95,7 +95,7 @@ struct Accum {
     float depth = -1.0f;
     std::int64_t cell = -1;
     std::int64_t firstK = -1;
-    std::uint64_t samples = 0, shaded = 0, jumps = 0;
+    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
     bool terminated = false;
 };
 
@@ -128,6 +128,15 @@ struct Renderer::Impl {
     int minHU = 0, maxHU = 0;
     std::vector<float> lutA, lutR, lutG, lutB; // entries at HU = minHU + h, h in [0, range]
     std::vector<std::uint8_t> lutClass;        // bucket [minHU + h, minHU + h + 1]
+    // One bit per cell (named by its lowest corner): may a sample in it have opacity > 0? Same
+    // rule as computeEmptyMask (TF positive somewhere in [min corner, max corner]). A sample in
+    // an invisible cell has opacity exactly 0 (huAt stays in the corner range), so every mode
+    // may return 0 for it without interpolating, and all modes do, identically.
+    std::vector<std::uint64_t> cellVisible;
+    void buildCellVisibility();
+    inline bool cellMayBeVisible(std::size_t base) const {
+        return (cellVisible[base >> 6] >> (base & 63)) & 1u;
+    }
     double lutStep = -1.0;
     double alphaExponent = 1.0; // step / opacity unit
 
@@ -150,6 +159,7 @@ struct Renderer::Impl {
         std::int64_t cell;
         double uPrev, vPrev, uCur, vCur; // centre projected in the previous / current frame
         double x, y, z, d, r, maxGap;    // current camera coordinates, distance, sphere radius
+        glm::dvec3 lo, hi;               // the cell's box relative to the current eye (local)
         bool zPos;
         bool discard;
     };
@@ -240,6 +250,32 @@ struct Renderer::Impl {
 
     // Gradient: central differences at the cell's 8 corners, trilinearly interpolated.
     inline void gradientAt(const Sample& s, float g[3]) const {
+        if (s.i >= 1 && s.i + 2 < nx && s.j >= 1 && s.j + 2 < ny && s.k >= 1 && s.k + 2 < nz) {
+            // Interior cell (almost every shaded sample): fixed neighbour offsets.
+            const std::int16_t* p = vol->data() + s.base;
+            const std::ptrdiff_t X = 1, Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
+            const float* ix = ax[0].cdInv.data() + s.i;
+            const float* iy = ax[1].cdInv.data() + s.j;
+            const float* iz = ax[2].cdInv.data() + s.k;
+            float gx[8], gy[8], gz[8];
+            for (int c = 0; c < 8; ++c) {
+                const int a = c & 1, b = (c >> 1) & 1, d = c >> 2;
+                const std::int16_t* q = p + a * X + b * Y + d * Z;
+                gx[c] = static_cast<float>(q[X] - q[-X]) * ix[a];
+                gy[c] = static_cast<float>(q[Y] - q[-Y]) * iy[b];
+                gz[c] = static_cast<float>(q[Z] - q[-Z]) * iz[d];
+            }
+            auto tri = [&](const float* q) {
+                const float x00 = q[0] + s.fx * (q[1] - q[0]), x10 = q[2] + s.fx * (q[3] - q[2]);
+                const float x01 = q[4] + s.fx * (q[5] - q[4]), x11 = q[6] + s.fx * (q[7] - q[6]);
+                const float y0 = x00 + s.fy * (x10 - x00), y1 = x01 + s.fy * (x11 - x01);
+                return y0 + s.fz * (y1 - y0);
+            };
+            g[0] = tri(gx);
+            g[1] = tri(gy);
+            g[2] = tri(gz);
+            return;
+        }
         const std::int16_t* base = vol->data();
         const int ci[2] = {s.i, s.i + (ox ? 1 : 0)}, cj[2] = {s.j, s.j + (oy ? 1 : 0)},
                   ck[2] = {s.k, s.k + (oz ? 1 : 0)};
@@ -349,9 +385,9 @@ struct Renderer::Impl {
             const double t = ray.t0 + static_cast<double>(k) * c.step;
             locate(ray.o + t * ray.d, s);
             ++acc.samples;
-            int h;
-            float w;
-            const float a = alphaOf(huAt(s), h, w);
+            int h = 0;
+            float w = 0.0f;
+            const float a = cellMayBeVisible(s.base) ? alphaOf(huAt(s), h, w) : 0.0f;
             if (a == 0.0f) {
                 if constexpr (kJump) {
                     const std::int64_t dk = dfbJump(s, ray.kEnd - k, c.step);
@@ -368,6 +404,7 @@ struct Renderer::Impl {
                 acc.cell = static_cast<std::int64_t>(s.base);
                 acc.depth = static_cast<float>(t);
                 acc.firstK = k;
+                acc.approach = acc.samples - 1;
             }
             if (record) record->push_back(static_cast<std::int32_t>(k));
             if (shadeComposite(c, ray, s, t, a, h, w, acc)) {
@@ -376,6 +413,7 @@ struct Renderer::Impl {
             }
             ++k;
         }
+        if (acc.cell < 0) acc.approach = acc.samples;
     }
 
     // ORACLE: visit exactly sample k, known to be visible.

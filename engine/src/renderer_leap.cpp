@@ -116,6 +116,10 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         cp.y = qc.y;
         cp.z = qc.z;
         cp.maxGap = std::max({gx, gy, gz});
+        const glm::dvec3 lo(ax[0].coord[static_cast<std::size_t>(i)], ax[1].coord[static_cast<std::size_t>(j)],
+                            ax[2].coord[static_cast<std::size_t>(k)]);
+        cp.lo = lo - c.eye;
+        cp.hi = lo + glm::dvec3(gx, gy, gz) - c.eye;
     }
 
     // (2) Artificial holes (paper sec. 3.3, after Yagel and Shi): two cells hit by
@@ -220,6 +224,52 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             ++reprojected;
             const float lf = static_cast<float>(l);
             const bool circle = !opt.square && std::isfinite(R2);
+            if (opt.exactCellDepth) {
+                // Per pixel, where its own ray enters the cell's box (ray-box slabs in local
+                // space): exact, so never beyond the cell, and pixels whose ray misses the cell
+                // are not covered (within the footprint margin they get the uniform
+                // conservative depth). The loop runs over the tight footprint bound only.
+                const double back = opt.paperDepth ? 0.0 : c.step;
+                const double lMiss = std::max(0.0, d - r - c.step);
+                const bool margin = opt.footprintMarginPx > 0.0;
+                if (std::isfinite(R2)) {
+                    const double ct = std::cos(theta + beta);
+                    const double rad = c.f * beta / (ct * ct) * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx);
+                    x0 = std::max(x0, static_cast<int>(std::max(0.0, std::ceil(u - rad - 0.5))));
+                    x1 = std::min(x1, static_cast<int>(std::min(W - 1, std::floor(u + rad - 0.5))));
+                    y0 = std::max(y0, static_cast<int>(std::max(0.0, std::ceil(v - rad - 0.5))));
+                    y1 = std::min(y1, static_cast<int>(std::min(H - 1, std::floor(v + rad - 0.5))));
+                }
+                for (int y = y0; y <= y1; ++y) {
+                    float* row = buf + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
+                    const double b = ((y + 0.5) - H * 0.5) / c.f;
+                    for (int x = x0; x <= x1; ++x) {
+                        const double a = ((x + 0.5) - W * 0.5) / c.f;
+                        const glm::dvec3 w = c.F + a * c.R - b * c.U;
+                        double tmin = -std::numeric_limits<double>::infinity(), tmax = std::numeric_limits<double>::infinity();
+                        bool miss = false;
+                        for (int ax3 = 0; ax3 < 3; ++ax3) {
+                            if (w[ax3] == 0.0) {
+                                if (cp.lo[ax3] > 0.0 || cp.hi[ax3] < 0.0) miss = true;
+                                continue;
+                            }
+                            const double inv = 1.0 / w[ax3];
+                            double t1 = cp.lo[ax3] * inv, t2 = cp.hi[ax3] * inv;
+                            if (t1 > t2) std::swap(t1, t2);
+                            tmin = std::max(tmin, t1);
+                            tmax = std::min(tmax, t2);
+                        }
+                        double depth;
+                        if (!miss && tmin <= tmax && tmax >= 0.0)
+                            depth = std::max(0.0, std::max(0.0, tmin) * glm::length(w) * (1.0 - 1e-12) - back);
+                        else if (margin) depth = lMiss;
+                        else continue;
+                        const float df = static_cast<float>(depth);
+                        if (df < row[x]) row[x] = df;
+                    }
+                }
+                continue;
+            }
             for (int y = y0; y <= y1; ++y) {
                 float* row = buf + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
                 const double dy = (y + 0.5) - v;
@@ -262,7 +312,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     // re-cast in turn, until nothing more is marked. A re-cast pixel is rendered completely
     // there (its ray is the DFB ray), so the final pass skips it.
     pixelDone.assign(pixels, 0);
-    std::uint64_t samples = 0, shaded = 0, jumps = 0, marked = 0;
+    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0, marked = 0;
     if (opt.newObjectDetection && !allZero) {
         pixelVisited.assign(pixels, 0);
         frontier.clear();
@@ -300,7 +350,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         while (!frontier.empty()) {
             const long n = static_cast<long>(frontier.size());
             nextFrontier.clear();
-#pragma omp parallel for schedule(dynamic, 16) num_threads(threads) reduction(+ : samples, shaded, jumps)
+#pragma omp parallel for schedule(dynamic, 16) num_threads(threads) reduction(+ : samples, shaded, jumps, approach)
             for (long q = 0; q < n; ++q) {
                 const std::size_t p = static_cast<std::size_t>(frontier[static_cast<std::size_t>(q)]);
                 const int x = static_cast<int>(p % static_cast<std::size_t>(c.W)), y = static_cast<int>(p / static_cast<std::size_t>(c.W));
@@ -308,6 +358,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 Accum acc;
                 march<true>(c, ray, 0, acc);
                 samples += acc.samples;
+                approach += acc.approach;
                 shaded += acc.shaded;
                 jumps += acc.jumps;
                 writePixel(out, p, acc);
@@ -341,7 +392,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     const int tilesX = (c.W + ts - 1) / ts, tilesY = (c.H + ts - 1) / ts;
     const int tiles = tilesX * tilesY;
     bool cancelled = false;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps) \
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps, approach) \
     reduction(|| : cancelled)
     for (int tile = 0; tile < tiles; ++tile) {
         if (cancel && cancel->load(std::memory_order_relaxed)) {
@@ -358,6 +409,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 Accum acc;
                 march<true>(c, ray, kStartOf(ray, depthBuf[idx]), acc);
                 samples += acc.samples;
+                approach += acc.approach;
                 shaded += acc.shaded;
                 jumps += acc.jumps;
                 writePixel(out, idx, acc);
@@ -366,6 +418,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     out.stats.samples += samples;
     out.stats.shadedSamples += shaded;
     out.stats.jumps += jumps;
+    out.stats.approachSamples += approach;
     out.stats.cancelled = out.stats.cancelled || cancelled;
 }
 

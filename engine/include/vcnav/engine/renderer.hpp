@@ -39,6 +39,11 @@ struct LeapOptions {
     // no previous ray hit can slide under a pixel covered only by a farther cell. A margin of
     // one pixel lets the nearer neighbouring cell cover it (measured in tests and bench).
     double footprintMarginPx = 0.0;
+    // Beyond the paper: each covered pixel gets the distance at which its own ray enters the
+    // cell's box (ray-box, minus one step unless paperDepth), and pixels whose ray misses the
+    // cell are not covered. Exact, so never beyond the cell, and much tighter than one depth for
+    // the whole footprint where the wall is seen at a grazing angle.
+    bool exactCellDepth = false;
     // Coherence rule: a frame whose view turned by more than this angle (forward vectors), or
     // whose eye moved by more than this distance, since the previous frame is rendered by DFB
     // alone (leapFellBack), as are the first frame and the frame after resetHistory().
@@ -62,6 +67,7 @@ struct FrameStats {
     std::uint64_t rays = 0;
     std::uint64_t samples = 0;       // samples evaluated (trilinear + transfer function)
     std::uint64_t shadedSamples = 0; // samples with opacity > 0 (gradient + shading)
+    std::uint64_t approachSamples = 0; // samples before each ray's first hit (all, if none)
     std::uint64_t jumps = 0;         // DFB jumps taken (jumps over >= 2 sample positions)
     bool leapFellBack = false;       // LEAP rendered this frame with DFB only
     std::uint64_t reprojectedCells = 0; // unique cells reprojected (LEAP)
