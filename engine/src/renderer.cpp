@@ -170,6 +170,32 @@ void Renderer::Impl::buildCellVisibility() {
         }
         cellVisible[static_cast<std::size_t>(wd)] = bits;
     }
+    // Deep-empty: no visible cell in the 3x3x3 block, by separable OR-dilation (bytes), then
+    // packed. Cells locate() never names (the last grid line of an axis) stay 0.
+    std::vector<std::uint8_t> a(n), b(n);
+    for (std::size_t idx = 0; idx < n; ++idx) a[idx] = cellMayBeVisible(idx) ? 1 : 0;
+    const std::size_t strides[3] = {1, snx, snx * sny};
+    const int dims[3] = {nx, ny, nz};
+    for (int q = 0; q < 3; ++q) {
+        const std::size_t st = strides[q];
+        const long total = static_cast<long>(n);
+#pragma omp parallel for schedule(static)
+        for (long li = 0; li < total; ++li) {
+            const std::size_t idx = static_cast<std::size_t>(li);
+            const std::size_t coordq = (idx / st) % static_cast<std::size_t>(dims[q]);
+            std::uint8_t m = a[idx];
+            if (coordq > 0) m |= a[idx - st];
+            if (coordq + 1 < static_cast<std::size_t>(dims[q])) m |= a[idx + st];
+            b[idx] = m;
+        }
+        a.swap(b);
+    }
+    cellDeepEmpty.assign(cellVisible.size(), 0);
+    for (std::size_t idx = 0; idx < n; ++idx) {
+        const std::size_t i = idx % snx, j = (idx / snx) % sny, k = idx / (snx * sny);
+        if ((ox && i + 1 >= snx) || (oy && j + 1 >= sny) || (oz && k + 1 >= static_cast<std::size_t>(nz))) continue;
+        if (!a[idx]) cellDeepEmpty[idx >> 6] |= std::uint64_t{1} << (idx & 63);
+    }
 }
 
 float Renderer::Impl::correctedAlpha(double a) const {
@@ -330,6 +356,7 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
         return;
     }
     buildLut(c.step);
+    cellSkip = s.cellSkip;
     RenderMode mode = s.mode;
     if ((mode == RenderMode::DFB || mode == RenderMode::LEAP) && !dist) mode = RenderMode::PRC;
     out.stats.rays = pixels;

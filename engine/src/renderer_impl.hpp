@@ -80,6 +80,7 @@ struct FrameCtx {
 
 struct Ray {
     glm::dvec3 o{0.0}, d{0.0, 0.0, 1.0};
+    glm::dvec3 invD{0.0}; // 1/d per axis (inf where d is 0)
     double t0 = 0.0;
     std::int64_t kEnd = 0; // samples k = 0 .. kEnd-1; 0 when the ray misses the box
 };
@@ -133,7 +134,12 @@ struct Renderer::Impl {
     // an invisible cell has opacity exactly 0 (huAt stays in the corner range), so every mode
     // may return 0 for it without interpolating, and all modes do, identically.
     std::vector<std::uint64_t> cellVisible;
+    // One bit per cell: the cell and every cell sharing a corner with it are invisible (all 8
+    // corners are empty voxels), so the whole 3x3x3 block of cells around it is free.
+    std::vector<std::uint64_t> cellDeepEmpty;
+    bool cellSkip = true; // this frame's RenderSettings::cellSkip
     void buildCellVisibility();
+    inline bool cellIsDeepEmpty(std::size_t base) const { return (cellDeepEmpty[base >> 6] >> (base & 63)) & 1u; }
     inline bool cellMayBeVisible(std::size_t base) const {
         return (cellVisible[base >> 6] >> (base & 63)) & 1u;
     }
@@ -185,6 +191,7 @@ struct Renderer::Impl {
         const double b = ((py + 0.5) - c.H * 0.5) / c.f;
         ray.o = c.eye;
         ray.d = glm::normalize(c.F + a * c.R - b * c.U);
+        ray.invD = glm::dvec3(1.0) / ray.d;
         // Slab clipping against the voxel-centre box [0, extent]. An axis the ray runs parallel
         // to constrains nothing when the eye lies within the slab and rejects the ray otherwise.
         double tNear = -std::numeric_limits<double>::infinity();
@@ -375,6 +382,30 @@ struct Renderer::Impl {
         return static_cast<std::int64_t>(std::floor(free / step)); // snap down to the t_k grid
     }
 
+    // Cell-block skip at a sample whose cell is deep-empty: every cell of the 3x3x3 block
+    // around it is invisible, so every sample located in the block has opacity 0. The ray
+    // starts inside the centre cell, i.e. at least one cell gap from each face of the block;
+    // samples before the block exit minus slackMm lie inside the block by far more than any
+    // rounding (slack times the exit axis's direction component), so locate() puts them in a
+    // cell of the block. Exact like the DFB jump, and it does not lose the DFB margin, which is
+    // what matters within a few voxels of the wall (RenderSettings::cellSkip).
+    inline std::int64_t blockSkip(const Ray& ray, const Sample& s, const glm::dvec3& p, std::int64_t kLeft,
+                                  double step) const {
+        const int idx[3] = {s.i, s.j, s.k};
+        double tExit = std::numeric_limits<double>::infinity();
+        for (int q = 0; q < 3; ++q) {
+            const detail::AxisLookup& A = ax[q];
+            if (A.n < 2 || ray.d[q] == 0.0) continue;
+            const int lo = std::max(0, idx[q] - 1), hi = std::min(A.n - 1, idx[q] + 2);
+            const double face = ray.d[q] > 0.0 ? A.coord[static_cast<std::size_t>(hi)] : A.coord[static_cast<std::size_t>(lo)];
+            tExit = std::min(tExit, (face - p[q]) * ray.invD[q]);
+        }
+        const double free = tExit - slackMm;
+        if (!(free >= 2.0 * step)) return 0;
+        if (free >= static_cast<double>(kLeft) * step) return kLeft;
+        return static_cast<std::int64_t>(std::floor(free / step));
+    }
+
     // March from sample k to the end of the ray (or early termination). kJump: DFB jumping at
     // empty samples. record: ORACLE's list of visible k (nullptr otherwise).
     template <bool kJump>
@@ -390,7 +421,9 @@ struct Renderer::Impl {
             const float a = cellMayBeVisible(s.base) ? alphaOf(huAt(s), h, w) : 0.0f;
             if (a == 0.0f) {
                 if constexpr (kJump) {
-                    const std::int64_t dk = dfbJump(s, ray.kEnd - k, c.step);
+                    std::int64_t dk = dfbJump(s, ray.kEnd - k, c.step);
+                    if (cellSkip && dk < ray.kEnd - k && cellIsDeepEmpty(s.base))
+                        dk = std::max(dk, blockSkip(ray, s, ray.o + t * ray.d, ray.kEnd - k, c.step));
                     if (dk > 0) {
                         k += dk;
                         ++acc.jumps;

@@ -129,10 +129,16 @@ TEST(Renderer, DfbAndOracleBitIdenticalToPrcOnRandomScenes) {
             prc.render(v, settingsFor(RenderMode::PRC, step), a);
             dfb.render(v, settingsFor(RenderMode::DFB, step), b);
             oracle.render(v, settingsFor(RenderMode::ORACLE, step), o);
+            Frame pure; // the paper's DFB without the cell-block skip
+            RenderSettings ps = settingsFor(RenderMode::DFB, step);
+            ps.cellSkip = false;
+            dfb.render(v, ps, pure);
             const std::string what = "trial " + std::to_string(trial) + " cam " + std::to_string(cam) + " kind " +
                                      toString(g.kind()) + " fov " + std::to_string(v.fovDeg);
             expectSameFrame(a, b, what + " DFB");
             expectSameFrame(a, o, what + " ORACLE");
+            expectSameFrame(a, pure, what + " DFB without cell skip");
+            EXPECT_GE(pure.stats.samples, b.stats.samples) << what;
             EXPECT_EQ(o.stats.samples, a.stats.shadedSamples) << what;
             EXPECT_EQ(o.stats.shadedSamples, a.stats.shadedSamples) << what;
             EXPECT_EQ(b.stats.shadedSamples, a.stats.shadedSamples) << what;

@@ -44,6 +44,10 @@ RenderSettings leapSettings(bool conservative, int threads = 1) {
         s.leap.paperDepth = false;
         s.leap.useEpsilon = false;
         s.leap.footprintMarginPx = 1.0;
+    } else { // the paper's approximations
+        s.leap.paperDepth = true;
+        s.leap.useEpsilon = true;
+        s.leap.footprintMarginPx = 0.0;
     }
     return s;
 }
@@ -102,10 +106,12 @@ TEST(Leap, ConservativeEqualsPrcOnSmoothFlights) {
         TestScene ts = makeScene(kind == Kind::Rectilinear ? rectilinearTube(t) : tubeVolume(t),
                                  TransferFunction::colonDefault());
         const Grid& g = ts.volume->grid();
-        for (bool square : {true, false}) {
+        for (int variant = 0; variant < 3; ++variant) { // square, circle, exact cell depth
+            const bool square = variant != 1;
             Renderer leap(ts.scene()), prc(ts.scene());
             RenderSettings s = leapSettings(true);
             s.leap.square = square;
+            s.leap.exactCellDepth = variant == 2;
             std::uint64_t leapSamples = 0, prcSamples = 0, reprojected = 0;
             for (int f = 0; f < 10; ++f) {
                 const ViewParams v = viewAt(tubePose(t, g, 10.0 + 0.8 * f));
@@ -113,7 +119,7 @@ TEST(Leap, ConservativeEqualsPrcOnSmoothFlights) {
                 prc.render(v, prcSettings(), a);
                 leap.render(v, s, b);
                 EXPECT_EQ(b.stats.leapFellBack, f == 0);
-                EXPECT_TRUE(sameFrame(a, b)) << toString(g.kind()) << " square " << square << " frame " << f
+                EXPECT_TRUE(sameFrame(a, b)) << toString(g.kind()) << " variant " << variant << " frame " << f
                                              << " wrong " << compare(a, b, 0.5).wrongPixels;
                 if (getenv("LEAPDBG") && !sameFrame(a, b))
                     for (std::size_t i = 0; i < a.depth.size(); ++i)
@@ -186,10 +192,12 @@ TEST(Leap, BorderAndBehindTheEyeCells) {
     const TubeSpec t;
     TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
     const Grid& g = ts.volume->grid();
-    for (double fov : {60.0, 90.0, 150.0}) {
+    for (double fov : {60.0, 90.0, 150.0})
+      for (bool exact : {false}) {
         Renderer r(ts.scene()), prc(ts.scene());
         RenderSettings s = leapSettings(true);
         s.leap.fallbackAngleDeg = 180.0;
+        s.leap.exactCellDepth = exact;
         const CameraPose base = tubePose(t, g, 40.0);
         const glm::dvec3 side = glm::normalize(glm::cross(base.forward, base.up));
         for (double deg : {0.0, 8.0, 20.0, 45.0, 100.0, 170.0}) {
@@ -200,7 +208,7 @@ TEST(Leap, BorderAndBehindTheEyeCells) {
             Frame ref, f;
             prc.render(v, prcSettings(), ref);
             r.render(v, s, f);
-            EXPECT_TRUE(sameFrame(ref, f)) << "fov " << fov << " turn " << deg << " wrong "
+            EXPECT_TRUE(sameFrame(ref, f)) << "fov " << fov << " exact " << exact << " turn " << deg << " wrong "
                                            << compare(ref, f, 0.5).wrongPixels;
             if (getenv("LEAPDBG") && !sameFrame(ref, f))
                 for (std::size_t i = 0; i < f.depth.size(); ++i)
@@ -239,7 +247,7 @@ TEST(Leap, EyeInsideACellsBoundingSphere) {
 
 // The paper's approximations (depth d - r/2, eq. 2 with epsilon) on smooth flights: the error
 // is measured and bounded here (the speed-versus-error study is vcnav-cli bench --sweep).
-TEST(Leap, DefaultOptionsErrorIsBoundedOnSmoothFlights) {
+TEST(Leap, PaperOptionsErrorIsBoundedOnSmoothFlights) {
     for (Kind kind : {Kind::Cubic, Kind::Regular}) {
         const TubeSpec t = tubeOf(kind);
         TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
@@ -300,4 +308,50 @@ TEST(Leap, NewIncomingObjectDetection) {
     EXPECT_GT(missed[0], 0u);
     EXPECT_EQ(missed[1], 0u);
     EXPECT_GT(marked, 0u);
+}
+
+// Jerky flights: turns of 20 degrees and more between frames (below the coherence threshold,
+// so reprojection is used), with the default options and with exact cell depth.
+TEST(Leap, JerkyFlightsWithDefaultOptions) {
+    const TubeSpec t = tubeOf(Kind::Regular);
+    TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
+    const Grid& g = ts.volume->grid();
+    for (int variant = 0; variant < 3; ++variant) { // paper, conservative without margin, defaults
+        Renderer leap(ts.scene()), prc(ts.scene());
+        RenderSettings s = leapSettings(variant > 0);
+        if (variant == 1) s.leap.footprintMarginPx = 0.0;
+        if (variant == 2) {
+            s = RenderSettings{};
+            s.threads = 1;
+        }
+        Diff total;
+        std::uint64_t fellBack = 0;
+        for (int f = 0; f < 14; ++f) {
+            CameraPose p = tubePose(t, g, 10.0 + 1.5 * f);
+            const double a = ((f % 2) ? 22.0 : -3.0) * M_PI / 180.0; // alternate: a 25 degree swing
+            const glm::dvec3 side = glm::normalize(glm::cross(p.forward, p.up));
+            p.forward = std::cos(a) * glm::normalize(p.forward) + std::sin(a) * side;
+            const ViewParams v = viewAt(p, 64, 64);
+            Frame ra, rb;
+            prc.render(v, prcSettings(), ra);
+            leap.render(v, s, rb);
+            fellBack += rb.stats.leapFellBack;
+            const Diff d = compare(ra, rb, 0.5);
+            total.wrongPixels += d.wrongPixels;
+            total.missedFirstHits += d.missedFirstHits;
+            total.pixels += d.pixels;
+        }
+        const double wrong = double(total.wrongPixels) / double(total.pixels);
+        std::printf("[ measured ] jerky flight (25 deg swings), variant %d: wrong pixel fraction %.2e, missed "
+                    "first hits %zu, fallbacks %llu\n",
+                    variant, wrong, total.missedFirstHits, static_cast<unsigned long long>(fellBack));
+        EXPECT_EQ(fellBack, 1u); // only the first frame
+        if (variant == 2) { // the defaults meet the error goal on this flight
+            EXPECT_EQ(total.missedFirstHits, 0u);
+            EXPECT_LT(wrong, 1e-4);
+        } else { // the approximations' measured error, bounded
+            EXPECT_LE(total.missedFirstHits, 30u);
+            EXPECT_LT(wrong, 1e-3);
+        }
+    }
 }

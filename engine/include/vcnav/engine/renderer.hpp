@@ -28,7 +28,10 @@ struct ViewParams {
 
 // Options of the LEAP scheme; every approximation of the paper can be switched (issue 5).
 struct LeapOptions {
-    bool paperDepth = true;         // l = d - r/2 (paper eq. 3); false: conservative l = d - r - step
+    // Defaults: measured (tests/engine/test_renderer_leap.cpp, Leap.JerkyFlights...): the
+    // paper's depth misses first hits on 25-degree swings, the conservative depth with a
+    // one-pixel margin does not; the cost is about two samples per ray.
+    bool paperDepth = false;        // l = d - r/2 (paper eq. 3); false: conservative l = d - r - step
     bool useEpsilon = true;         // eq. 2 with epsilon where d >= (r^2 + eps^2) / (2 eps)
     double epsilonVoxels = 1.0;     // epsilon in voxel widths
     bool holeCheck = true;          // artificial-hole order check (sec. 3.3)
@@ -38,7 +41,7 @@ struct LeapOptions {
     // a pixel and the previous frame's rays sample a silhouette sparsely: a surface edge that
     // no previous ray hit can slide under a pixel covered only by a farther cell. A margin of
     // one pixel lets the nearer neighbouring cell cover it (measured in tests and bench).
-    double footprintMarginPx = 0.0;
+    double footprintMarginPx = 1.0;
     // Beyond the paper: each covered pixel gets the distance at which its own ray enters the
     // cell's box (ray-box, minus one step unless paperDepth), and pixels whose ray misses the
     // cell are not covered. Exact, so never beyond the cell, and much tighter than one depth for
@@ -58,6 +61,10 @@ struct RenderSettings {
     int threads = 0;                     // 0: OpenMP default
     int tileSize = 16;                   // pixels per screen tile side
     double depthCueMm = 60.0;            // shading falls to 1/2 at this distance from the eye
+    // DFB and LEAP: besides the distance jump, skip to the exit of the 3x3x3 block of cells
+    // around a sample when no cell in it is visible (exact; gains near the wall, where the DFB
+    // margin eats the distance). false: the paper's DFB alone.
+    bool cellSkip = true;
     LeapOptions leap;
 };
 
