@@ -43,6 +43,9 @@ void AxisLookup::build(const Grid& g, int axis) {
         gap[i] = coord[i + 1] - coord[i];
         invGap[i] = 1.0 / gap[i];
     }
+    gapF.resize(cells);
+    // Rounded up, so the float offset never understates the true one by more than float error.
+    for (std::size_t i = 0; i < cells; ++i) gapF[i] = std::nextafter(static_cast<float>(gap[i]), 1e30f);
     bucket.clear();
     if (!uniform && n > 1) {
         const double minGap = g.minGap(axis);
@@ -80,6 +83,16 @@ Renderer::Impl::Impl(const Scene& scene) {
         if (scene.renderDistance->size() != vol->size() || !scene.renderDistance->grid().sameGeometry(vol->grid()))
             throw InputError("renderer: the distance field is not on the volume's grid");
         dist = scene.renderDistance;
+        const auto& dv = dist->values();
+        distQ.resize(dv.size());
+        const long n = static_cast<long>(dv.size());
+#pragma omp parallel for schedule(static)
+        for (long i = 0; i < n; ++i) {
+            const double d = static_cast<double>(dv[static_cast<std::size_t>(i)]);
+            // floor(d * 32) is exact (a power-of-two scale); NaN and negatives give 0 (no jump).
+            const double q = d > 0.0 ? std::floor(d * 32.0) : 0.0;
+            distQ[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(std::min(q, 65535.0));
+        }
     }
     const Grid& g = vol->grid();
     for (int a = 0; a < 3; ++a) ax[a].build(g, a);
@@ -357,6 +370,8 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
     }
     buildLut(c.step);
     cellSkip = s.cellSkip;
+    invStep = 1.0 / c.step;
+    dfbNearWallIdle = halfDiagMax < 2.0 * c.step;
     RenderMode mode = s.mode;
     if ((mode == RenderMode::DFB || mode == RenderMode::LEAP) && !dist) mode = RenderMode::PRC;
     out.stats.rays = pixels;

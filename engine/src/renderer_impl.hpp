@@ -27,6 +27,7 @@ struct AxisLookup {
     std::vector<double> coord;  // grid-line coordinates (mm, local)
     std::vector<double> gap;    // coord[i+1] - coord[i]; {0} on a one-voxel axis
     std::vector<double> invGap; // 1 / gap
+    std::vector<float> gapF;    // gap as float (DFB offsets)
     std::vector<int> bucket;    // rectilinear: the cell holding the start of each bucket
     double bucketInv = 0.0;
     // Central differences at voxel i: (v[hi] - v[lo]) * cdInv, one-sided at the ends.
@@ -124,6 +125,10 @@ struct Renderer::Impl {
     glm::dvec3 extent{0.0};
     double halfDiagMax = 0.0; // H: largest cell half-diagonal (mm)
     double slackMm = 0.0;     // float-rounding slack of a DFB jump (see dfbJump)
+    // The render field quantised for the jump loop: floor(D * 32) in uint16 (1/32 mm units,
+    // saturating at 65535), i.e. rounded toward zero again, so never above D: the margin proof
+    // holds unchanged, and the field takes half the memory traffic of float.
+    std::vector<std::uint16_t> distQ;
 
     // Transfer-function tables over integer HU (see buildLut).
     int minHU = 0, maxHU = 0;
@@ -138,6 +143,8 @@ struct Renderer::Impl {
     // corners are empty voxels), so the whole 3x3x3 block of cells around it is free.
     std::vector<std::uint64_t> cellDeepEmpty;
     bool cellSkip = true; // this frame's RenderSettings::cellSkip
+    double invStep = 2.0; // this frame's 1 / step
+    bool dfbNearWallIdle = false; // halfDiagMax < 2 * step (see march)
     void buildCellVisibility();
     inline bool cellIsDeepEmpty(std::size_t base) const { return (cellDeepEmpty[base >> 6] >> (base & 63)) & 1u; }
     inline bool cellMayBeVisible(std::size_t base) const {
@@ -354,8 +361,9 @@ struct Renderer::Impl {
     //  (2) Offset. We read the field at the voxel v nearest to p (per axis the nearer grid line
     //      of p's cell) and compute the offset |P - v| from p's own fractions and gaps (not a
     //      bound: the actual distance, at most p's cell half-diagonal).
-    //  (3) Quantisation. D(v) is rounded toward zero (distanceTransform), so the true distance
-    //      from v to the nearest non-empty voxel is >= D(v); in particular |v - w| >= D(v).
+    //  (3) Quantisation. D(v) is rounded toward zero (distanceTransform, then distQ's 1/32 mm
+    //      units, floor again), so the true distance from v to the nearest non-empty voxel is
+    //      >= D(v); in particular |v - w| >= D(v).
     //  Triangle inequality: |P - Q| >= |v - w| - |P - v| - |Q - w| >= D(v) - |P - v| - H.
     //  (4) Float rounding. P and Q are where the double positions o + t*d land after locate();
     //      they differ from the exact ray points by a rounding error (~1e-16 relative in the
@@ -370,16 +378,20 @@ struct Renderer::Impl {
         const int vi = s.i + ((ox && s.fx >= 0.5f) ? 1 : 0);
         const int vj = s.j + ((oy && s.fy >= 0.5f) ? 1 : 0);
         const int vk = s.k + ((oz && s.fz >= 0.5f) ? 1 : 0);
-        const double dx = std::min(s.fx, 1.0f - s.fx) * ax[0].gap[static_cast<std::size_t>(s.i)];
-        const double dy = std::min(s.fy, 1.0f - s.fy) * ax[1].gap[static_cast<std::size_t>(s.j)];
-        const double dz = std::min(s.fz, 1.0f - s.fz) * ax[2].gap[static_cast<std::size_t>(s.k)];
-        const float D = dist->data()[static_cast<std::size_t>(vi) +
-                                     static_cast<std::size_t>(nx) * (static_cast<std::size_t>(vj) +
-                                                                     static_cast<std::size_t>(ny) * static_cast<std::size_t>(vk))];
-        const double free = static_cast<double>(D) - std::sqrt(dx * dx + dy * dy + dz * dz) - halfDiagMax - slackMm;
+        // The offset in float: its relative rounding (~1e-7 of a few mm) is far inside slackMm.
+        const float dx = std::min(s.fx, 1.0f - s.fx) * ax[0].gapF[static_cast<std::size_t>(s.i)];
+        const float dy = std::min(s.fy, 1.0f - s.fy) * ax[1].gapF[static_cast<std::size_t>(s.j)];
+        const float dz = std::min(s.fz, 1.0f - s.fz) * ax[2].gapF[static_cast<std::size_t>(s.k)];
+        const std::uint16_t q = distQ[static_cast<std::size_t>(vi) +
+                                      static_cast<std::size_t>(nx) * (static_cast<std::size_t>(vj) +
+                                                                      static_cast<std::size_t>(ny) * static_cast<std::size_t>(vk))];
+        const double D = static_cast<double>(q) * (1.0 / 32.0);
+        const double free = D - static_cast<double>(std::sqrt(dx * dx + dy * dy + dz * dz)) - halfDiagMax - slackMm;
         if (!(free >= 2.0 * step)) return 0;
         if (free >= static_cast<double>(kLeft) * step) return kLeft;
-        return static_cast<std::int64_t>(std::floor(free / step)); // snap down to the t_k grid
+        // Snap down to the t_k grid. free * (1/step) may round up by an ulp of the quotient,
+        // i.e. ~1e-16 of the jump: far inside slackMm.
+        return static_cast<std::int64_t>(free * invStep);
     }
 
     // Cell-block skip at a sample whose cell is deep-empty: every cell of the 3x3x3 block
@@ -421,9 +433,17 @@ struct Renderer::Impl {
             const float a = cellMayBeVisible(s.base) ? alphaOf(huAt(s), h, w) : 0.0f;
             if (a == 0.0f) {
                 if constexpr (kJump) {
-                    std::int64_t dk = dfbJump(s, ray.kEnd - k, c.step);
-                    if (cellSkip && dk < ray.kEnd - k && cellIsDeepEmpty(s.base))
-                        dk = std::max(dk, blockSkip(ray, s, ray.o + t * ray.d, ray.kEnd - k, c.step));
+                    // A cell that is not deep-empty has a non-empty corner w, so D(v) <= |v - w|
+                    // <= 2H and the DFB bound D(v) - |P - v| - H - slack < H: when H < 2 steps it
+                    // cannot jump, and the field need not be read (it is the cache-missing load).
+                    std::int64_t dk = 0;
+                    if (cellIsDeepEmpty(s.base)) {
+                        dk = dfbJump(s, ray.kEnd - k, c.step);
+                        if (cellSkip && dk < ray.kEnd - k)
+                            dk = std::max(dk, blockSkip(ray, s, ray.o + t * ray.d, ray.kEnd - k, c.step));
+                    } else if (!dfbNearWallIdle) {
+                        dk = dfbJump(s, ray.kEnd - k, c.step);
+                    }
                     if (dk > 0) {
                         k += dk;
                         ++acc.jumps;
