@@ -10,8 +10,8 @@ PACKAGES=(
   libinsighttoolkit5-dev libgdcm-dev
   libglm-dev nlohmann-json3-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  xvfb xauth
-  clang libclang-rt-14-dev
+  xvfb xauth jq
+  clang libclang-rt-14-dev libomp-dev
 )
 
 missing=()
