@@ -2,6 +2,7 @@
 // is flown from frame 0 to K and frame K written, because LEAP needs its history.
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/volume_source.hpp"
 
 #include "vcnav/engine/renderer.hpp"
 #include "vcnav/io/json_files.hpp"
@@ -10,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 namespace vcnav::cli {
 
@@ -20,7 +22,9 @@ const char* kUsage =
     "          [--size WxH] [--fov DEG] [--mode prc|dfb|leap|oracle] [--step MM] [--tf TF.json]\n"
     "          [--threads N] [--series UID] -o OUT.png [--depth-out DEPTH.mha]\n"
     "\n"
-    "Renders one frame of VOLUME (world coordinates, mm) with the CPU ray caster.\n"
+    "Renders one frame of VOLUME (world coordinates, mm) with the CPU ray caster. VOLUME is a\n"
+    "volume file, a DICOM folder or a phantom (phantom:pipe, phantom:colon[:scale=S],\n"
+    "phantom:floating); --path phantom uses a phantom's own flight path.\n"
     "  --path, --frame   camera of frame K of a path file (its fov_deg unless --fov is given);\n"
     "                    with --mode leap the path is flown from frame 0 to K\n"
     "  --eye, --forward, --up   an explicit camera (world mm)\n"
@@ -82,8 +86,16 @@ int cmdRender(const ArgList& argv) {
     Path path;
     int frame = 0;
     CameraPose pose;
+    std::optional<VolumeSource> src;
     if (byPath) {
-        path = io::readPath(*a.value("--path"));
+        if (*a.value("--path") == "phantom") {
+            if (!isPhantomSpec(a.positional()[0])) throw UsageError("--path phantom needs a phantom: VOLUME");
+            src = loadVolumeSource(a.positional()[0]);
+            if (!src->path) throw UsageError("this phantom has no flight path");
+            path = *src->path;
+        } else {
+            path = io::readPath(*a.value("--path"));
+        }
         frame = a.integer("--frame", 0);
         if (path.frames.empty()) throw UsageError("the path has no frames");
         if (frame < 0 || frame >= static_cast<int>(path.frames.size()))
@@ -98,9 +110,19 @@ int cmdRender(const ArgList& argv) {
     TransferFunction tf = a.has("--tf") ? io::readTransferFunction(*a.value("--tf")) : TransferFunction::colonDefault();
     tf.validate();
 
-    io::LoadOptions lo;
-    if (auto uid = a.value("--series")) lo.seriesUid = *uid;
-    const io::LoadedVolume lv = io::loadVolume(a.positional()[0], lo);
+    Volume loaded;
+    if (src) {
+        loaded = std::move(src->volume);
+    } else if (isPhantomSpec(a.positional()[0])) {
+        loaded = loadVolumeSource(a.positional()[0]).volume;
+    } else {
+        io::LoadOptions lo;
+        if (auto uid = a.value("--series")) lo.seriesUid = *uid;
+        loaded = std::move(io::loadVolume(a.positional()[0], lo).volume);
+    }
+    struct {
+        const Volume& volume;
+    } lv{loaded};
     const auto t0 = std::chrono::steady_clock::now();
     const FloatField dist = computeRenderDistance(lv.volume, tf);
     const double prepMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -146,7 +146,7 @@ TEST(Leap, SameImageForAnyThreadCount) {
     const Grid& g = ts.volume->grid();
     Renderer one(ts.scene()), two(ts.scene());
     for (int f = 0; f < 4; ++f) {
-        const ViewParams v = viewAt(tubePose(t, g, 20.0 + 1.0 * f), 96, 80);
+        const ViewParams v = viewAt(tubePose(t, g, 20.0 + 1.0 * f), 192, 160); // enough cells for 2 reprojection threads
         Frame a, b;
         one.render(v, leapSettings(false, 1), a);
         two.render(v, leapSettings(false, 2), b);
