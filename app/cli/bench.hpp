@@ -46,6 +46,8 @@ struct SweepOptions {
     std::filesystem::path outJson, outSvg, outText;
 };
 
+// InputError when the study's buffers at this image size would not fit in memory.
+void checkSweepFits(const Job& job, const SweepOptions& options);
 // Runs the speed-versus-error study and writes its three files. Returns the JSON written.
 Json runSweep(const Job& job, const SweepOptions& options, const Json& context);
 

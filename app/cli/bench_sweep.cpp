@@ -6,6 +6,7 @@
 #include "cli/args.hpp"
 #include "cli/bench.hpp"
 #include "cli/svg_plot.hpp"
+#include "vcnav/engine/errors.hpp"
 #include "vcnav/io/atomic_file.hpp"
 
 #include <algorithm>
@@ -62,9 +63,10 @@ Json diffJson(const FrameDiff& d) {
 
 } // namespace
 
-Json runSweep(const Job& job, const SweepOptions& options, const Json& context) {
+namespace {
+// The configurations of the study, PRC ones first (see runSweep), without renderers.
+std::vector<Config> buildConfigs(const Job& job, const SweepOptions& options, std::map<std::string, std::size_t>& byKey) {
     std::vector<Config> configs;
-    std::map<std::string, std::size_t> byKey;
     auto add = [&](RenderSettings s, const std::string& study, const std::string& label) {
         const std::string k = key(s);
         auto it = byKey.find(k);
@@ -127,6 +129,29 @@ Json runSweep(const Job& job, const SweepOptions& options, const Json& context) 
         cons.square = true;
         add(with(RenderMode::LEAP, base.stepMm, base.earlyTermination, cons), "leap_options", "conservative");
     }
+    return configs;
+}
+} // namespace
+
+void checkSweepFits(const Job& job, const SweepOptions& options) {
+    std::map<std::string, std::size_t> byKey;
+    const std::size_t n = buildConfigs(job, options, byKey).size();
+    // Every configuration keeps its frame (RGBA, depth, cells: 16 bytes a pixel) and a renderer
+    // with buffers of about the same size; refuse what this machine cannot hold.
+    const double pixels = static_cast<double>(job.width) * static_cast<double>(job.height);
+    const double need = static_cast<double>(n + 1) * pixels * 16.0 * 3.0;
+    const double have = static_cast<double>(physicalMemoryBytes());
+    if (have > 0.0 && need > 0.5 * have)
+        throw InputError("--sweep at " + std::to_string(job.width) + "x" + std::to_string(job.height) + " needs about " +
+                         std::to_string(static_cast<long long>(need / 1e9 + 1)) +
+                         " GB for its " + std::to_string(n) + " configurations; use a smaller --size");
+}
+
+Json runSweep(const Job& job, const SweepOptions& options, const Json& context) {
+    checkSweepFits(job, options);
+    std::map<std::string, std::size_t> byKey;
+    std::vector<Config> configs = buildConfigs(job, options, byKey);
+    const RenderSettings base = job.base;
     for (auto& c : configs) {
         RenderSettings p = c.s;
         p.mode = RenderMode::PRC;

@@ -353,6 +353,7 @@ int cmdBench(const ArgList& argv) {
     job.fovDeg = fovGiven ? fovOverride : path.fovDeg;
     job.base = base;
     const std::size_t nFrames = range.end - range.begin;
+    if (sweep) checkSweepFits(job, sweepOptions);
 
     std::vector<ModeRun> runs;
     for (const auto& m : modes) {
