@@ -180,8 +180,10 @@ VtkPeer::VtkPeer(const Volume& volume, const TransferFunction& tf, const PeerSet
     m.window->SetMultiSamples(0);
     m.window->SetSize(settings.width, settings.height);
     m.window->AddRenderer(m.renderer);
-    notes_.push_back("VTK ends rays at its own fixed opacity threshold and shades with quantised "
-                     "precomputed gradients: time only, no pixel comparison");
+    // VTKKWRCHelper_CompositeColorAndCheckEarlyTermination (vtkFixedPointVolumeRayCastHelper.h)
+    // stops a ray when its remaining opacity drops below 0xff / 0x7fff.
+    notes_.push_back("VTK ends rays at a fixed accumulated opacity of 1 - 255/32767 = 0.992 and shades with "
+                     "quantised precomputed gradient normals: time only, no pixel comparison");
 }
 
 VtkPeer::~VtkPeer() = default;
