@@ -5,7 +5,7 @@
 #
 #   scripts/bench-table.sh [OUT_DIR]     (default out/bench-table)
 #   VCNAV_CLI=build/app/vcnav-cli  REPEAT=3  FRAMES=0:60  PHANTOMS="pipe colon"  SIZES="256x256 512x512"
-#   THREADS="1 2"  MODES=prc,dfb,leap,oracle,vtk
+#   THREADS="1 2"  MODES=prc,dfb,leap,oracle,vtk  TABLE_ONLY=1 (only rebuild table.md from the JSONs)
 #
 # vtk needs an X display: without one the runs go under xvfb-run. Each row's JSON keeps the
 # exact settings and the load average; the table repeats the load average per row.
@@ -26,6 +26,7 @@ if [ -z "${DISPLAY:-}" ] && [[ $MODES == *vtk* ]]; then RUN=(xvfb-run -a); fi
 frames_arg=()
 [ -n "$FRAMES" ] && frames_arg=(--frames "$FRAMES")
 for ph in $PHANTOMS; do
+  [ -n "${TABLE_ONLY:-}" ] && break
   for th in $THREADS; do
     for sz in $SIZES; do
       json="$OUT/$ph-$sz-t$th.json"
