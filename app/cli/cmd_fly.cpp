@@ -2,19 +2,13 @@
 // centerline, from one end to the other, recorded as a path file.
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/volume_source.hpp"
 #include "vcnav/camera/camera.hpp"
 #include "vcnav/engine/errors.hpp"
 #include "vcnav/io/json_files.hpp"
 #include "vcnav/io/volume_io.hpp"
 
-// The engine's preprocess() (issue 3) is not on main yet; until it is, `fly` reads a folder
-// written by `vcnav-cli preprocess -o DIR` (lumen.mha + centerline.json). Set to 1 when it lands.
-#ifndef VCNAV_FLY_HAS_PREPROCESS
-#define VCNAV_FLY_HAS_PREPROCESS 0
-#endif
-#if VCNAV_FLY_HAS_PREPROCESS
 #include "vcnav/engine/preprocess.hpp"
-#endif
 
 #include <cstdio>
 #include <filesystem>
@@ -34,7 +28,8 @@ const char* kUsage =
     "two voxel widths to the wall; where the lumen is too narrow (a collapsed segment) the flight\n"
     "stops and says where, or with --continue-segments jumps to the next segment and flies on.\n"
     "\n"
-    "  VOLUME               a CT volume (DICOM folder, .mha, .nrrd, .nii, raw+json), or a folder\n"
+    "  VOLUME               a CT volume (DICOM folder, .mha, .nrrd, .nii, raw+json), a built-in\n"
+    "                       phantom (phantom:colon[:scale=S,...], phantom:pipe, ...), or a folder\n"
     "                       written by 'vcnav-cli preprocess' (lumen.mha and centerline.json)\n"
     "  -o PATH.json         the recorded flight (DESIGN.md sec. 5 path file)\n"
     "  --direction D        antegrade (along the centerline's order, rectum to cecum; default)\n"
@@ -59,17 +54,12 @@ Inputs loadInputs(const std::filesystem::path& in) {
         r.centerline = io::readPath(in / "centerline.json");
         return r;
     }
-#if VCNAV_FLY_HAS_PREPROCESS
-    const io::LoadedVolume lv = io::loadVolume(in);
-    PreprocessResult pre = preprocess(lv.volume, PreprocessOptions{});
+    const VolumeSource src = loadVolumeSource(in.string());
+    PreprocessResult pre = preprocess(src.volume, PreprocessOptions{});
     r.lumen = std::move(pre.lumen);
     r.centerline = std::move(pre.centerline);
     r.navDistance = std::move(pre.navDistance);
     return r;
-#else
-    throw InputError(in.string() + ": not a preprocessed folder (lumen.mha + centerline.json); this build cannot "
-                                   "preprocess a volume itself yet: run 'vcnav-cli preprocess' first");
-#endif
 }
 
 } // namespace

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# vcnav-cli fly: argument errors (exit 2, one line), and the colon phantom (scaled down) flown
+# end to end in both directions: the report's lines, a path file with frames at 1/fps, written
+# atomically (no temporary file left). The clearance of every frame is checked independently in
+# tests/camera/test_cli_fly.cpp (CliFly.ColonPhantomEndToEndBothWays).
+set -euo pipefail
+CLI=${VCNAV_CLI:?VCNAV_CLI must point to vcnav-cli}
+command -v jq >/dev/null || { echo "fly.sh: jq is required (scripts/install-deps.sh installs it)"; exit 1; }
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+expect_usage_error() {
+    local rc=0
+    "$CLI" fly "$@" >"$TMP/out" 2>"$TMP/err" || rc=$?
+    [ "$rc" -eq 2 ] || fail "fly $* exited $rc, expected 2"
+    [ "$(wc -l <"$TMP/err")" -eq 1 ] || fail "fly $* printed more than one error line: $(cat "$TMP/err")"
+}
+
+"$CLI" fly --help | grep -q -- "--continue-segments" || fail "--help does not list the options"
+expect_usage_error
+expect_usage_error phantom:colon:scale=0.3
+expect_usage_error phantom:colon:scale=0.3 -o "$TMP/p.json" --direction up
+expect_usage_error phantom:colon:scale=0.3 -o "$TMP/p.json" --speed 0
+expect_usage_error phantom:colon:scale=0.3 -o "$TMP/p.json" --speed 1e6
+expect_usage_error phantom:colon:scale=0.3 -o "$TMP/p.json" --fps -2
+expect_usage_error "$TMP/does-not-exist.mha" -o "$TMP/p.json"
+[ ! -e "$TMP/p.json" ] || fail "a failed run wrote a path"
+
+for dir in antegrade retrograde; do
+    out="$TMP/$dir.json"
+    "$CLI" fly phantom:colon:scale=0.4 -o "$out" --direction "$dir" --speed 60 --fps 10 >"$TMP/log"
+    grep -q "^flew [0-9.]* mm" "$TMP/log" || fail "$dir: no length flown: $(cat "$TMP/log")"
+    grep -q "^minimum clearance .* voxel widths" "$TMP/log" || fail "$dir: no clearance line"
+    grep -q "^arrived at the" "$TMP/log" || fail "$dir: did not fly end to end: $(cat "$TMP/log")"
+    [ "$(jq -r .format "$out")" = vcnav-path ] || fail "$dir: not a path file"
+    n=$(jq '.frames | length' "$out")
+    [ "$n" -gt 20 ] || fail "$dir: only $n frames"
+    # Frames at 1/fps.
+    jq -e '[.frames | to_entries[] | (.value.t - .key / 10) | fabs] | max < 1e-6' "$out" >/dev/null ||
+        fail "$dir: frame times are not k / fps"
+    # Voxel widths reported >= 2.
+    vw=$(sed -n 's/^minimum clearance .* = \([0-9.]*\) voxel widths.*/\1/p' "$TMP/log")
+    awk -v v="$vw" 'BEGIN { exit !(v >= 2.0) }' || fail "$dir: minimum clearance $vw voxel widths"
+done
+ls "$TMP" | grep -v -E '^(antegrade|retrograde)\.json$|^(out|err|log)$' && fail "temporary files left behind"
+echo "fly.sh: ok"
