@@ -12,7 +12,7 @@ CenterlineTrack::CenterlineTrack(const Path& centerline, const ClearanceField& f
     if (centerline.frames.empty()) throw InputError("the centerline has no points");
     const Grid& g = field.grid();
     const double w = field.voxelWidth();
-    double step = 0.5 * std::min({g.minGap(0), g.minGap(1), g.minGap(2)});
+    double step = 0.25 * std::min({g.minGap(0), g.minGap(1), g.minGap(2)});
     // A jump longer than this between consecutive centerline points is a gap between lumen
     // components, not a piece of lumen to fly through.
     const double gap = 3.0 * w;
@@ -59,13 +59,28 @@ CenterlineTrack::CenterlineTrack(const Path& centerline, const ClearanceField& f
         s_.push_back(s);
         ok_.push_back(field.valid(points_[i]) ? 1 : 0);
     }
+    // The stretch between two samples must have the clearance too (recentred neighbours may sit
+    // either side of a narrowing): checked at quarter-voxel steps; where it fails, the run ends.
+    narrowBefore_.assign(points_.size(), 0);
+    for (std::size_t i = 1; i < points_.size(); ++i) {
+        if (breakBefore_[i] || !ok_[i] || !ok_[i - 1]) continue;
+        const glm::dvec3 a = points_[i - 1], b = points_[i];
+        const int n = static_cast<int>(std::ceil(glm::length(b - a) / (0.25 * w)));
+        for (int k = 1; k < n; ++k)
+            if (!field.valid(a + (b - a) * (static_cast<double>(k) / n))) {
+                narrowBefore_[i] = 1;
+                break;
+            }
+    }
     for (std::size_t i = 0; i < points_.size();) {
         if (!ok_[i]) {
             ++i;
             continue;
         }
         Run r{i, i};
-        while (r.last + 1 < points_.size() && ok_[r.last + 1] && !breakBefore_[r.last + 1]) ++r.last;
+        while (r.last + 1 < points_.size() && ok_[r.last + 1] && !breakBefore_[r.last + 1] &&
+               !narrowBefore_[r.last + 1])
+            ++r.last;
         runs_.push_back(r);
         i = r.last + 1;
     }

@@ -237,6 +237,7 @@ void FlightCamera::move(glm::dvec3 d) {
     const double margin = field_->kept() - field_->required();
     const double escape = 0.95 * margin * 2.0 / ClearanceField::kTrilinearLipschitz * 0.5;
     bool projected = false;
+    const long long substepsBefore = stats_.substeps;
     for (int it = 0; it < params_.maxSubsteps; ++it) {
         const double len = glm::length(d);
         if (!(len > 0.0)) return;
@@ -262,7 +263,24 @@ void FlightCamera::move(glm::dvec3 d) {
         }
         const glm::dvec3 next = position_ + d * (stepLen / len);
         // Never accept a place the field does not certify (also the safety net against rounding).
-        if (!field_->valid(next)) return;
+        if (!field_->valid(next)) {
+            if (it > 0 && stats_.substeps > substepsBefore) return;
+            // Wedged: even sliding loses clearance (a concave spot of the wall). Step off the wall
+            // up the distance gradient instead (clearance grows to first order), in checked short
+            // steps, and drop the velocity that pushed into the wall: no energy piles up there.
+            const glm::dvec3 n = unitOr(field_->gradient(position_), glm::dvec3(0.0));
+            for (int k = 0; k < 4 && escape > 0.0; ++k) {
+                const glm::dvec3 off = position_ + n * escape;
+                if (!field_->valid(off)) break;
+                position_ = off;
+                stats_.distanceFlown += escape;
+                ++stats_.substeps;
+                stats_.minCertified = std::min(stats_.minCertified, field_->certified(position_));
+                if (onSubstep) onSubstep(position_);
+            }
+            velocity_ = glm::dvec3(0.0);
+            return;
+        }
         stats_.distanceFlown += stepLen;
         position_ = next;
         ++stats_.substeps;

@@ -40,6 +40,7 @@ private:
     std::vector<double> s_;
     std::vector<char> ok_;
     std::vector<char> breakBefore_; // 1: sample i starts a new piece (a jump in the centerline)
+    std::vector<char> narrowBefore_; // 1: the stretch from sample i-1 to i lacks the clearance
     std::vector<Run> runs_;
 };
 
