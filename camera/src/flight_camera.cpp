@@ -93,7 +93,7 @@ void FlightCamera::startAutopilot(Direction direction, double speed) {
     progressTime_ = time_;
 }
 
-void FlightCamera::startAutopilotFromEnd(Direction direction, double speed) {
+CameraPose FlightCamera::startPose(Direction direction) const {
     if (!track_) throw InputError("the autopilot needs a centerline");
     if (track_->runs().empty())
         throw InputError("the lumen is nowhere along the centerline wide enough for the clearance");
@@ -104,8 +104,19 @@ void FlightCamera::startAutopilotFromEnd(Direction direction, double speed) {
     p.eye = track_->point(i);
     p.forward = track_->tangentAt(track_->arclength(i)) * sgn;
     p.up = params_.referenceUp;
-    place(p);
+    return p.orthonormalized();
+}
+
+void FlightCamera::startAutopilotFromEnd(Direction direction, double speed) {
+    place(startPose(direction));
     startAutopilot(direction, speed);
+}
+
+void FlightCamera::turn(double yawLeftRad, double pitchUpRad) {
+    if (!std::isfinite(yawLeftRad) || !std::isfinite(pitchUpRad)) return;
+    const glm::dvec3 F = forwardOf(orientation_), U = upOf(orientation_);
+    const glm::dvec3 R = glm::cross(F, U);
+    orientation_ = normalizedRotation(rotationFromVector(U * yawLeftRad + R * pitchUpRad) * orientation_);
 }
 
 void FlightCamera::setManual() {

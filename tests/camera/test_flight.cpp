@@ -316,6 +316,25 @@ TEST(Orientation, UpDoesNotDriftOverLoops) {
     EXPECT_LT(angleBetween(ups[2], ups[1]), 0.02);
 }
 
+TEST(Manual, TurnByAnglesAndStartPose) {
+    const Scene s = helixScene(GridVariant::Cubic);
+    const ClearanceField field = ClearanceField::fromLumen(s.lumen);
+    FlightCamera cam(field, s.centerline, s.centerline.frames[40].pose);
+    const CameraPose before = cam.bodyPose();
+    cam.turn(0.3, 0.0);
+    const CameraPose after = cam.bodyPose();
+    EXPECT_NEAR(std::acos(glm::dot(before.forward, after.forward)), 0.3, 1e-9);
+    EXPECT_GT(glm::dot(after.forward, -before.right()), 0.0); // turned left
+    EXPECT_LT(glm::length(after.up - before.up), 1e-9);        // about the up axis
+    EXPECT_EQ(cam.eye(), before.eye);
+    cam.turn(0.0, 0.2);
+    EXPECT_GT(glm::dot(cam.bodyPose().forward, after.up), 0.19); // looked up
+    const CameraPose sp = cam.startPose(Direction::Retrograde);
+    EXPECT_TRUE(field.valid(sp.eye));
+    EXPECT_LT(glm::length(sp.eye - s.curve.back()), 3.0);
+    EXPECT_LT(glm::dot(sp.forward, glm::normalize(s.curve.back() - s.curve[s.curve.size() - 5])), -0.9);
+}
+
 TEST(Manual, NeedsNoCenterline) {
     const Scene s = helixScene(GridVariant::Cubic);
     const ClearanceField field = ClearanceField::fromLumen(s.lumen);

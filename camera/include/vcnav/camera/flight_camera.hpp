@@ -2,8 +2,9 @@
 // The physically based camera (issue 6): a rigid body (position, velocity, unit quaternion,
 // angular velocity, mass, inertia, damping) moved by forces in the spirit of the potential-field
 // navigation of Hong et al., "Virtual Voyage" (SIGGRAPH 1997): an attraction toward the target
-// end along the lumen (a carrot that runs ahead of the eye on the centerline), a repulsion from
-// the wall (the gradient of the navigation distance field), the user's steering, and damping.
+// end along the lumen (a commanded velocity along the centerline's tangent, with a pull back onto
+// it), a repulsion from the wall (the gradient of the navigation distance field), the user's
+// steering, and damping.
 //
 // The hard rule - the eye never comes closer than two voxel widths to the wall - is a
 // constraint enforced inside every physics step by conservative advancement: a step's motion
@@ -44,7 +45,8 @@ struct CameraParams {
     double manualTurnSpeed = 1.2; // rad/s at full turn input
     double lookSpeed = 1.5;       // rad/s at full look input
     double lookReturnRate = 3.0;  // rad/s: natural frequency of the look's return
-    double lookAheadSeconds = 0.6; // autopilot carrot distance = speed * this (>= 2 voxels)
+    double lookAheadSeconds = 0.6; // autopilot: braking time constant at the end of a run; the view
+                                   // aims speed * this (>= 6 voxels) ahead on the centerline
     double stallSeconds = 1.0;    // autopilot: no progress for this long = stopped
     int maxSubsteps = 64;         // conservative-advancement sub-steps per physics step
     // Fixed reference for "up" (world). The view's roll is pulled toward the projection of it,
@@ -112,6 +114,12 @@ public:
     // After a Blocked stop: jump to the start of the next passable run in the travel direction
     // and fly on. False (nothing changes) if there is none.
     bool continueInNextSegment();
+
+    // Turns the travel frame at once by angles (a mouse drag, not a force): left (+) about up,
+    // up (+) about right. The eye does not move, so the clearance is unaffected.
+    void turn(double yawLeftRad, double pitchUpRad);
+    // Where startAutopilotFromEnd would put the camera (InputError without a passable run).
+    [[nodiscard]] CameraPose startPose(Direction direction) const;
 
     // Advances by a frame time: fixed steps from the accumulator. Returns the steps taken.
     int update(double frameDt, const Controls& controls);
