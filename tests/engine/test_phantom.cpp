@@ -19,24 +19,39 @@ constexpr double kPi = 3.14159265358979323846;
 
 Mask complement(const Mask& m) {
     Mask out(m.grid(), 0);
-    for (std::size_t i = 0; i < m.size(); ++i) out.values()[i] = m.values()[i] ? 0 : 1;
+    for (std::size_t i = 0; i < m.size(); ++i)
+        out.values()[i] = m.values()[i] ? 0 : 1;
     return out;
 }
 
 glm::ivec3 nearestVoxel(const Grid& g, glm::dvec3 world) {
     const glm::dvec3 idx = g.worldToIndex(world);
     glm::ivec3 v;
-    for (int a = 0; a < 3; ++a) v[a] = std::clamp(static_cast<int>(std::lround(idx[a])), 0, g.dim(a) - 1);
+    for (int a = 0; a < 3; ++a)
+        v[a] = std::clamp(static_cast<int>(std::lround(idx[a])), 0, g.dim(a) - 1);
     return v;
 }
 
-// Distance (mm) from the eye to the nearest feature voxel centre, bounded from below through
-// the exact EDT at the eye's nearest voxel: d(eye) >= d(v) - |eye - v| (distance is 1-Lipschitz).
-double clearanceAt(const FloatField& dist, glm::dvec3 eye) {
+// Distance (mm) from a point to the nearest feature voxel centre. The exact EDT at the point's
+// nearest voxel v bounds it: the feature voxel nearest to v lies within d(v) + |eye - v| of the
+// point, so a brute-force scan of that ball (pruned by the EDT) gives the exact value.
+double clearanceAt(const Mask& feature, const FloatField& dist, glm::dvec3 eye) {
     const Grid& g = dist.grid();
     const glm::ivec3 v = nearestVoxel(g, eye);
-    const glm::dvec3 vw = g.indexToWorld(glm::dvec3(v));
-    return dist.at(v.x, v.y, v.z) - glm::length(eye - vw);
+    const double reach = dist.at(v.x, v.y, v.z) + glm::length(eye - g.indexToWorld(glm::dvec3(v)));
+    if (!std::isfinite(reach)) return reach;
+    const glm::dvec3 lo = g.worldToIndex(eye - glm::dvec3(reach)),
+                     hi = g.worldToIndex(eye + glm::dvec3(reach));
+    double best = reach;
+    for (int k = std::max(0, static_cast<int>(std::floor(lo.z)));
+         k <= std::min(g.dim(2) - 1, static_cast<int>(std::ceil(hi.z))); ++k)
+        for (int j = std::max(0, static_cast<int>(std::floor(lo.y)));
+             j <= std::min(g.dim(1) - 1, static_cast<int>(std::ceil(hi.y))); ++j)
+            for (int i = std::max(0, static_cast<int>(std::floor(lo.x)));
+                 i <= std::min(g.dim(0) - 1, static_cast<int>(std::ceil(hi.x))); ++i)
+                if (feature.at(i, j, k))
+                    best = std::min(best, glm::length(eye - g.indexToWorld(glm::dvec3(i, j, k))));
+    return best;
 }
 
 // Every eye lies in the lumen, at least `minVoxelWidths` voxel widths (DESIGN.md sec. 2: the
@@ -51,7 +66,7 @@ double expectClearPath(const Phantom& ph, const Mask& feature, double minVoxelWi
         EXPECT_TRUE(g.containsIndex(idx)) << "frame " << f;
         const glm::ivec3 v = nearestVoxel(g, eye);
         EXPECT_EQ(ph.lumen.at(v.x, v.y, v.z), 1) << "frame " << f << " eye not in the lumen";
-        const double c = clearanceAt(dist, eye);
+        const double c = clearanceAt(feature, dist, eye);
         EXPECT_GE(c, minVoxelWidths * g.voxelWidthAt(idx)) << "frame " << f;
         worst = std::min(worst, c);
     }
@@ -145,7 +160,8 @@ Flood floodLumen(const Mask& m, glm::ivec3 seed) {
 
 std::size_t count(const Mask& m) {
     std::size_t n = 0;
-    for (auto v : m.values()) n += v;
+    for (auto v : m.values())
+        n += v;
     return n;
 }
 
@@ -178,7 +194,8 @@ TEST(PipePhantom, FullSizeIsThePapersGeometry) {
     const Grid& g = ph.volume.grid();
     EXPECT_EQ(g.dims(), (std::array<int, 3>{512, 512, 107}));
     EXPECT_EQ(g.kind(), GridKind::Cubic);
-    for (int a = 0; a < 3; ++a) EXPECT_DOUBLE_EQ(g.spacing(a), 0.5);
+    for (int a = 0; a < 3; ++a)
+        EXPECT_DOUBLE_EQ(g.spacing(a), 0.5);
     EXPECT_TRUE(g.sameGeometry(ph.lumen.grid()));
     EXPECT_NEAR(g.origin().x, -127.75, 1e-9);
     EXPECT_NEAR(g.origin().z, -26.5, 1e-9);
@@ -205,7 +222,8 @@ TEST(PipePhantom, ObjectsSitOnTheWallAndProtrude) {
     o.scale = 0.5; // 1 mm voxels, same geometry
     const Phantom ph = makePipePhantom(o);
     EXPECT_EQ(ph.volume.dims(), (std::array<int, 3>{256, 256, 54}));
-    const FloatField dist = distanceTransform(complement(ph.lumen));
+    const Mask wall = complement(ph.lumen);
+    const FloatField dist = distanceTransform(wall);
     for (const auto& obj : ph.objects) {
         // The path runs on the pipe's axis: the nearest eye gives the axis point.
         double best = 1e9;
@@ -219,7 +237,8 @@ TEST(PipePhantom, ObjectsSitOnTheWallAndProtrude) {
         // Attached: the object's bounding sphere reaches the inner wall (20 mm from the axis).
         EXPECT_GE(best + obj.radius, 20.0) << obj.kind;
         // Protrudes: from the axis the lumen boundary is nearer than the 20 mm wall.
-        EXPECT_LT(clearanceAt(dist, eye), 20.0 - 2.5) << obj.kind << " at " << obj.center.x << "," << obj.center.y;
+        EXPECT_LT(clearanceAt(wall, dist, eye), 20.0 - 2.5)
+            << obj.kind << " at " << obj.center.x << "," << obj.center.y;
         // Rubber (+100 HU) 2 mm behind the object's surface (1 mm voxels).
         const glm::dvec3 dir = glm::normalize(obj.center - eye);
         const double t = marchToWall(ph.lumen, eye, dir);
@@ -227,7 +246,7 @@ TEST(PipePhantom, ObjectsSitOnTheWallAndProtrude) {
         EXPECT_NEAR(ph.volume.at(v.x, v.y, v.z), 100, 60) << obj.kind;
     }
     // Away from the objects the lumen radius is 20 mm: the frame 8 mm from the entry face.
-    EXPECT_NEAR(clearanceAt(dist, ph.path.frames[8].pose.eye), 20.0, 1.0);
+    EXPECT_NEAR(clearanceAt(wall, dist, ph.path.frames[8].pose.eye), 20.0, 0.5);
 }
 
 TEST(PipePhantom, DeterministicForASeedAndTheThreadCount) {
@@ -289,10 +308,11 @@ TEST(ColonPhantom, GeometryLumenBodyAndPath) {
     EXPECT_GT(ph.path.frames.back().t * 20.0, 600.0);
     expectClearPath(ph, complement(ph.lumen), 2.0);
     // The lumen radius varies along the colon (12-25 mm, folds and polyps make it narrower).
-    const FloatField dist = distanceTransform(complement(ph.lumen));
+    const Mask wall = complement(ph.lumen);
+    const FloatField dist = distanceTransform(wall);
     double lo = 1e9, hi = 0;
     for (const auto& fr : ph.path.frames) {
-        const double c = clearanceAt(dist, fr.pose.eye);
+        const double c = clearanceAt(wall, dist, fr.pose.eye);
         lo = std::min(lo, c);
         hi = std::max(hi, c);
     }
@@ -315,7 +335,8 @@ TEST(ColonPhantom, FullSizePolypsAndFolds) {
         // the polyp's direction than 30 degrees around the colon to either side.
         const PathFrame* near = &ph.path.frames.front();
         for (const auto& f : ph.path.frames)
-            if (glm::length(f.pose.eye - obj.center) < glm::length(near->pose.eye - obj.center)) near = &f;
+            if (glm::length(f.pose.eye - obj.center) < glm::length(near->pose.eye - obj.center))
+                near = &f;
         const glm::dvec3 e = near->pose.eye, t = near->pose.forward;
         glm::dvec3 u = obj.center - e;
         u = glm::normalize(u - glm::dot(u, t) * t);
@@ -324,8 +345,9 @@ TEST(ColonPhantom, FullSizePolypsAndFolds) {
         const double dPolyp = marchToWall(ph.lumen, e, u);
         const double dLeft = marchToWall(ph.lumen, e, std::cos(a) * u + std::sin(a) * v);
         const double dRight = marchToWall(ph.lumen, e, std::cos(a) * u - std::sin(a) * v);
-        EXPECT_LT(dPolyp, std::min(dLeft, dRight) - 0.9) << "polyp of " << 2 * obj.radius << " mm at " << obj.center.x
-                                                        << "," << obj.center.y << "," << obj.center.z;
+        EXPECT_LT(dPolyp, std::min(dLeft, dRight) - 0.9)
+            << "polyp of " << 2 * obj.radius << " mm at " << obj.center.x << "," << obj.center.y
+            << "," << obj.center.z;
     }
     std::sort(diameters.begin(), diameters.end());
     EXPECT_NEAR(diameters.front(), 3.0, 1e-9);
@@ -414,9 +436,28 @@ TEST(ColonPhantom, DeterministicForASeedAndTheThreadCount) {
     expectLumenIsAir(n, -300, 0); // no noise: interior lumen voxels are exactly -1000
 }
 
+// Folds, polyps and fluid levels move with the seed; the flight keeps its two voxel widths at the
+// coarsest scale for every one of them, and all eight polyps find a place.
+TEST(ColonPhantom, ClearanceHoldsAcrossSeeds) {
+    for (std::uint64_t seed = 11; seed <= 16; ++seed) {
+        ColonPhantomOptions o;
+        o.seed = seed;
+        o.scale = 0.3;
+        o.taggedFluid = seed % 2 == 1;
+        o.anisotropic = seed % 3 == 0;
+        const Phantom ph = makeColonPhantom(o);
+        EXPECT_EQ(ph.objects.size(), 8u) << "seed " << seed;
+        Mask feature = complement(ph.lumen);
+        for (std::size_t i = 0; i < feature.size(); ++i)
+            if (ph.volume.values()[i] > -500) feature.values()[i] = 1; // tagged fluid is opaque too
+        SCOPED_TRACE("seed " + std::to_string(seed));
+        expectClearPath(ph, feature, 2.0);
+    }
+}
+
 TEST(ColonPhantom, RejectsBadScale) {
     ColonPhantomOptions o;
-    o.scale = 0.1;
+    o.scale = 0.25;
     EXPECT_THROW((void)makeColonPhantom(o), InputError);
     o.scale = std::nan("");
     EXPECT_THROW((void)makeColonPhantom(o), InputError);
@@ -451,7 +492,8 @@ TEST(FloatingObjectsPhantom, ObjectsFloatAndEnterTheViewFromBehind) {
         // Floating: a shell of lumen surrounds the object; its centre is rubber.
         for (int n = 0; n < 400; ++n) {
             const double th = std::acos(1.0 - 2.0 * (n + 0.5) / 400.0), ph2 = n * 2.39996323;
-            const glm::dvec3 dir(std::sin(th) * std::cos(ph2), std::sin(th) * std::sin(ph2), std::cos(th));
+            const glm::dvec3 dir(std::sin(th) * std::cos(ph2), std::sin(th) * std::sin(ph2),
+                                 std::cos(th));
             const glm::ivec3 v = nearestVoxel(g, obj.center + (obj.radius + 2.0) * dir);
             ASSERT_EQ(ph.lumen.at(v.x, v.y, v.z), 1) << obj.kind << " touches something";
         }
@@ -463,7 +505,8 @@ TEST(FloatingObjectsPhantom, ObjectsFloatAndEnterTheViewFromBehind) {
         for (const auto& f : ph.path.frames) {
             const glm::dvec3 d = obj.center - f.pose.eye;
             const double along = glm::dot(d, f.pose.forward);
-            const double angle = std::atan2(glm::length(d - along * f.pose.forward), along) * 180.0 / kPi;
+            const double angle =
+                std::atan2(glm::length(d - along * f.pose.forward), along) * 180.0 / kPi;
             if (stage == 0 && along < -obj.radius) stage = 1;
             if (stage == 1 && along > 0 && angle > 50.0) stage = 2;
             if (stage == 2 && angle < 40.0) stage = 3;
@@ -482,5 +525,6 @@ TEST(FloatingObjectsPhantom, DeterministicForTheThreadCount) {
     EXPECT_EQ(a.volume.values(), b.volume.values());
     EXPECT_EQ(a.lumen.values(), b.lumen.values());
     ASSERT_EQ(a.path.frames.size(), b.path.frames.size());
-    for (std::size_t i = 0; i < a.path.frames.size(); ++i) EXPECT_EQ(a.path.frames[i].pose.eye, b.path.frames[i].pose.eye);
+    for (std::size_t i = 0; i < a.path.frames.size(); ++i)
+        EXPECT_EQ(a.path.frames[i].pose.eye, b.path.frames[i].pose.eye);
 }
