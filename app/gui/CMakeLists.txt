@@ -14,7 +14,8 @@ set(CMAKE_AUTORCC ON)
 # failing to link. See the note at its top.
 function(_vcnav_have var regex)
   set(found 0)
-  file(GLOB _files ${PROJECT_SOURCE_DIR}/engine/src/*.cpp ${PROJECT_SOURCE_DIR}/io/src/*.cpp)
+  file(GLOB _files ${PROJECT_SOURCE_DIR}/engine/src/*.cpp ${PROJECT_SOURCE_DIR}/io/src/*.cpp
+                   ${PROJECT_SOURCE_DIR}/camera/src/*.cpp)
   foreach(f ${_files})
     file(STRINGS ${f} _hits REGEX "${regex}")
     if(_hits)
@@ -29,8 +30,10 @@ _vcnav_have(VCNAV_HAVE_IO_PNG "^void writePng\\(")
 _vcnav_have(VCNAV_HAVE_PHANTOM "^Phantom makeColonPhantom\\(")
 _vcnav_have(VCNAV_HAVE_PREPROCESS "^PreprocessResult preprocess\\(")
 _vcnav_have(VCNAV_HAVE_RENDERER "Renderer::render\\(")
+_vcnav_have(VCNAV_HAVE_CAMERA "^FlightCamera::FlightCamera\\(")
 message(STATUS "vcnav gui: io load ${VCNAV_HAVE_IO_LOAD}, io json ${VCNAV_HAVE_IO_JSON}, io png ${VCNAV_HAVE_IO_PNG}, "
-               "phantom ${VCNAV_HAVE_PHANTOM}, preprocess ${VCNAV_HAVE_PREPROCESS}, renderer ${VCNAV_HAVE_RENDERER}")
+               "phantom ${VCNAV_HAVE_PHANTOM}, preprocess ${VCNAV_HAVE_PREPROCESS}, renderer ${VCNAV_HAVE_RENDERER}, "
+               "camera ${VCNAV_HAVE_CAMERA}")
 
 # Everything but main() in a library, so the GUI tests drive the same code.
 file(GLOB _gui_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/*.hpp)
@@ -42,7 +45,8 @@ target_link_libraries(vcnav_gui PUBLIC vcnav_engine vcnav_camera vcnav_io Qt5::W
 target_compile_definitions(vcnav_gui PRIVATE
   VCNAV_HAVE_IO_LOAD=${VCNAV_HAVE_IO_LOAD} VCNAV_HAVE_IO_JSON=${VCNAV_HAVE_IO_JSON}
   VCNAV_HAVE_IO_PNG=${VCNAV_HAVE_IO_PNG} VCNAV_HAVE_PHANTOM=${VCNAV_HAVE_PHANTOM}
-  VCNAV_HAVE_PREPROCESS=${VCNAV_HAVE_PREPROCESS} VCNAV_HAVE_RENDERER=${VCNAV_HAVE_RENDERER})
+  VCNAV_HAVE_PREPROCESS=${VCNAV_HAVE_PREPROCESS} VCNAV_HAVE_RENDERER=${VCNAV_HAVE_RENDERER}
+  VCNAV_HAVE_CAMERA=${VCNAV_HAVE_CAMERA})
 vcnav_strict_warnings(vcnav_gui)
 # VTK's and Qt's headers are not ours: -Wold-style-cast and friends stay on our code only.
 target_compile_options(vcnav_gui PRIVATE -Wno-pedantic)

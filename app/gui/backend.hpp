@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <string>
 
 namespace vcnav::gui {
 
@@ -37,9 +38,10 @@ enum class Autopilot { Off, Antegrade, Retrograde };
 
 // Manual steering since the last step: held keys give rates, mouse drags give angles.
 struct SteerInput {
-    double forward = 0.0; // -1 (back) .. +1 (forward), fraction of the flight speed
-    double yawRad = 0.0;  // turn right (+) since the last step
-    double pitchRad = 0.0; // look up (+) since the last step
+    double forward = 0.0;  // held: -1 (back) .. +1 (forward), fraction of the flight speed
+    double turn = 0.0;     // held: -1 (left) .. +1 (right)
+    double yawRad = 0.0;   // mouse: turned right (+) since the last step
+    double pitchRad = 0.0; // mouse: looked up (+) since the last step
 };
 
 // The camera that flies through a study: clearance-keeping, autopilot along the centerline,
@@ -57,8 +59,11 @@ public:
     virtual void step(double dtSeconds, const SteerInput& input, double speedMmPerS) = 0;
     // Distance (mm) from the eye to the nearest wall (navigation distance field).
     [[nodiscard]] virtual double clearanceMm() const = 0;
-    // The start of a flight in a direction (an end of the centerline, looking along it).
-    [[nodiscard]] virtual CameraPose startPose(Autopilot direction) const = 0;
+    // To the start of a flight in a direction (an end of the centerline, looking along it);
+    // the autopilot then flies when fly is set.
+    virtual void goToStart(Autopilot direction, bool fly, double speedMmPerS) = 0;
+    // Why the autopilot stopped ("" while flying or when it reached the end).
+    [[nodiscard]] virtual std::string stopMessage() const { return {}; }
 };
 
 // The libraries, as the GUI uses them. All methods may throw vcnav::InputError (user-readable

@@ -10,6 +10,9 @@
 #include "vcnav/engine/distance_transform.hpp"
 #include "vcnav/engine/errors.hpp"
 #include "vcnav/io/json_files.hpp"
+#if VCNAV_HAVE_CAMERA
+#include "vcnav/camera/camera.hpp"
+#endif
 
 #include <QImage>
 #include <QSaveFile>
@@ -41,6 +44,7 @@ private:
 };
 #endif
 
+#if !VCNAV_HAVE_CAMERA
 // Interim camera until vcnav_camera lands (issue 6): follows the centerline by arc length
 // on autopilot and moves freely by hand, refusing any position closer to the wall than two
 // voxel widths (DESIGN.md sec. 2) according to the navigation distance field.
@@ -75,7 +79,8 @@ public:
     void step(double dt, const SteerInput& in, double speed) override {
         CameraPose p = pose_;
         const glm::dvec3 right = p.right();
-        if (in.yawRad != 0.0) p.forward = rotate(p.forward, p.up, -in.yawRad);
+        const double yaw = in.yawRad + in.turn * dt * (M_PI / 3.0); // held keys: 60 deg/s
+        if (yaw != 0.0) p.forward = rotate(p.forward, p.up, -yaw);
         if (in.pitchRad != 0.0) {
             p.forward = rotate(p.forward, right, in.pitchRad);
             p.up = rotate(p.up, right, in.pitchRad);
@@ -106,7 +111,13 @@ public:
         if (!nav.grid().containsIndex(idx)) return 0.0;
         return sampleTrilinear(nav, idx);
     }
-    CameraPose startPose(Autopilot direction) const override {
+    void goToStart(Autopilot direction, bool fly, double speed) override {
+        teleport(startPose(direction));
+        setAutopilot(fly ? direction : Autopilot::Off, speed);
+    }
+
+private:
+    CameraPose startPose(Autopilot direction) const {
         CameraPose p;
         const auto& f = study_.pre.centerline.frames;
         if (f.empty()) {
@@ -122,7 +133,6 @@ public:
         return p.orthonormalized();
     }
 
-private:
     static glm::dvec3 rotate(glm::dvec3 v, glm::dvec3 axis, double angle) {
         axis = glm::normalize(axis);
         return v * std::cos(angle) + glm::cross(axis, v) * std::sin(angle) +
@@ -190,6 +200,78 @@ private:
     Autopilot mode_ = Autopilot::Off;
     double s_ = 0.0;
 };
+#endif
+
+#if VCNAV_HAVE_CAMERA
+// The physically based camera of vcnav_camera (issue 6) behind the GUI's FlightCamera.
+class LibraryCamera final : public FlightCamera {
+public:
+    explicit LibraryCamera(const Study& s)
+        : field_(s.pre.navDistance), camera_(field_, s.pre.centerline, initialPose(s), {}) {}
+
+    CameraPose pose() const override { return camera_.pose(); }
+    void teleport(const CameraPose& p) override { camera_.place(p); }
+    void setAutopilot(Autopilot mode, double speed) override {
+        if (mode == Autopilot::Off) {
+            camera_.setManual();
+        } else {
+            direction_ = mode;
+            camera_.startAutopilot(dir(mode), speed);
+        }
+    }
+    Autopilot autopilot() const override {
+        return camera_.mode() == camera::Mode::Autopilot ? direction_ : Autopilot::Off;
+    }
+    bool atEnd() const override {
+        const auto st = camera_.autopilotState();
+        return st == camera::AutopilotState::Arrived || st == camera::AutopilotState::Blocked;
+    }
+    void step(double dt, const SteerInput& in, double speed) override {
+        camera_.setSpeed(speed);
+        const auto& prm = camera_.params();
+        camera::Controls c;
+        // Held keys are rates; the manual thrust is scaled so that full thrust flies at the
+        // chosen speed. Mouse drags are angles: turned into the rate that covers them in dt
+        // (the camera then turns smoothly, at most at its own rate limit).
+        c.thrust = std::clamp(in.forward * speed / prm.manualSpeed, -1.0, 1.0);
+        const double mouseYaw = dt > 0.0 ? -in.yawRad / (dt * prm.manualTurnSpeed) : 0.0;
+        const double mousePitch = dt > 0.0 ? in.pitchRad / (dt * prm.manualTurnSpeed) : 0.0;
+        if (camera_.mode() == camera::Mode::Autopilot) {
+            c.yaw = -in.turn;
+            c.lookYaw = std::clamp(dt > 0.0 ? -in.yawRad / (dt * prm.lookSpeed) : 0.0, -1.0, 1.0);
+            c.lookPitch = std::clamp(dt > 0.0 ? in.pitchRad / (dt * prm.lookSpeed) : 0.0, -1.0, 1.0);
+        } else {
+            c.yaw = std::clamp(-in.turn + mouseYaw, -1.0, 1.0);
+            c.pitch = std::clamp(mousePitch, -1.0, 1.0);
+        }
+        camera_.update(dt, c);
+    }
+    double clearanceMm() const override { return field_.certified(camera_.eye()); }
+    void goToStart(Autopilot direction, bool fly, double speed) override {
+        if (direction == Autopilot::Off) direction = Autopilot::Antegrade;
+        direction_ = direction;
+        if (!camera_.track()) return;
+        camera_.startAutopilotFromEnd(dir(direction), speed);
+        if (!fly) camera_.setManual();
+    }
+    std::string stopMessage() const override { return camera_.stop().message; }
+
+private:
+    static camera::Direction dir(Autopilot a) {
+        return a == Autopilot::Retrograde ? camera::Direction::Retrograde : camera::Direction::Antegrade;
+    }
+    static CameraPose initialPose(const Study& s) {
+        CameraPose p;
+        if (!s.pre.centerline.frames.empty()) return s.pre.centerline.frames.front().pose;
+        const auto& g = s.ct.grid();
+        p.eye = g.localToWorld(g.extent() * 0.5);
+        return p;
+    }
+    camera::ClearanceField field_;
+    camera::FlightCamera camera_;
+    Autopilot direction_ = Autopilot::Antegrade;
+};
+#endif
 
 class EngineBackend final : public Backend {
 public:
@@ -239,7 +321,11 @@ public:
 #endif
     }
     std::unique_ptr<FlightCamera> makeCamera(const Study& study) override {
+#if VCNAV_HAVE_CAMERA
+        return std::make_unique<LibraryCamera>(study);
+#else
         return std::make_unique<CenterlineCamera>(study);
+#endif
     }
     Path readPath(const std::filesystem::path& file) override {
 #if VCNAV_HAVE_IO_JSON

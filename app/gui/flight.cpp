@@ -68,7 +68,7 @@ void FlightController::setCamera(std::unique_ptr<FlightCamera> camera) {
     player_ = PathPlayer();
     playing_ = false;
     setMode(Mode::Manual);
-    if (camera_) camera_->teleport(camera_->startPose(Autopilot::Antegrade));
+    if (camera_) camera_->goToStart(Autopilot::Antegrade, false, speed_);
     emit playbackChanged();
     emit poseChanged();
 }
@@ -115,10 +115,7 @@ void FlightController::goToStart(Autopilot direction) {
     if (!camera_) return;
     if (mode_ == Mode::Playback) stopPlayback();
     direction_ = direction == Autopilot::Off ? Autopilot::Antegrade : direction;
-    const bool wasFlying = mode_ == Mode::Autopilot;
-    camera_->setAutopilot(Autopilot::Off, speed_);
-    camera_->teleport(camera_->startPose(direction_));
-    if (wasFlying) camera_->setAutopilot(direction_, speed_);
+    camera_->goToStart(direction_, mode_ == Mode::Autopilot, speed_);
     emit poseChanged();
 }
 
@@ -263,11 +260,12 @@ void FlightController::tick(double dt) {
     if (!camera_) return;
     SteerInput in;
     in.forward = heldForward_;
-    // Held arrow keys turn at 60 deg/s.
-    in.yawRad = pendingYaw_ + heldTurn_ * dt * (M_PI / 3.0);
+    in.turn = heldTurn_;
+    in.yawRad = pendingYaw_;
     in.pitchRad = pendingPitch_;
     pendingYaw_ = pendingPitch_ = 0.0;
-    const bool moving = mode_ == Mode::Autopilot || in.forward != 0.0 || in.yawRad != 0.0 || in.pitchRad != 0.0;
+    const bool moving = mode_ == Mode::Autopilot || in.forward != 0.0 || in.turn != 0.0 || in.yawRad != 0.0 ||
+                        in.pitchRad != 0.0;
     if (!moving && !recording_) return;
     camera_->step(dt, in, speed_);
     if (recording_) recordT_ += dt;

@@ -45,6 +45,7 @@ public:
     [[nodiscard]] Mode mode() const { return mode_; }
     [[nodiscard]] Autopilot autopilotDirection() const { return direction_; }
     [[nodiscard]] double clearanceMm() const;
+    [[nodiscard]] std::string stopMessage() const { return camera_ ? camera_->stopMessage() : std::string(); }
 
     // Autopilot.
     void startAutopilot(Autopilot direction);

@@ -58,6 +58,10 @@ MainWindow::MainWindow(AppController& app, QWidget* parent) : QMainWindow(parent
     connect(&app_.flight(), &FlightController::poseChanged, this, &MainWindow::onPose);
     connect(&app_.flight(), &FlightController::playbackChanged, this, &MainWindow::refreshPlayback);
     connect(&app_.flight(), &FlightController::modeChanged, this, &MainWindow::refreshPlayback);
+    connect(&app_.flight(), &FlightController::autopilotFinished, this, [this] {
+        const std::string why = app_.flight().stopMessage();
+        statusBar()->showMessage(why.empty() ? tr("Autopilot: end of the centerline") : QString::fromStdString(why), 8000);
+    });
     connect(&app_.flight(), &FlightController::recordingChanged, this, [this](bool on) {
         recordAction_->setChecked(on);
         refreshStatus();

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# The application as a script runs it (issue 7: "scriptable for tests and demos"): --help, bad
+# arguments, a bad file with --quit (exit 2, one line), a flight with a screenshot, and the
+# refusal to replace an existing screenshot without --overwrite.
+set -u
+exe=${VCNAV_GUI_EXE:?}
+tool=${VCNAV_GUI_TEST_TOOL:?}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+export XDG_CONFIG_HOME=$tmp/config XDG_CACHE_HOME=$tmp/cache XDG_DATA_HOME=$tmp/data XDG_RUNTIME_DIR=$tmp
+fail() { echo "FAIL: $*"; exit 1; }
+
+"$exe" --help | grep -q "usage: vcnav" || fail "--help"
+"$exe" --frames zero 2>"$tmp/err"; rc=$?
+[ $rc -eq 2 ] || fail "bad --frames gave exit $rc"
+[ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "bad --frames: not one line: $(cat "$tmp/err")"
+
+if [ -z "${DISPLAY:-}" ]; then
+  echo "SKIP: no display (run under xvfb-run, as scripts/test.sh does)"
+  exit 77
+fi
+
+echo "not a volume" >"$tmp/bad.mha"
+timeout 30 "$exe" "$tmp/bad.mha" --quit >"$tmp/out" 2>"$tmp/err"; rc=$?
+[ $rc -eq 2 ] || fail "bad file gave exit $rc: $(cat "$tmp/err")"
+grep -q "^vcnav: " "$tmp/err" || fail "bad file: no message: $(cat "$tmp/err")"
+
+"$tool" --write-tube "$tmp/tube.mha" || fail "writing the test volume"
+timeout 50 "$exe" "$tmp/tube.mha" --autopilot antegrade --frames 10 --size 160x120 \
+  --screenshot "$tmp/shot.png" --quit >"$tmp/out" 2>"$tmp/err"; rc=$?
+if grep -q "has no preprocessing yet" "$tmp/err"; then
+  echo "SKIP: this build has no preprocessing module yet"
+  exit 77
+fi
+[ $rc -eq 0 ] || fail "flight gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
+grep -q "10 frames" "$tmp/out" || fail "no frame report: $(cat "$tmp/out")"
+[ "$(head -c 8 "$tmp/shot.png" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] || fail "no PNG written"
+# PNG IHDR: width and height (big endian) at bytes 16..23.
+[ "$(od -An -tu1 -j16 -N8 "$tmp/shot.png" | tr -s ' ' | sed 's/^ //')" = "0 0 0 160 0 0 0 120" ] || fail "PNG is not 160x120"
+
+before=$(md5sum <"$tmp/shot.png")
+timeout 50 "$exe" "$tmp/tube.mha" --frames 2 --size 160x120 --screenshot "$tmp/shot.png" --quit \
+  >"$tmp/out" 2>"$tmp/err"; rc=$?
+[ $rc -eq 2 ] || fail "replacing a screenshot without --overwrite gave exit $rc"
+grep -q "exists" "$tmp/err" || fail "no 'exists' message: $(cat "$tmp/err")"
+[ "$(md5sum <"$tmp/shot.png")" = "$before" ] || fail "the existing screenshot was changed"
+echo "OK"

@@ -1,0 +1,320 @@
+// GUI logic without widgets: the command line, the study cache, opening good and bad files,
+// cancelling preprocessing, autopilot, recording and playback, screenshot export, and the
+// event loop running while frames render.
+#include "app_controller.hpp"
+#include "command_line.hpp"
+#include "study_cache.hpp"
+#include "test_backend.hpp"
+
+#include "vcnav/engine/errors.hpp"
+#include "vcnav/io/json_files.hpp"
+#include "vcnav/io/volume_io.hpp"
+
+#include <QApplication>
+#include <QElapsedTimer>
+#include <QFile>
+#include <QSignalSpy>
+#include <QSurfaceFormat>
+#include <QTemporaryDir>
+#include <QTest>
+#include <QVTKOpenGLNativeWidget.h>
+
+using namespace vcnav;
+using namespace vcnav::gui;
+using vcnav::gui::test::waitFor;
+
+class TestGuiController : public QObject {
+    Q_OBJECT
+    QTemporaryDir dir_;
+    QString tubeFile_;
+
+    QString path(const QString& name) const { return dir_.filePath(name); }
+    // A controller with the test backend and a study open, the first frame shown.
+    std::unique_ptr<AppController> openTube(test::TestBackend& b, QSize view = QSize(96, 72)) {
+        auto app = std::make_unique<AppController>(b, AppSettings{});
+        app->setViewSize(view);
+        app->open(tubeFile_);
+        if (!waitFor([&] { return app->framesDisplayed() > 0; })) return nullptr;
+        return app;
+    }
+
+private slots:
+    void initTestCase() {
+        QVERIFY(dir_.isValid());
+        tubeFile_ = path("tube.mha");
+        io::writeMha(tubeFile_.toStdString(), test::tubeVolume());
+    }
+
+    void commandLine() {
+        const CommandLine c = parseCommandLine({"vcnav", "ct.mha", "--autopilot", "retrograde", "--frames", "12",
+                                                "--screenshot", "a.png", "--quit"});
+        QCOMPARE(c.volume, QString("ct.mha"));
+        QVERIFY(c.autopilot == Autopilot::Retrograde);
+        QCOMPARE(c.frames, 12);
+        QVERIFY(c.quit && c.scripted());
+        QVERIFY(!parseCommandLine({"vcnav"}).scripted());
+        for (const QStringList& bad : {QStringList{"vcnav", "--frames", "0"}, QStringList{"vcnav", "--frames"},
+                                       QStringList{"vcnav", "--autopilot", "sideways"}, QStringList{"vcnav", "--bogus"},
+                                       QStringList{"vcnav", "a.mha", "b.mha"}, QStringList{"vcnav", "--screenshot", "x.jpg"},
+                                       QStringList{"vcnav", "--size", "10x10"}})
+            QVERIFY_EXCEPTION_THROWN((void)parseCommandLine(bad), InputError);
+        bool help = false;
+        (void)parseCommandLine({"vcnav", "--help"}, &help);
+        QVERIFY(help);
+    }
+
+    void cacheRoundTrip() {
+        test::TestBackend b;
+        Study s;
+        s.ct = test::tubeVolume();
+        s.pre = b.preprocess(s.ct, {}, nullptr);
+        s.title = "tube";
+        s.tfName = "colon-wall";
+        s.tf = TransferFunction::colonDefault();
+        s.series = io::SeriesInfo{"1.2.3", "colon", "CT", 80};
+        StudyCache cache(path("cache"));
+        const QString key = StudyCache::makeKey(tubeFile_, "", PreprocessOptions{});
+        QVERIFY(cache.store(key, s));
+        auto back = cache.load(key);
+        QVERIFY(back.has_value());
+        QVERIFY(back->fromCache);
+        QVERIFY(back->ct.grid().sameGeometry(s.ct.grid()));
+        QVERIFY(back->ct.values() == s.ct.values());
+        QVERIFY(back->pre.renderDistance.values() == s.pre.renderDistance.values());
+        QVERIFY(back->pre.navDistance.values() == s.pre.navDistance.values());
+        QVERIFY(back->pre.lumen.values() == s.pre.lumen.values());
+        QCOMPARE(back->pre.centerline.frames.size(), s.pre.centerline.frames.size());
+        QCOMPARE(back->series->uid, std::string("1.2.3"));
+        // A different transfer function or series is a different key.
+        PreprocessOptions other;
+        other.tf.opacity[1].first = -700;
+        QVERIFY(StudyCache::makeKey(tubeFile_, "", other) != key);
+        QVERIFY(StudyCache::makeKey(tubeFile_, "9.9", PreprocessOptions{}) != key);
+        // A damaged entry is a miss, and it is removed.
+        {
+            QFile f(cache.fileFor(key));
+            QVERIFY(f.open(QIODevice::ReadWrite));
+            f.resize(f.size() / 2);
+        }
+        QVERIFY(!cache.load(key).has_value());
+        QVERIFY(!QFile::exists(cache.fileFor(key)));
+    }
+
+    void openGood() {
+        test::TestBackend b;
+        auto app = openTube(b);
+        QVERIFY(app);
+        QVERIFY(app->study());
+        QVERIFY(!app->study()->fromCache);
+        const QImage img = app->lastImage();
+        QCOMPARE(img.size(), QSize(96, 72));
+        // The wall is visible: the image is not uniform.
+        QSet<QRgb> colours;
+        for (int y = 0; y < img.height(); y += 4)
+            for (int x = 0; x < img.width(); x += 4) colours.insert(img.pixel(x, y));
+        QVERIFY2(colours.size() > 10, "the first frame shows nothing");
+        QCOMPARE(b.preprocessCalls.load(), 1);
+        // The second opening comes from the disk cache, without preprocessing.
+        QSignalSpy changed(app.get(), &AppController::studyChanged);
+        app->open(tubeFile_);
+        QVERIFY(waitFor([&] { return changed.count() == 1; }));
+        QVERIFY(app->study()->fromCache);
+        QCOMPARE(b.preprocessCalls.load(), 1);
+    }
+
+    void openBadFile() {
+        test::TestBackend b;
+        AppController app(b, AppSettings{});
+        QSignalSpy errors(&app, &AppController::errorOccurred);
+        const QString bad = path("broken.mha");
+        {
+            QFile f(bad);
+            QVERIFY(f.open(QIODevice::WriteOnly));
+            f.write("ObjectType = Image\nNDims = 3\nDimSize = 100000 100000 100000\nElementType = MET_SHORT\n"
+                    "ElementDataFile = LOCAL\nxx");
+        }
+        app.open(bad);
+        QVERIFY(waitFor([&] { return errors.count() == 1; }));
+        QVERIFY(!errors.at(0).at(1).toString().isEmpty());
+        app.open(path("does-not-exist.mha"));
+        QVERIFY(waitFor([&] { return errors.count() == 2; }));
+        QVERIFY(errors.at(1).at(1).toString().contains("does-not-exist"));
+        QVERIFY(!app.study());
+        // The application keeps working: a good file opens after the bad ones.
+        app.setViewSize(QSize(64, 48));
+        app.open(tubeFile_);
+        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
+    }
+
+    void preprocessCancel() {
+        test::TestBackend b;
+        b.blockPreprocessUntilCancelled = true;
+        AppController app(b, AppSettings{});
+        app.setUseCache(false);
+        QSignalSpy cancelled(&app, &AppController::openCancelled);
+        QSignalSpy progress(&app, &AppController::progress);
+        app.openPhantom();
+        QVERIFY(app.loader().busy());
+        QVERIFY(waitFor([&] { return progress.count() > 0 && b.preprocessCalls > 0; }, 5000));
+        QElapsedTimer t;
+        t.start();
+        app.cancelOpen();
+        QVERIFY(waitFor([&] { return cancelled.count() == 1; }, 5000));
+        QVERIFY2(t.elapsed() < 2000, "cancel took too long");
+        QVERIFY(!app.loader().busy());
+        QVERIFY(!app.study());
+        b.blockPreprocessUntilCancelled = false;
+        app.setViewSize(QSize(64, 48));
+        app.openPhantom();
+        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
+    }
+
+    void autopilotStartStop() {
+        test::TestBackend b;
+        auto app = openTube(b);
+        QVERIFY(app);
+        auto& fl = app->flight();
+        const glm::dvec3 start = fl.pose().eye;
+        fl.setSpeed(30.0);
+        fl.startAutopilot(Autopilot::Antegrade);
+        QVERIFY(fl.mode() == FlightController::Mode::Autopilot);
+        QVERIFY(waitFor([&] { return fl.pose().eye.z > start.z + 5.0; }, 10000));
+        const auto shown = app->framesDisplayed();
+        QVERIFY(waitFor([&] { return app->framesDisplayed() > shown + 3; }, 10000));
+        QVERIFY(fl.clearanceMm() >= 2.0 - 1e-6); // two voxel widths of 1 mm
+        fl.stopAutopilot();
+        QVERIFY(fl.mode() == FlightController::Mode::Manual);
+        QTest::qWait(200);
+        const glm::dvec3 stopped = fl.pose().eye;
+        QTest::qWait(300);
+        QVERIFY(glm::length(fl.pose().eye - stopped) < 1e-9);
+        // Space toggles: on again in the last direction.
+        fl.toggleAutopilot();
+        QVERIFY(fl.mode() == FlightController::Mode::Autopilot);
+        QVERIFY(fl.autopilotDirection() == Autopilot::Antegrade);
+        fl.toggleAutopilot();
+        QVERIFY(fl.mode() == FlightController::Mode::Manual);
+    }
+
+    void recordAndPlayBack() {
+        test::TestBackend b;
+        auto app = openTube(b);
+        QVERIFY(app);
+        auto& fl = app->flight();
+        app->setLockstep(true); // one 1/30 s step per displayed frame: a deterministic flight
+        fl.startRecording();
+        fl.startAutopilot(Autopilot::Antegrade);
+        app->requestFrame();
+        QVERIFY(waitFor([&] { return fl.recorded().frames.size() >= 40; }, 30000));
+        fl.stopAutopilot();
+        fl.stopRecording();
+        const Path rec = fl.recorded();
+        QVERIFY(rec.frames.back().t > 1.0);
+        QVERIFY(glm::length(rec.frames.back().pose.eye - rec.frames.front().pose.eye) > 5.0);
+        // The recovery copy was written while recording.
+        QVERIFY(QFile::exists(app->recoveryFile()));
+        QVERIFY(io::readPath(app->recoveryFile().toStdString()).frames.size() >= 30);
+        const QString file = path("flight.json");
+        QVERIFY(app->saveRecording(file));
+        const Path back = io::readPath(file.toStdString());
+        QCOMPARE(back.frames.size(), rec.frames.size());
+
+        QVERIFY(app->openPath(file));
+        QVERIFY(fl.mode() == FlightController::Mode::Playback);
+        QVERIFY(glm::length(fl.pose().eye - rec.frames.front().pose.eye) < 1e-6);
+        fl.stepFrames(1);
+        QVERIFY(glm::length(fl.pose().eye - rec.frames[1].pose.eye) < 1e-6);
+        fl.stepFrames(-1);
+        QVERIFY(glm::length(fl.pose().eye - rec.frames[0].pose.eye) < 1e-6);
+        fl.seek(fl.player().duration() / 2);
+        QVERIFY(!fl.playing());
+        fl.setPlaybackRate(4.0);
+        fl.play();
+        QVERIFY(fl.playing());
+        QVERIFY(waitFor([&] { return !fl.playing(); }, 20000));
+        QVERIFY(glm::length(fl.pose().eye - rec.frames.back().pose.eye) < 1e-6);
+        fl.stopPlayback();
+        QVERIFY(fl.mode() == FlightController::Mode::Manual);
+        // A broken path file: an error, and playback is not entered.
+        QSignalSpy errors(app.get(), &AppController::errorOccurred);
+        {
+            QFile f(path("bad.json"));
+            QVERIFY(f.open(QIODevice::WriteOnly));
+            f.write(R"({"format":"vcnav-path","version":1,"frames":[{"t":0,"eye":[1,2]}]})");
+        }
+        QVERIFY(!app->openPath(path("bad.json")));
+        QCOMPARE(errors.count(), 1);
+        QVERIFY(fl.mode() == FlightController::Mode::Manual);
+    }
+
+    void viewScreenshot() {
+        test::TestBackend b;
+        auto app = openTube(b, QSize(80, 60));
+        QVERIFY(app);
+        QSignalSpy saved(app.get(), &AppController::screenshotSaved);
+        const QString a = path("view.png"), big = path("view-big.png");
+        app->saveViewScreenshot(a);
+        QVERIFY(waitFor([&] { return saved.count() == 1; }));
+        QImage img(a);
+        QCOMPARE(img.size(), QSize(80, 60));
+        // A larger size is rendered offscreen by the same engine.
+        app->saveViewScreenshot(big, QSize(240, 180));
+        QVERIFY(waitFor([&] { return saved.count() == 2; }));
+        QImage large(big);
+        QCOMPARE(large.size(), QSize(240, 180));
+        // Same view: the large image scaled down resembles the small one.
+        const QImage down = large.scaled(80, 60, Qt::IgnoreAspectRatio, Qt::SmoothTransformation).convertToFormat(QImage::Format_RGB32);
+        const QImage small = img.convertToFormat(QImage::Format_RGB32);
+        double diff = 0;
+        for (int y = 0; y < 60; ++y)
+            for (int x = 0; x < 80; ++x) diff += std::abs(qGray(down.pixel(x, y)) - qGray(small.pixel(x, y)));
+        QVERIFY2(diff / (80 * 60) < 25.0, qPrintable(QString("mean difference %1").arg(diff / (80 * 60))));
+    }
+
+    void eventLoopRespondsWhileRendering() {
+        test::TestBackend b;
+        auto app = openTube(b);
+        QVERIFY(app);
+        b.renderDelayMs = 250; // every frame now takes at least 250 ms on the render thread
+        app->flight().startAutopilot(Autopilot::Antegrade);
+        int ticks = 0;
+        QTimer timer;
+        connect(&timer, &QTimer::timeout, [&] { ++ticks; });
+        timer.start(10);
+        const auto before = app->framesDisplayed();
+        QElapsedTimer t;
+        t.start();
+        qint64 worstRequest = 0;
+        while (t.elapsed() < 1500) {
+            QElapsedTimer r;
+            r.start();
+            app->requestFrame(); // must never wait for the frame in flight
+            worstRequest = std::max(worstRequest, r.elapsed());
+            QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+        }
+        timer.stop();
+        const auto frames = app->framesDisplayed() - before;
+        QVERIFY2(ticks >= 60, qPrintable(QString("only %1 timer ticks in 1.5 s").arg(ticks)));
+        QVERIFY2(worstRequest < 50, qPrintable(QString("a request blocked for %1 ms").arg(worstRequest)));
+        QVERIFY(frames >= 2);
+        QVERIFY(frames <= 7); // latest-request slot: requests are not queued up
+        b.renderDelayMs = 0;
+    }
+};
+
+int main(int argc, char** argv) {
+    // A tool for scripted_run.sh: writes the test tube volume.
+    if (argc == 3 && std::string(argv[1]) == "--write-tube") {
+        io::writeMha(argv[2], test::tubeVolume());
+        return 0;
+    }
+    QTemporaryDir home;
+    test::prepareEnvironment(home);
+    QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+    QApplication app(argc, argv);
+    initApplication();
+    TestGuiController t;
+    return QTest::qExec(&t, argc, argv);
+}
+
+#include "test_gui_controller.moc"

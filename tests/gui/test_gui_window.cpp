@@ -1,0 +1,150 @@
+// The main window under a virtual display: a bad file gives a message box and the window keeps
+// working; flying and exporting from the actions; a click in a slice moves the camera.
+#include "app_controller.hpp"
+#include "endo_view.hpp"
+#include "main_window.hpp"
+#include "messages.hpp"
+#include "test_backend.hpp"
+#include "vtk_views.hpp"
+
+#include "vcnav/io/volume_io.hpp"
+
+#include <QAction>
+#include <QApplication>
+#include <QFile>
+#include <QSignalSpy>
+#include <QSurfaceFormat>
+#include <QTemporaryDir>
+#include <QTest>
+#include <QVTKOpenGLNativeWidget.h>
+#include <vtkRenderWindow.h>
+
+using namespace vcnav;
+using namespace vcnav::gui;
+using vcnav::gui::test::waitFor;
+
+// QSKIP returns from the function it is in: a macro, so that it ends the test function.
+#define REQUIRE_GL()                                                                               \
+    do {                                                                                           \
+        QString why_;                                                                              \
+        if (!test::openGlAvailable(&why_)) QSKIP(qPrintable(why_));                                \
+    } while (false)
+
+class TestGuiWindow : public QObject {
+    Q_OBJECT
+    QTemporaryDir dir_;
+    QString tube_;
+    QStringList messages_;
+
+
+private slots:
+    void initTestCase() {
+        tube_ = dir_.filePath("tube.mha");
+        io::writeMha(tube_.toStdString(), test::tubeVolume());
+        // Every message box is recorded and dismissed as soon as it is shown.
+        setMessageHook([this](QMessageBox& box) {
+            messages_ << box.text();
+            box.done(QMessageBox::Ok);
+        });
+    }
+
+    void badFileShowsMessageBoxAndAppKeepsWorking() {
+        REQUIRE_GL();
+        test::TestBackend b;
+        AppController app(b, AppSettings{});
+        MainWindow w(app);
+        w.show();
+        QVERIFY(QTest::qWaitForWindowExposed(&w));
+        messages_.clear();
+        const QString bad = dir_.filePath("garbage.nii");
+        {
+            QFile f(bad);
+            QVERIFY(f.open(QIODevice::WriteOnly));
+            f.write("this is not a NIfTI file");
+        }
+        app.open(bad);
+        QVERIFY(waitFor([&] { return messages_.size() == 1; }));
+        QVERIFY(!messages_.first().isEmpty());
+        QVERIFY(waitFor([&] { return !w.findChild<QMessageBox*>("vcnavMessage"); }, 2000)); // dismissed
+        QVERIFY(!app.study());
+        app.open(tube_);
+        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
+        QVERIFY(w.windowTitle().contains("tube.mha"));
+        QVERIFY(w.statusText().contains("clearance"));
+        QCOMPARE(messages_.size(), 1);
+    }
+
+    void flyAndExport() {
+        REQUIRE_GL();
+        test::TestBackend b;
+        AppController app(b, AppSettings{});
+        MainWindow w(app);
+        w.resize(1000, 700);
+        w.show();
+        QVERIFY(QTest::qWaitForWindowExposed(&w));
+        app.open(tube_);
+        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
+        const glm::dvec3 start = app.flight().pose().eye;
+        w.action("autopilotToggle")->trigger();
+        QVERIFY(app.flight().mode() == FlightController::Mode::Autopilot);
+        QVERIFY(w.statusText().contains("autopilot"));
+        QVERIFY(waitFor([&] { return app.flight().pose().eye.z > start.z + 3.0; }, 15000));
+        w.action("autopilotToggle")->trigger();
+        QVERIFY(app.flight().mode() == FlightController::Mode::Manual);
+        // Render mode from its action, reflected in the status bar.
+        w.action("mode_prc")->trigger();
+        QVERIFY(app.settings().mode == RenderMode::PRC);
+        QVERIFY(w.statusText().contains("PRC"));
+        // The whole window, with the VTK views in it.
+        const QImage shot = w.grab().toImage();
+        QCOMPARE(shot.size(), w.size() * w.devicePixelRatioF());
+        const QString out = dir_.filePath("window.png");
+        QVERIFY(app.saveImage(out, shot));
+        QCOMPARE(QImage(out).size(), shot.size());
+        // Never overwrite without asking: the answer "no" leaves the file alone.
+        setOverwriteAnswer([](const QString&) { return false; });
+        QVERIFY(!confirmOverwrite(&w, out));
+        setOverwriteAnswer([](const QString&) { return true; });
+        QVERIFY(confirmOverwrite(&w, out));
+        setOverwriteAnswer({});
+        QVERIFY(confirmOverwrite(&w, dir_.filePath("new.png")));
+    }
+
+    void mprClickMovesCamera() {
+        REQUIRE_GL();
+        test::TestBackend b;
+        AppController app(b, AppSettings{});
+        MainWindow w(app);
+        w.resize(1000, 700);
+        w.show();
+        QVERIFY(QTest::qWaitForWindowExposed(&w));
+        app.open(tube_);
+        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
+        MprView* axial = w.mprView(0);
+        QCOMPARE(axial->axis(), 2);
+        axial->renderWindow()->Render();
+        const glm::dvec3 before = app.flight().pose().eye;
+        // The axial slice shows the whole 40 x 40 mm cross-section centred in the view; a click
+        // 30% of the way from the centre to the left edge lies inside the tube, left of the axis.
+        const QPoint p(axial->width() / 2 - static_cast<int>(0.3 * std::min(axial->width(), axial->height()) / 2),
+                       axial->height() / 2);
+        QTest::mouseClick(axial, Qt::LeftButton, Qt::NoModifier, p);
+        QVERIFY(waitFor([&] { return glm::length(app.flight().pose().eye - before) > 1.0; }, 5000));
+        const glm::dvec3 after = app.flight().pose().eye;
+        QVERIFY2(after.x < before.x - 1.0, qPrintable(QString("x %1 -> %2").arg(before.x).arg(after.x)));
+        QVERIFY(std::abs(after.z - before.z) < 1.0); // stays in the slice
+        QVERIFY(app.flight().clearanceMm() >= 2.0 - 1e-6);
+    }
+};
+
+int main(int argc, char** argv) {
+    QTemporaryDir home;
+    test::prepareEnvironment(home);
+    QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+    QApplication app(argc, argv);
+    initApplication();
+    TestGuiWindow t;
+    return QTest::qExec(&t, argc, argv);
+}
+
+#include "test_gui_window.moc"
