@@ -542,6 +542,24 @@ std::size_t decodeSlice(const SliceHeader& h, int rows, int columns, std::int16_
 
 } // namespace
 
+bool isDicomFile(const fs::path& file) { return hasDicmMagic(file); }
+
+// One slice file given: the series it belongs to, from the files in its folder.
+LoadedVolume loadDicomFile(const fs::path& file, const LoadOptions& options) {
+    std::optional<SliceHeader> h;
+    {
+        StderrSilencer quiet;
+        h = readHeader(file);
+    }
+    if (!h) throw DicomError(file.string() + ": a DICOM file, but not an image");
+    LoadOptions opt = options;
+    if (!opt.seriesUid && !h->seriesUid.empty()) opt.seriesUid = h->seriesUid;
+    const fs::path dir = file.has_parent_path() ? file.parent_path() : fs::path(".");
+    LoadedVolume out = loadDicomFolder(dir, opt);
+    out.notes.push_back("loaded the series of " + file.filename().string() + " from its folder");
+    return out;
+}
+
 LoadedVolume loadDicomFolder(const fs::path& dir, const LoadOptions& options) {
     gdcm::Trace::SetWarning(false);
     gdcm::Trace::SetError(false);

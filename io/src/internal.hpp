@@ -21,6 +21,9 @@ inline const char* rectilinearFieldName(int axis) {
 LoadedVolume loadItkVolume(const std::filesystem::path& path, const std::string& format);
 LoadedVolume loadRawVolume(const std::filesystem::path& data, const std::filesystem::path& sidecar);
 LoadedVolume loadDicomFolder(const std::filesystem::path& dir, const LoadOptions& options);
+// A single slice file: the series it belongs to, read from its folder.
+LoadedVolume loadDicomFile(const std::filesystem::path& file, const LoadOptions& options);
+bool isDicomFile(const std::filesystem::path& file); // DICM magic after the preamble
 
 // Lower-case file extension including the dot, ".nii.gz" recognised as one.
 std::string lowerExtension(const std::filesystem::path& path);

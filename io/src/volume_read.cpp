@@ -360,6 +360,7 @@ LoadedVolume loadVolume(const fs::path& path, const LoadOptions& options) {
     if (ext == ".mha" || ext == ".mhd") return detail::loadItkVolume(path, "mha");
     if (ext == ".nrrd" || ext == ".nhdr") return detail::loadItkVolume(path, "nrrd");
     if (ext == ".nii" || ext == ".nii.gz") return detail::loadItkVolume(path, "nifti");
+    if (ext == ".dcm" || ext == ".dicom" || detail::isDicomFile(path)) return detail::loadDicomFile(path, options);
     // Raw data with a JSON sidecar: X.raw + X.raw.json, or X.json.
     fs::path sidecar = path;
     sidecar += ".json";

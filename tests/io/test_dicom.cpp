@@ -468,3 +468,17 @@ TEST(DicomBroken, RandomByteCorruptionNeverCrashes) {
     }
     EXPECT_EQ(errors + loads, 300);
 }
+
+TEST(Dicom, SingleSliceFilePathLoadsItsSeries) {
+    TempDir dir;
+    std::mt19937 rng(21);
+    writeSeries(dir.path(), "4.1", {0, 1, 2, 3}, rng);
+    DicomSliceSpec s = slice("4.2", 0.0, 0, 1);
+    writeDicomSlice(dir / "mine.dcm", s);
+    s.imagePosition = std::array<double, 3>{-10.0, 20.0, 2.0};
+    writeDicomSlice(dir / "other", s);
+    const LoadedVolume l = loadVolume(dir / "mine.dcm");
+    ASSERT_TRUE(l.series);
+    EXPECT_EQ(l.series->uid, "4.2"); // the file's series, although 4.1 has more slices
+    EXPECT_EQ(l.volume.dims()[2], 2);
+}
