@@ -72,7 +72,10 @@ struct RenderSettings {
 struct FrameStats {
     double renderMs = 0.0;           // wall time of the render call (ORACLE: its timed pass only)
     std::uint64_t rays = 0;
-    std::uint64_t samples = 0;       // samples evaluated (trilinear + transfer function)
+    // Sample positions visited (t_k evaluated). A sample in a cell with no visible HU range is
+    // known to be 0 from a per-cell bit without interpolation; it still counts. ORACLE: only
+    // the visible samples it visits. Empty samples = samples - shadedSamples.
+    std::uint64_t samples = 0;
     std::uint64_t shadedSamples = 0; // samples with opacity > 0 (gradient + shading)
     std::uint64_t approachSamples = 0; // samples before each ray's first hit (all, if none)
     std::uint64_t jumps = 0;         // DFB jumps taken (jumps over >= 2 sample positions)
@@ -99,13 +102,16 @@ struct Frame {
 // renderer may not skip) on the same grid. Both are borrowed: they must outlive the Scene.
 struct Scene {
     const Volume* volume = nullptr;
-    const FloatField* renderDistance = nullptr; // required by DFB and LEAP
+    const FloatField* renderDistance = nullptr; // required by DFB and LEAP (else they run as PRC)
     TransferFunction tf = TransferFunction::colonDefault();
 };
 
 class Renderer {
 public:
-    explicit Renderer(const Scene& scene); // validates the scene (InputError)
+    // Validates the scene (InputError) and builds per-volume tables: transfer-function LUTs,
+    // two bits per cell (visible, deep-empty) and the render field quantised to uint16 (1/32 mm):
+    // about 2.25 bytes per voxel besides the scene's own data.
+    explicit Renderer(const Scene& scene);
     ~Renderer();
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
