@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# vcnav-cli preprocess: the five outputs on a small colon phantom (with tagged fluid), the
+# report's fields, seeds, --no-cleansing, --help, and bad input (exit 2, one line on stderr).
+set -euo pipefail
+CLI=${VCNAV_CLI:?set VCNAV_CLI to the vcnav-cli executable}
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+
+fail() {
+    echo "FAIL: $*" >&2
+    exit 1
+}
+run() { # run WANT_RC CMD...
+    local want=$1
+    shift
+    local rc=0
+    "$@" >"$T/out" 2>"$T/err" || rc=$?
+    [ "$rc" -eq "$want" ] || fail "expected exit $want, got $rc: $* -- $(cat "$T/err")"
+}
+one_line() { [ "$(wc -l <"$T/err")" -eq 1 ] || fail "expected one stderr line, got: $(cat "$T/err")"; }
+header() { grep -a -m1 "^$2 = " "$1" | sed "s/^$2 = //"; }
+
+run 0 "$CLI" preprocess --help
+grep -q "usage: vcnav-cli preprocess VOLUME -o DIR" "$T/out" || fail "--help prints no usage"
+
+run 0 "$CLI" phantom colon -o "$T/colon.mha" --scale 0.4 --fluid --no-path
+run 0 "$CLI" preprocess "$T/colon.mha" -o "$T/pre"
+for f in lumen.mha empty.mha distance.mha centerline.json report.json; do
+    [ -s "$T/pre/$f" ] || fail "missing output $f"
+done
+ls "$T/pre" | grep -q -v -E '^(lumen|empty|distance)\.mha$|^(centerline|report)\.json$' && fail "stray files: $(ls "$T/pre")"
+[ "$(header "$T/pre/distance.mha" ElementType)" = MET_FLOAT ] || fail "distance.mha is not float32"
+[ "$(header "$T/pre/lumen.mha" ElementType)" = MET_UCHAR ] || fail "lumen.mha is not uint8"
+[ "$(header "$T/pre/empty.mha" DimSize)" = "$(header "$T/colon.mha" DimSize)" ] || fail "empty.mha has other dims"
+grep -q '"format": "vcnav-path"' "$T/pre/centerline.json" || fail "centerline.json is not a path file"
+[ "$(grep -o '"eye"' "$T/pre/centerline.json" | wc -l)" -gt 100 ] || fail "centerline too short"
+for key in timings_s peak_memory_bytes lumen_volume_ml centerline_length_mm lumen_components '"segmentation"' \
+    '"render field"' '"navigation field"' '"centerline"'; do
+    grep -q "$key" "$T/pre/report.json" || fail "report.json lacks $key"
+done
+grep -q '"lumen_components": 1,' "$T/pre/report.json" || fail "expected one lumen component"
+fluid=$(grep -o '"fluid_voxels": [0-9]*' "$T/pre/report.json" | grep -o '[0-9]*$')
+[ "$fluid" -gt 1000 ] || fail "tagged fluid not cleansed ($fluid voxels)"
+
+# --no-cleansing: no fluid in the lumen; a seed in the lumen (the first centerline point).
+run 0 "$CLI" preprocess "$T/colon.mha" -o "$T/nc" --no-cleansing
+grep -q '"fluid_voxels": 0,' "$T/nc/report.json" || fail "--no-cleansing still cleansed"
+seed=$(grep -o '"eye": \[[^]]*\]' "$T/pre/centerline.json" | sed -n 1p | sed 's/.*\[//; s/\]//; s/ //g')
+run 0 "$CLI" preprocess "$T/colon.mha" -o "$T/seeded" --seed "$seed"
+grep -q '"reason": "seed 1"' "$T/seeded/report.json" || fail "the seed did not select the component"
+
+# Bad input: exit 2 with one line.
+run 2 "$CLI" preprocess "$T/missing.mha" -o "$T/x"
+one_line
+run 2 "$CLI" preprocess "$T/colon.mha"
+one_line
+run 2 "$CLI" preprocess "$T/colon.mha" -o "$T/y" --seed 1,2
+one_line
+run 2 "$CLI" preprocess "$T/colon.mha" -o "$T/y" --seed 9999,9999,9999
+one_line
+echo '{"format": "vcnav-tf"}' >"$T/bad_tf.json"
+run 2 "$CLI" preprocess "$T/colon.mha" -o "$T/y" --tf "$T/bad_tf.json"
+one_line
+echo OK
