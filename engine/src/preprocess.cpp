@@ -126,16 +126,7 @@ PreprocessResult preprocess(Volume&& ct, const PreprocessOptions& options, Progr
                 lo[a] = std::min(lo[a], c.lo[a]);
                 hi[a] = std::max(hi[a], c.hi[a]);
             }
-        // Speck filling never leaves the components' boxes; guard anyway.
-        for (int k = 0; k < g.dim(2); ++k)
-            for (int j = 0; j < g.dim(1); ++j) {
-                const std::uint8_t* row = &r.lumen.at(0, j, k);
-                for (int i = 0; i < g.dim(0); ++i)
-                    if (row[i] && (i < lo[0] || i > hi[0] || j < lo[1] || j > hi[1] || k < lo[2] || k > hi[2])) {
-                        lo = {std::min(lo[0], i), std::min(lo[1], j), std::min(lo[2], k)};
-                        hi = {std::max(hi[0], i), std::max(hi[1], j), std::max(hi[2], k)};
-                    }
-            }
+        // The speck filling only fills islands strictly inside these boxes, so they hold the lumen.
         std::array<int, 3> dims{};
         for (std::size_t a = 0; a < 3; ++a) {
             lo[a] = std::max(0, lo[a] - 1);
