@@ -27,6 +27,7 @@ struct AxisLookup {
     std::vector<double> coord;  // grid-line coordinates (mm, local)
     std::vector<double> gap;    // coord[i+1] - coord[i]; {0} on a one-voxel axis
     std::vector<double> invGap; // 1 / gap
+    std::vector<float> gapF;    // gap as float (DFB offsets)
     std::vector<int> bucket;    // rectilinear: the cell holding the start of each bucket
     double bucketInv = 0.0;
     // Central differences at voxel i: (v[hi] - v[lo]) * cdInv, one-sided at the ends.
@@ -80,6 +81,7 @@ struct FrameCtx {
 
 struct Ray {
     glm::dvec3 o{0.0}, d{0.0, 0.0, 1.0};
+    glm::dvec3 invD{0.0}; // 1/d per axis (inf where d is 0)
     double t0 = 0.0;
     std::int64_t kEnd = 0; // samples k = 0 .. kEnd-1; 0 when the ray misses the box
 };
@@ -95,7 +97,7 @@ struct Accum {
     float depth = -1.0f;
     std::int64_t cell = -1;
     std::int64_t firstK = -1;
-    std::uint64_t samples = 0, shaded = 0, jumps = 0;
+    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
     bool terminated = false;
 };
 
@@ -123,11 +125,31 @@ struct Renderer::Impl {
     glm::dvec3 extent{0.0};
     double halfDiagMax = 0.0; // H: largest cell half-diagonal (mm)
     double slackMm = 0.0;     // float-rounding slack of a DFB jump (see dfbJump)
+    // The render field quantised for the jump loop: floor(D * 32) in uint16 (1/32 mm units,
+    // saturating at 65535), i.e. rounded toward zero again, so never above D: the margin proof
+    // holds unchanged, and the field takes half the memory traffic of float.
+    std::vector<std::uint16_t> distQ;
 
     // Transfer-function tables over integer HU (see buildLut).
     int minHU = 0, maxHU = 0;
     std::vector<float> lutA, lutR, lutG, lutB; // entries at HU = minHU + h, h in [0, range]
     std::vector<std::uint8_t> lutClass;        // bucket [minHU + h, minHU + h + 1]
+    // One bit per cell (named by its lowest corner): may a sample in it have opacity > 0? Same
+    // rule as computeEmptyMask (TF positive somewhere in [min corner, max corner]). A sample in
+    // an invisible cell has opacity exactly 0 (huAt stays in the corner range), so every mode
+    // may return 0 for it without interpolating, and all modes do, identically.
+    std::vector<std::uint64_t> cellVisible;
+    // One bit per cell: the cell and every cell sharing a corner with it are invisible (all 8
+    // corners are empty voxels), so the whole 3x3x3 block of cells around it is free.
+    std::vector<std::uint64_t> cellDeepEmpty;
+    bool cellSkip = true; // this frame's RenderSettings::cellSkip
+    double invStep = 2.0; // this frame's 1 / step
+    bool dfbNearWallIdle = false; // halfDiagMax < 2 * step (see march)
+    void buildCellVisibility();
+    inline bool cellIsDeepEmpty(std::size_t base) const { return (cellDeepEmpty[base >> 6] >> (base & 63)) & 1u; }
+    inline bool cellMayBeVisible(std::size_t base) const {
+        return (cellVisible[base >> 6] >> (base & 63)) & 1u;
+    }
     double lutStep = -1.0;
     double alphaExponent = 1.0; // step / opacity unit
 
@@ -150,6 +172,7 @@ struct Renderer::Impl {
         std::int64_t cell;
         double uPrev, vPrev, uCur, vCur; // centre projected in the previous / current frame
         double x, y, z, d, r, maxGap;    // current camera coordinates, distance, sphere radius
+        glm::dvec3 lo, hi;               // the cell's box relative to the current eye (local)
         bool zPos;
         bool discard;
     };
@@ -175,6 +198,7 @@ struct Renderer::Impl {
         const double b = ((py + 0.5) - c.H * 0.5) / c.f;
         ray.o = c.eye;
         ray.d = glm::normalize(c.F + a * c.R - b * c.U);
+        ray.invD = glm::dvec3(1.0) / ray.d;
         // Slab clipping against the voxel-centre box [0, extent]. An axis the ray runs parallel
         // to constrains nothing when the eye lies within the slab and rejects the ray otherwise.
         double tNear = -std::numeric_limits<double>::infinity();
@@ -240,6 +264,32 @@ struct Renderer::Impl {
 
     // Gradient: central differences at the cell's 8 corners, trilinearly interpolated.
     inline void gradientAt(const Sample& s, float g[3]) const {
+        if (s.i >= 1 && s.i + 2 < nx && s.j >= 1 && s.j + 2 < ny && s.k >= 1 && s.k + 2 < nz) {
+            // Interior cell (almost every shaded sample): fixed neighbour offsets.
+            const std::int16_t* p = vol->data() + s.base;
+            const std::ptrdiff_t X = 1, Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
+            const float* ix = ax[0].cdInv.data() + s.i;
+            const float* iy = ax[1].cdInv.data() + s.j;
+            const float* iz = ax[2].cdInv.data() + s.k;
+            float gx[8], gy[8], gz[8];
+            for (int c = 0; c < 8; ++c) {
+                const int a = c & 1, b = (c >> 1) & 1, d = c >> 2;
+                const std::int16_t* q = p + a * X + b * Y + d * Z;
+                gx[c] = static_cast<float>(q[X] - q[-X]) * ix[a];
+                gy[c] = static_cast<float>(q[Y] - q[-Y]) * iy[b];
+                gz[c] = static_cast<float>(q[Z] - q[-Z]) * iz[d];
+            }
+            auto tri = [&](const float* q) {
+                const float x00 = q[0] + s.fx * (q[1] - q[0]), x10 = q[2] + s.fx * (q[3] - q[2]);
+                const float x01 = q[4] + s.fx * (q[5] - q[4]), x11 = q[6] + s.fx * (q[7] - q[6]);
+                const float y0 = x00 + s.fy * (x10 - x00), y1 = x01 + s.fy * (x11 - x01);
+                return y0 + s.fz * (y1 - y0);
+            };
+            g[0] = tri(gx);
+            g[1] = tri(gy);
+            g[2] = tri(gz);
+            return;
+        }
         const std::int16_t* base = vol->data();
         const int ci[2] = {s.i, s.i + (ox ? 1 : 0)}, cj[2] = {s.j, s.j + (oy ? 1 : 0)},
                   ck[2] = {s.k, s.k + (oz ? 1 : 0)};
@@ -311,8 +361,9 @@ struct Renderer::Impl {
     //  (2) Offset. We read the field at the voxel v nearest to p (per axis the nearer grid line
     //      of p's cell) and compute the offset |P - v| from p's own fractions and gaps (not a
     //      bound: the actual distance, at most p's cell half-diagonal).
-    //  (3) Quantisation. D(v) is rounded toward zero (distanceTransform), so the true distance
-    //      from v to the nearest non-empty voxel is >= D(v); in particular |v - w| >= D(v).
+    //  (3) Quantisation. D(v) is rounded toward zero (distanceTransform, then distQ's 1/32 mm
+    //      units, floor again), so the true distance from v to the nearest non-empty voxel is
+    //      >= D(v); in particular |v - w| >= D(v).
     //  Triangle inequality: |P - Q| >= |v - w| - |P - v| - |Q - w| >= D(v) - |P - v| - H.
     //  (4) Float rounding. P and Q are where the double positions o + t*d land after locate();
     //      they differ from the exact ray points by a rounding error (~1e-16 relative in the
@@ -327,16 +378,44 @@ struct Renderer::Impl {
         const int vi = s.i + ((ox && s.fx >= 0.5f) ? 1 : 0);
         const int vj = s.j + ((oy && s.fy >= 0.5f) ? 1 : 0);
         const int vk = s.k + ((oz && s.fz >= 0.5f) ? 1 : 0);
-        const double dx = std::min(s.fx, 1.0f - s.fx) * ax[0].gap[static_cast<std::size_t>(s.i)];
-        const double dy = std::min(s.fy, 1.0f - s.fy) * ax[1].gap[static_cast<std::size_t>(s.j)];
-        const double dz = std::min(s.fz, 1.0f - s.fz) * ax[2].gap[static_cast<std::size_t>(s.k)];
-        const float D = dist->data()[static_cast<std::size_t>(vi) +
-                                     static_cast<std::size_t>(nx) * (static_cast<std::size_t>(vj) +
-                                                                     static_cast<std::size_t>(ny) * static_cast<std::size_t>(vk))];
-        const double free = static_cast<double>(D) - std::sqrt(dx * dx + dy * dy + dz * dz) - halfDiagMax - slackMm;
+        // The offset in float: its relative rounding (~1e-7 of a few mm) is far inside slackMm.
+        const float dx = std::min(s.fx, 1.0f - s.fx) * ax[0].gapF[static_cast<std::size_t>(s.i)];
+        const float dy = std::min(s.fy, 1.0f - s.fy) * ax[1].gapF[static_cast<std::size_t>(s.j)];
+        const float dz = std::min(s.fz, 1.0f - s.fz) * ax[2].gapF[static_cast<std::size_t>(s.k)];
+        const std::uint16_t q = distQ[static_cast<std::size_t>(vi) +
+                                      static_cast<std::size_t>(nx) * (static_cast<std::size_t>(vj) +
+                                                                      static_cast<std::size_t>(ny) * static_cast<std::size_t>(vk))];
+        const double D = static_cast<double>(q) * (1.0 / 32.0);
+        const double free = D - static_cast<double>(std::sqrt(dx * dx + dy * dy + dz * dz)) - halfDiagMax - slackMm;
         if (!(free >= 2.0 * step)) return 0;
         if (free >= static_cast<double>(kLeft) * step) return kLeft;
-        return static_cast<std::int64_t>(std::floor(free / step)); // snap down to the t_k grid
+        // Snap down to the t_k grid. free * (1/step) may round up by an ulp of the quotient,
+        // i.e. ~1e-16 of the jump: far inside slackMm.
+        return static_cast<std::int64_t>(free * invStep);
+    }
+
+    // Cell-block skip at a sample whose cell is deep-empty: every cell of the 3x3x3 block
+    // around it is invisible, so every sample located in the block has opacity 0. The ray
+    // starts inside the centre cell, i.e. at least one cell gap from each face of the block;
+    // samples before the block exit minus slackMm lie inside the block by far more than any
+    // rounding (slack times the exit axis's direction component), so locate() puts them in a
+    // cell of the block. Exact like the DFB jump, and it does not lose the DFB margin, which is
+    // what matters within a few voxels of the wall (RenderSettings::cellSkip).
+    inline std::int64_t blockSkip(const Ray& ray, const Sample& s, const glm::dvec3& p, std::int64_t kLeft,
+                                  double step) const {
+        const int idx[3] = {s.i, s.j, s.k};
+        double tExit = std::numeric_limits<double>::infinity();
+        for (int q = 0; q < 3; ++q) {
+            const detail::AxisLookup& A = ax[q];
+            if (A.n < 2 || ray.d[q] == 0.0) continue;
+            const int lo = std::max(0, idx[q] - 1), hi = std::min(A.n - 1, idx[q] + 2);
+            const double face = ray.d[q] > 0.0 ? A.coord[static_cast<std::size_t>(hi)] : A.coord[static_cast<std::size_t>(lo)];
+            tExit = std::min(tExit, (face - p[q]) * ray.invD[q]);
+        }
+        const double free = tExit - slackMm;
+        if (!(free >= 2.0 * step)) return 0;
+        if (free >= static_cast<double>(kLeft) * step) return kLeft;
+        return static_cast<std::int64_t>(std::floor(free / step));
     }
 
     // March from sample k to the end of the ray (or early termination). kJump: DFB jumping at
@@ -349,12 +428,22 @@ struct Renderer::Impl {
             const double t = ray.t0 + static_cast<double>(k) * c.step;
             locate(ray.o + t * ray.d, s);
             ++acc.samples;
-            int h;
-            float w;
-            const float a = alphaOf(huAt(s), h, w);
+            int h = 0;
+            float w = 0.0f;
+            const float a = cellMayBeVisible(s.base) ? alphaOf(huAt(s), h, w) : 0.0f;
             if (a == 0.0f) {
                 if constexpr (kJump) {
-                    const std::int64_t dk = dfbJump(s, ray.kEnd - k, c.step);
+                    // A cell that is not deep-empty has a non-empty corner w, so D(v) <= |v - w|
+                    // <= 2H and the DFB bound D(v) - |P - v| - H - slack < H: when H < 2 steps it
+                    // cannot jump, and the field need not be read (it is the cache-missing load).
+                    std::int64_t dk = 0;
+                    if (cellIsDeepEmpty(s.base)) {
+                        dk = dfbJump(s, ray.kEnd - k, c.step);
+                        if (cellSkip && dk < ray.kEnd - k)
+                            dk = std::max(dk, blockSkip(ray, s, ray.o + t * ray.d, ray.kEnd - k, c.step));
+                    } else if (!dfbNearWallIdle) {
+                        dk = dfbJump(s, ray.kEnd - k, c.step);
+                    }
                     if (dk > 0) {
                         k += dk;
                         ++acc.jumps;
@@ -368,6 +457,7 @@ struct Renderer::Impl {
                 acc.cell = static_cast<std::int64_t>(s.base);
                 acc.depth = static_cast<float>(t);
                 acc.firstK = k;
+                acc.approach = acc.samples - 1;
             }
             if (record) record->push_back(static_cast<std::int32_t>(k));
             if (shadeComposite(c, ray, s, t, a, h, w, acc)) {
@@ -376,6 +466,7 @@ struct Renderer::Impl {
             }
             ++k;
         }
+        if (acc.cell < 0) acc.approach = acc.samples;
     }
 
     // ORACLE: visit exactly sample k, known to be visible.

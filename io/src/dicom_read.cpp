@@ -13,7 +13,7 @@
 // Refused with a DicomError naming the problem: duplicate positions, mixed image sizes, pixel
 // spacings or orientations within a series, gantry tilt (slice positions off the normal; not
 // resampled), missing geometry, missing or undecodable pixel data, multi-frame and colour images.
-#include "dicom_assembly.hpp"
+#include "vcnav/io/dicom_assembly.hpp"
 #include "internal.hpp"
 #include "vcnav/io/errors.hpp"
 
@@ -33,7 +33,11 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <csetjmp>
+#include <csignal>
 #include <fstream>
+#include <functional>
+#include <mutex>
 #include <map>
 #include <sstream>
 
@@ -43,33 +47,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr std::size_t kMaxFiles = 200000;
-
-std::string trim(std::string s) {
-    while (!s.empty() && (std::isspace(static_cast<unsigned char>(s.back())) || s.back() == '\0')) s.pop_back();
-    std::size_t b = 0;
-    while (b < s.size() && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-    return s.substr(b);
-}
-
-// Numbers of a DS/IS multi-value ("1.5\-2\3"); false when any is not a finite number.
-bool parseNumbers(const std::string& text, std::vector<double>& out) {
-    out.clear();
-    std::size_t start = 0;
-    const std::string t = trim(text);
-    if (t.empty()) return false;
-    while (start <= t.size()) {
-        auto end = t.find('\\', start);
-        if (end == std::string::npos) end = t.size();
-        const std::string item = trim(t.substr(start, end - start));
-        char* e = nullptr;
-        errno = 0;
-        const double v = std::strtod(item.c_str(), &e);
-        if (item.empty() || e != item.c_str() + item.size() || errno == ERANGE || !std::isfinite(v)) return false;
-        out.push_back(v);
-        start = end + 1;
-    }
-    return true;
-}
 
 // A cheap test before GDCM parses a file: the DICM magic after the 128-byte preamble, or a raw
 // data set starting with a group 0002/0008 tag (old files without preamble).
@@ -86,6 +63,8 @@ bool looksLikeDicom(const fs::path& p) {
 // GDCM pads a value that a truncated file cut short and reports success, so the reader checks
 // the declared length against the file size itself. Native data only; encapsulated
 // (compressed) data and deflated data sets are left to GDCM.
+// The same walk guards GDCM: Debian's GDCM is built with assertions on, and a file cut inside
+// its header makes gdcm::Reader abort the process; such a file never reaches GDCM.
 class ElementWalker {
 public:
     explicit ElementWalker(const fs::path& file) : in_(file, std::ios::binary) {}
@@ -121,6 +100,7 @@ public:
             if (len == kUndefined) return;
             pos_ += len;
         }
+        h.transferSyntax = ts;
         if (ts == "1.2.840.10008.1.2.1.99") return; // deflated
         explicit_ = ts != "1.2.840.10008.1.2";
         little_ = ts != "1.2.840.10008.1.2.2";
@@ -131,23 +111,72 @@ public:
             if (!header(explicit_, little_, len)) return;
             if (g == 0x7FE0 && e == 0x0010) {
                 h.pixelDataPresent = true;
-                if (len == kUndefined) return;
-                h.pixelValueOffset = static_cast<std::int64_t>(pos_);
-                h.pixelValueLength = len;
-                return;
+                if (len != kUndefined) {
+                    h.pixelValueOffset = static_cast<std::int64_t>(pos_);
+                    h.pixelValueLength = len;
+                }
+            } else if (len != kUndefined && len < 65536 && pos_ + len <= size_) {
+                capture(h, g, e, len);
             }
             if (!skip(len, 0)) return;
         }
+        h.walked = true;
     }
 
 private:
     static constexpr std::uint32_t kUndefined = 0xFFFFFFFFu;
 
+    // The top-level header fields the reader uses, straight from the file (pos_ at the value).
+    void capture(SliceHeader& h, std::uint16_t g, std::uint16_t e, std::uint32_t len) {
+        const std::uint32_t t = static_cast<std::uint32_t>(g) << 16 | e;
+        std::string* text = nullptr;
+        std::string* us = nullptr;
+        switch (t) {
+        case 0x00080016: text = &h.sopClassUid; break;
+        case 0x00080060: text = &h.modality; break;
+        case 0x0020000D: text = &h.studyUid; break;
+        case 0x0020000E: text = &h.seriesUid; break;
+        case 0x00200011: text = &h.seriesNumber; break;
+        case 0x0008103E: text = &h.seriesDescription; break;
+        case 0x00200013: text = &h.instanceNumber; break;
+        case 0x00200032: text = &h.imagePosition; break;
+        case 0x00200037: text = &h.imageOrientation; break;
+        case 0x00280030: text = &h.pixelSpacing; break;
+        case 0x00180050: text = &h.sliceThickness; break;
+        case 0x00280008: text = &h.numberOfFrames; break;
+        case 0x00281052: text = &h.rescaleIntercept; break;
+        case 0x00281053: text = &h.rescaleSlope; break;
+        case 0x00280010: us = &h.rows; break;
+        case 0x00280011: us = &h.columns; break;
+        case 0x00280002: us = &h.samplesPerPixel; break;
+        case 0x00280100: us = &h.bitsAllocated; break;
+        case 0x00280101: us = &h.bitsStored; break;
+        case 0x00280102: us = &h.highBit; break;
+        case 0x00280103: us = &h.pixelRepresentation; break;
+        default: return;
+        }
+        std::string v(len, '\0');
+        in_.clear();
+        in_.seekg(static_cast<std::streamoff>(pos_));
+        in_.read(v.data(), len);
+        if (static_cast<std::uint32_t>(in_.gcount()) != len) return;
+        if (text) {
+            *text = trim(v);
+        } else if (len == 2) {
+            *us = std::to_string(u16(reinterpret_cast<const unsigned char*>(v.data()), little_));
+        } else {
+            *us = "invalid"; // a US value must be 2 bytes
+        }
+    }
+
     bool read(unsigned char* b, std::size_t n) {
         in_.clear();
         in_.seekg(static_cast<std::streamoff>(pos_));
         in_.read(reinterpret_cast<char*>(b), static_cast<std::streamsize>(n));
-        if (static_cast<std::size_t>(in_.gcount()) != n) return false;
+        if (static_cast<std::size_t>(in_.gcount()) != n) {
+            truncated_ = true;
+            return false;
+        }
         pos_ += n;
         return true;
     }
@@ -175,6 +204,14 @@ private:
         }
         unsigned char vr[2];
         if (!read(vr, 2)) return false;
+        if (!std::isupper(vr[0]) || !std::isupper(vr[1])) {
+            // Not a VR: read it as implicit VR, as GDCM does with such files.
+            pos_ -= 2;
+            unsigned char b[4];
+            if (!read(b, 4)) return false;
+            len = u32(b, le);
+            return true;
+        }
         static const char* longForms[] = {"OB", "OW", "OF", "SQ", "UT", "UN", "OD", "OL", "OV", "UC", "UR", "SV", "UV"};
         bool isLong = false;
         for (const char* l : longForms)
@@ -194,19 +231,29 @@ private:
     bool skip(std::uint32_t len, int depth) {
         if (len != kUndefined) {
             pos_ += len;
+            if (pos_ > size_) truncated_ = true;
             return pos_ <= size_;
         }
-        if (depth > 32) return false;
+        if (depth > 32) {
+            malformed_ = true;
+            return false;
+        }
         for (;;) { // items until the sequence delimiter (FFFE,E0DD)
             std::uint16_t g = 0, e = 0;
             unsigned char b[4];
             if (!tag(little_, g, e) || !read(b, 4)) return false;
             const std::uint32_t ilen = u32(b, little_);
             if (g == 0xFFFE && e == 0xE0DD) return true;
-            if (g != 0xFFFE || e != 0xE000) return false;
+            if (g != 0xFFFE || e != 0xE000) {
+                malformed_ = true;
+                return false;
+            }
             if (ilen != kUndefined) {
                 pos_ += ilen;
-                if (pos_ > size_) return false;
+                if (pos_ > size_) {
+                    truncated_ = true;
+                    return false;
+                }
                 continue;
             }
             for (;;) { // elements until the item delimiter (FFFE,E00D)
@@ -221,13 +268,44 @@ private:
         }
     }
 
+public:
+    // True when an element's declared length runs past the end of the file.
+    [[nodiscard]] bool truncated() const { return truncated_; }
+    // True when the structure is not DICOM's (a sequence without items, nesting too deep).
+    [[nodiscard]] bool malformed() const { return malformed_; }
+
+private:
+    bool truncated_ = false, malformed_ = false;
     std::ifstream in_;
     std::uint64_t pos_ = 0, size_ = 0;
     bool explicit_ = true, little_ = true;
 };
 
-std::optional<SliceHeader> readHeader(const fs::path& file) {
+bool hasDicmMagic(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    char b[132] = {};
+    in.read(b, sizeof b);
+    return in.gcount() == 132 && std::memcmp(b + 128, "DICM", 4) == 0;
+}
+
+std::optional<SliceHeader> readHeaderUnguarded(const fs::path& file) {
     if (!looksLikeDicom(file)) return std::nullopt;
+    SliceHeader h;
+    h.file = file.string();
+    ElementWalker walker(file);
+    walker.locate(h);
+    if (walker.truncated() || walker.malformed()) {
+        if (hasDicmMagic(file))
+            throw DicomError(file.string() + (walker.truncated()
+                                                  ? ": damaged DICOM file (an element runs past the end of the file: truncated?)"
+                                                  : ": damaged DICOM file (malformed sequence structure)"));
+        return std::nullopt;
+    }
+    if (h.walked) {
+        // vcnav's walk read every field: GDCM never parses the header of such a file.
+        if (h.rows.empty() && h.columns.empty()) return std::nullopt; // not an image
+        return h;
+    }
     gdcm::Reader reader;
     reader.SetFileName(file.string().c_str());
     if (!reader.ReadUpToTag(gdcm::Tag(0x7fe0, 0x0010))) return std::nullopt;
@@ -241,8 +319,6 @@ std::optional<SliceHeader> readHeader(const fs::path& file) {
         if (de.IsEmpty() || de.IsUndefinedLength() || !de.GetByteValue()) return {};
         return trim(sf.ToString(t));
     };
-    SliceHeader h;
-    h.file = file.string();
     h.rows = str(0x0028, 0x0010);
     h.columns = str(0x0028, 0x0011);
     if (h.rows.empty() && h.columns.empty()) return std::nullopt; // not an image (SR, RT, DICOMDIR...)
@@ -265,28 +341,7 @@ std::optional<SliceHeader> readHeader(const fs::path& file) {
     h.pixelRepresentation = str(0x0028, 0x0103);
     h.rescaleIntercept = str(0x0028, 0x1052);
     h.rescaleSlope = str(0x0028, 0x1053);
-    ElementWalker(file).locate(h);
     return h;
-}
-
-int parseIntField(const std::string& text, const SliceHeader& h, const char* name, int lo, int hi, int fallback,
-                  bool required) {
-    if (text.empty()) {
-        if (required) throw DicomError(h.file + ": " + name + " is missing");
-        return fallback;
-    }
-    std::vector<double> v;
-    if (!parseNumbers(text, v) || v.size() != 1 || v[0] != std::floor(v[0]) || v[0] < lo || v[0] > hi)
-        throw DicomError(h.file + ": " + name + " '" + text + "' is not a valid value");
-    return static_cast<int>(v[0]);
-}
-
-std::vector<double> parseVector(const std::string& text, const SliceHeader& h, const char* name, std::size_t n) {
-    std::vector<double> v;
-    if (text.empty()) throw DicomError(h.file + ": " + name + " is missing");
-    if (!parseNumbers(text, v) || v.size() != n)
-        throw DicomError(h.file + ": " + name + " '" + text + "' must be " + std::to_string(n) + " finite numbers");
-    return v;
 }
 
 std::string seriesLabel(const SeriesInfo& s) {
@@ -299,197 +354,29 @@ std::string seriesLabel(const SeriesInfo& s) {
 } // namespace
 
 // ---------------------------------------------------------------------------------------------
-// Pure assembly: headers in, geometry and order out (no file access; a fuzz target).
-
-std::string groupKey(const SliceHeader& h) {
-    if (!h.seriesUid.empty()) return "uid:" + h.seriesUid;
-    // No Series Instance UID: group by what a series shares. Orientation rounded so that
-    // printing noise does not split a series.
-    std::string iop;
-    std::vector<double> v;
-    if (parseNumbers(h.imageOrientation, v))
-        for (double x : v) {
-            char b[32];
-            std::snprintf(b, sizeof b, "%.3f,", x + 0.0);
-            iop += b;
-        }
-    return "nouid:" + h.studyUid + "|" + h.seriesNumber + "|" + iop + "|" + h.rows + "x" + h.columns;
-}
-
-AssembledSeries assembleSeries(const std::vector<SliceHeader>& slices) {
-    if (slices.empty()) throw DicomError("the series has no slices");
-    AssembledSeries out;
-    const SliceHeader& h0 = slices.front();
-    out.rows = parseIntField(h0.rows, h0, "Rows (0028,0010)", 1, 65535, 0, true);
-    out.columns = parseIntField(h0.columns, h0, "Columns (0028,0011)", 1, 65535, 0, true);
-    const std::vector<double> iop0 = parseVector(h0.imageOrientation, h0, "Image Orientation (Patient) (0020,0037)", 6);
-    glm::dvec3 row(iop0[0], iop0[1], iop0[2]), col(iop0[3], iop0[4], iop0[5]);
-    if (glm::length(row) < 0.5 || glm::length(col) < 0.5 || glm::length(row) > 1.5 || glm::length(col) > 1.5)
-        throw DicomError(h0.file + ": Image Orientation (Patient) does not hold unit vectors");
-    row = glm::normalize(row);
-    col = glm::normalize(col);
-    if (std::abs(glm::dot(row, col)) > 1e-3)
-        throw DicomError(h0.file + ": Image Orientation (Patient) row and column directions are not perpendicular");
-    // Re-orthogonalise the column against the row (printing noise), so the direction is orthonormal.
-    col = glm::normalize(col - glm::dot(col, row) * row);
-    const glm::dvec3 normal = glm::cross(row, col);
-    std::vector<double> ps = {1.0, 1.0};
-    if (h0.pixelSpacing.empty()) {
-        out.notes.push_back("no Pixel Spacing (0028,0030): assumed 1 mm");
-    } else {
-        ps = parseVector(h0.pixelSpacing, h0, "Pixel Spacing (0028,0030)", 2);
-        if (!(ps[0] > 0.0 && ps[1] > 0.0)) throw DicomError(h0.file + ": Pixel Spacing must be positive");
-    }
-
-    struct Pos {
-        std::size_t index;
-        glm::dvec3 ipp;
-        double d;
-    };
-    std::vector<Pos> pos;
-    pos.reserve(slices.size());
-    for (std::size_t i = 0; i < slices.size(); ++i) {
-        const SliceHeader& h = slices[i];
-        const int r = parseIntField(h.rows, h, "Rows (0028,0010)", 1, 65535, 0, true);
-        const int c = parseIntField(h.columns, h, "Columns (0028,0011)", 1, 65535, 0, true);
-        if (r != out.rows || c != out.columns)
-            throw DicomError("mixed image sizes in the series: " + std::to_string(out.columns) + "x" +
-                             std::to_string(out.rows) + " in " + h0.file + ", " + std::to_string(c) + "x" +
-                             std::to_string(r) + " in " + h.file);
-        const auto iop = parseVector(h.imageOrientation, h, "Image Orientation (Patient) (0020,0037)", 6);
-        for (int k = 0; k < 6; ++k)
-            if (std::abs(iop[static_cast<std::size_t>(k)] - iop0[static_cast<std::size_t>(k)]) > 1e-4)
-                throw DicomError("mixed orientations in the series: " + h0.file + " and " + h.file +
-                                 " have different Image Orientation (Patient)");
-        if (!h.pixelSpacing.empty() || !h0.pixelSpacing.empty()) {
-            const auto p = h.pixelSpacing.empty() ? std::vector<double>{-1, -1}
-                                                  : parseVector(h.pixelSpacing, h, "Pixel Spacing (0028,0030)", 2);
-            if (std::abs(p[0] - ps[0]) > 1e-4 * ps[0] || std::abs(p[1] - ps[1]) > 1e-4 * ps[1])
-                throw DicomError("mixed pixel spacings in the series: " + h0.file + " and " + h.file);
-        }
-        const int frames = parseIntField(h.numberOfFrames, h, "Number of Frames (0028,0008)", 1, 1 << 20, 1, false);
-        if (frames != 1)
-            throw DicomError(h.file + ": multi-frame images (" + std::to_string(frames) +
-                             " frames in one file) are not supported; export the series as single-frame slices");
-        const int spp = parseIntField(h.samplesPerPixel, h, "Samples per Pixel (0028,0002)", 1, 4, 1, false);
-        if (spp != 1) throw DicomError(h.file + ": colour images (" + std::to_string(spp) + " samples per pixel) are not CT");
-        const auto ipp = parseVector(h.imagePosition, h, "Image Position (Patient) (0020,0032)", 3);
-        const glm::dvec3 p(ipp[0], ipp[1], ipp[2]);
-        pos.push_back({i, p, glm::dot(p, normal)});
-    }
-    std::stable_sort(pos.begin(), pos.end(), [](const Pos& a, const Pos& b) { return a.d < b.d; });
-    for (std::size_t i = 1; i < pos.size(); ++i)
-        if (pos[i].d - pos[i - 1].d < 1e-3) {
-            char b[64];
-            std::snprintf(b, sizeof b, "%.3f", pos[i].d);
-            throw DicomError(std::string("duplicate slice position (") + b + " mm along the slice normal) in " +
-                             slices[pos[i - 1].index].file + " and " + slices[pos[i].index].file);
-        }
-    // Gantry tilt (or a sheared series): the slice origins must lie on the line through the first
-    // one along the normal. Tolerance: printing noise, well below a tenth of a pixel.
-    const double tol = std::max(0.01, 0.05 * std::min(ps[0], ps[1]));
-    for (std::size_t i = 1; i < pos.size(); ++i) {
-        const glm::dvec3 off = (pos[i].ipp - pos[0].ipp) - normal * (pos[i].d - pos[0].d);
-        const double o = glm::length(off);
-        if (o > tol) {
-            const double deg = std::atan2(o, pos[i].d - pos[0].d) * 180.0 / M_PI;
-            char b[160];
-            std::snprintf(b, sizeof b,
-                          "gantry tilt or sheared series: slice positions are %.2f mm off the slice normal at "
-                          "slice %zu (about %.1f deg); tilted series are not supported",
-                          o, i, deg);
-            throw DicomError(b);
-        }
-    }
-    out.order.reserve(pos.size());
-    for (const auto& p : pos) out.order.push_back(p.index);
-    out.origin = pos[0].ipp;
-    out.direction = glm::dmat3(row, col, normal);
-    out.spacingX = ps[1]; // DICOM Pixel Spacing: between rows (along a column) first, then between columns
-    out.spacingY = ps[0];
-    out.z.reserve(pos.size());
-    for (const auto& p : pos) out.z.push_back(p.d - pos[0].d);
-    if (pos.size() == 1) {
-        double t = 1.0;
-        std::vector<double> v;
-        if (parseNumbers(slices[pos[0].index].sliceThickness, v) && v.size() == 1 && v[0] > 0.0) t = v[0];
-        out.z = {0.0};
-        out.singleSliceThickness = t;
-    } else {
-        // Even gaps (every position within 0.01 mm of the uniform fit) -> uniform spacing.
-        const double step = out.z.back() / static_cast<double>(out.z.size() - 1);
-        double dev = 0.0;
-        double gmin = 1e300, gmax = 0.0;
-        for (std::size_t i = 0; i < out.z.size(); ++i) {
-            dev = std::max(dev, std::abs(out.z[i] - step * static_cast<double>(i)));
-            if (i) {
-                gmin = std::min(gmin, out.z[i] - out.z[i - 1]);
-                gmax = std::max(gmax, out.z[i] - out.z[i - 1]);
-            }
-        }
-        out.uniformZ = dev <= 0.01;
-        if (out.uniformZ) {
-            for (std::size_t i = 0; i < out.z.size(); ++i) out.z[i] = step * static_cast<double>(i);
-        } else {
-            char b[160];
-            std::snprintf(b, sizeof b, "uneven slice gaps (%.3f to %.3f mm): the z axis is rectilinear with the exact positions",
-                          gmin, gmax);
-            out.notes.push_back(b);
-        }
-    }
-    return out;
-}
-
-// ---------------------------------------------------------------------------------------------
 
 namespace {
 
 // Decodes one slice's stored values and converts them to HU into dst (rows*columns values).
 // Returns the number of values clamped to the int16 range.
-std::size_t decodeSlice(const SliceHeader& h, int rows, int columns, std::int16_t* dst) {
-    gdcm::ImageReader reader;
-    reader.SetFileName(h.file.c_str());
-    if (!reader.Read()) throw DicomError(h.file + ": cannot read the image (pixel data missing or damaged)");
-    const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
-    if (!ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0010)))
-        throw DicomError(h.file + ": the slice has no pixel data (7FE0,0010)");
-    if (h.pixelValueOffset >= 0 && h.fileSize >= 0 && h.pixelValueOffset + h.pixelValueLength > h.fileSize)
-        throw DicomError(h.file + ": the file ends inside the pixel data (truncated)");
-    // Native (uncompressed) pixel data must hold every pixel; GDCM would pad a short value.
-    const gdcm::DataElement& pxde = ds.GetDataElement(gdcm::Tag(0x7fe0, 0x0010));
-    const bool native = pxde.GetSequenceOfFragments() == nullptr;
-    if (native) {
-        const gdcm::ByteValue* bv = pxde.GetByteValue();
-        if (!bv || bv->GetLength() == 0) throw DicomError(h.file + ": the slice has empty pixel data (7FE0,0010)");
-        const std::uint64_t needBits = static_cast<std::uint64_t>(rows) * static_cast<std::uint64_t>(columns) *
-                                       static_cast<std::uint64_t>(reader.GetImage().GetPixelFormat().GetBitsAllocated());
-        if (static_cast<std::uint64_t>(bv->GetLength()) * 8u < needBits)
-            throw DicomError(h.file + ": the pixel data holds " + std::to_string(bv->GetLength()) + " bytes, " +
-                             std::to_string(needBits / 8u) + " are needed (truncated file?)");
-    }
-    const gdcm::Image& image = reader.GetImage();
-    const unsigned* dims = image.GetDimensions();
-    if (dims[0] != static_cast<unsigned>(columns) || dims[1] != static_cast<unsigned>(rows))
-        throw DicomError(h.file + ": the pixel data is " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
-                         ", the header says " + std::to_string(columns) + "x" + std::to_string(rows));
-    const gdcm::PixelFormat pf = image.GetPixelFormat();
-    if (pf.GetSamplesPerPixel() != 1) throw DicomError(h.file + ": colour pixel data is not CT");
-    const int alloc = pf.GetBitsAllocated();
-    const int stored = pf.GetBitsStored();
-    const int high = pf.GetHighBit();
-    const bool isSigned = pf.GetPixelRepresentation() == 1;
-    if (!(alloc == 8 || alloc == 16 || alloc == 32) || stored < 1 || stored > alloc || high < stored - 1 || high >= alloc)
-        throw DicomError(h.file + ": unsupported pixel format (bits allocated " + std::to_string(alloc) + ", stored " +
-                         std::to_string(stored) + ", high bit " + std::to_string(high) + ")");
-    const std::size_t count = static_cast<std::size_t>(rows) * static_cast<std::size_t>(columns);
-    const std::size_t bytes = count * static_cast<std::size_t>(alloc / 8);
-    const unsigned long len = image.GetBufferLength();
-    if (len < bytes)
-        throw DicomError(h.file + ": the pixel data is shorter than " + std::to_string(rows) + "x" +
-                         std::to_string(columns) + " pixels of " + std::to_string(alloc) + " bits");
-    std::vector<char> buf(len);
-    if (!image.GetBuffer(buf.data())) throw DicomError(h.file + ": cannot decode the pixel data (" +
-                                                       std::string(reader.GetFile().GetHeader().GetDataSetTransferSyntax().GetString() ? reader.GetFile().GetHeader().GetDataSetTransferSyntax().GetString() : "?") + ")");
+struct PixelLayout {
+    int alloc = 16, stored = 16, high = 15;
+    bool isSigned = true;
+    bool bigEndian = false;
+};
+
+void checkLayout(const SliceHeader& h, const PixelLayout& p) {
+    if (!(p.alloc == 8 || p.alloc == 16 || p.alloc == 32) || p.stored < 1 || p.stored > p.alloc ||
+        p.high < p.stored - 1 || p.high >= p.alloc)
+        throw DicomError(h.file + ": unsupported pixel format (bits allocated " + std::to_string(p.alloc) + ", stored " +
+                         std::to_string(p.stored) + ", high bit " + std::to_string(p.high) + ")");
+}
+
+// Stored values -> HU. Stored values sit in bits [high-stored+1, high] of each allocated word;
+// the other bits may carry overlays or garbage and are masked off; signed values are
+// sign-extended from bit 'high'. Returns the number of values clamped to the int16 range.
+std::size_t storedToHu(const SliceHeader& h, const unsigned char* buf, std::size_t count, const PixelLayout& p,
+                       std::int16_t* dst) {
     std::vector<double> v;
     double slope = 1.0, intercept = 0.0;
     if (!h.rescaleSlope.empty()) {
@@ -502,26 +389,154 @@ std::size_t decodeSlice(const SliceHeader& h, int rows, int columns, std::int16_
             throw DicomError(h.file + ": Rescale Intercept '" + h.rescaleIntercept + "' is not a valid number");
         intercept = v[0];
     }
-    // Stored values sit in bits [high-stored+1, high] of each allocated word; the other bits may
-    // carry overlays or garbage and are masked off, signed values are sign-extended from bit 'high'.
-    const int shift = high - stored + 1;
-    const std::uint64_t mask = stored >= 64 ? ~0ull : ((1ull << stored) - 1);
+    const int shift = p.high - p.stored + 1;
+    const std::uint64_t mask = (1ull << p.stored) - 1;
     std::size_t clamped = 0;
     for (std::size_t i = 0; i < count; ++i) {
         std::uint32_t word = 0;
-        if (alloc == 8) word = static_cast<unsigned char>(buf[i]);
-        else if (alloc == 16) {
-            std::uint16_t w;
-            std::memcpy(&w, buf.data() + 2 * i, 2);
-            word = w;
-        } else std::memcpy(&word, buf.data() + 4 * i, 4);
-        std::uint64_t u = (static_cast<std::uint64_t>(word) >> shift) & mask;
+        if (p.alloc == 8) {
+            word = buf[i];
+        } else if (p.alloc == 16) {
+            const unsigned char* q = buf + 2 * i;
+            word = p.bigEndian ? (std::uint32_t(q[0]) << 8 | q[1]) : (std::uint32_t(q[1]) << 8 | q[0]);
+        } else {
+            const unsigned char* q = buf + 4 * i;
+            word = p.bigEndian ? (std::uint32_t(q[0]) << 24 | std::uint32_t(q[1]) << 16 | std::uint32_t(q[2]) << 8 | q[3])
+                               : (std::uint32_t(q[3]) << 24 | std::uint32_t(q[2]) << 16 | std::uint32_t(q[1]) << 8 | q[0]);
+        }
+        const std::uint64_t u = (static_cast<std::uint64_t>(word) >> shift) & mask;
         std::int64_t value = static_cast<std::int64_t>(u);
-        if (isSigned && stored < 64 && (u >> (stored - 1)) & 1u) value -= static_cast<std::int64_t>(1ull << stored);
+        if (p.isSigned && ((u >> (p.stored - 1)) & 1u)) value -= static_cast<std::int64_t>(1ull << p.stored);
         const double hu = std::nearbyint(slope * static_cast<double>(value) + intercept);
         if (hu < -32768.0 || hu > 32767.0) ++clamped;
         dst[i] = static_cast<std::int16_t>(std::clamp(hu, -32768.0, 32767.0));
     }
+    return clamped;
+}
+
+bool isNativeSyntax(const std::string& ts) {
+    return ts == "1.2.840.10008.1.2" || ts == "1.2.840.10008.1.2.1" || ts == "1.2.840.10008.1.2.2";
+}
+
+// Uncompressed pixel data, read straight from where the header walk found it.
+std::size_t decodeNative(const SliceHeader& h, int rows, int columns, std::int16_t* dst) {
+    if (!h.pixelDataPresent) throw DicomError(h.file + ": the slice has no pixel data (7FE0,0010)");
+    if (h.pixelValueOffset < 0) throw DicomError(h.file + ": the pixel data has an undefined length in an uncompressed file");
+    PixelLayout p;
+    auto field = [&](const std::string& text, const char* name, int fallback) {
+        return parseIntField(text, h, name, 0, 64, fallback, false);
+    };
+    p.alloc = field(h.bitsAllocated, "Bits Allocated (0028,0100)", 16);
+    p.stored = field(h.bitsStored, "Bits Stored (0028,0101)", p.alloc);
+    p.high = field(h.highBit, "High Bit (0028,0102)", p.stored - 1);
+    p.isSigned = field(h.pixelRepresentation, "Pixel Representation (0028,0103)", 0) == 1;
+    p.bigEndian = h.transferSyntax == "1.2.840.10008.1.2.2";
+    checkLayout(h, p);
+    const std::size_t count = static_cast<std::size_t>(rows) * static_cast<std::size_t>(columns);
+    const std::size_t bytes = count * static_cast<std::size_t>(p.alloc / 8);
+    if (static_cast<std::uint64_t>(h.pixelValueLength) < bytes)
+        throw DicomError(h.file + ": the pixel data holds " + std::to_string(h.pixelValueLength) + " bytes, " +
+                         std::to_string(bytes) + " are needed");
+    std::vector<unsigned char> buf(bytes);
+    std::ifstream in(h.file, std::ios::binary);
+    in.seekg(static_cast<std::streamoff>(h.pixelValueOffset));
+    in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(bytes));
+    if (static_cast<std::size_t>(in.gcount()) != bytes)
+        throw DicomError(h.file + ": the file ends inside the pixel data (truncated)");
+    return storedToHu(h, buf.data(), count, p, dst);
+}
+
+// Compressed (encapsulated) pixel data and files the header walk could not follow: GDCM.
+std::size_t decodeSliceUnguarded(const SliceHeader& h, int rows, int columns, std::int16_t* dst) {
+    if (h.walked && isNativeSyntax(h.transferSyntax)) return decodeNative(h, rows, columns, dst);
+    if (h.walked && !h.pixelDataPresent) throw DicomError(h.file + ": the slice has no pixel data (7FE0,0010)");
+    gdcm::ImageReader reader;
+    reader.SetFileName(h.file.c_str());
+    if (!reader.Read()) throw DicomError(h.file + ": cannot read the image (pixel data missing or damaged)");
+    const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+    if (!ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0010)))
+        throw DicomError(h.file + ": the slice has no pixel data (7FE0,0010)");
+    const gdcm::Image& image = reader.GetImage();
+    const unsigned* dims = image.GetDimensions();
+    if (dims[0] != static_cast<unsigned>(columns) || dims[1] != static_cast<unsigned>(rows))
+        throw DicomError(h.file + ": the pixel data is " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
+                         ", the header says " + std::to_string(columns) + "x" + std::to_string(rows));
+    const gdcm::PixelFormat pf = image.GetPixelFormat();
+    if (pf.GetSamplesPerPixel() != 1) throw DicomError(h.file + ": colour pixel data is not CT");
+    PixelLayout p;
+    p.alloc = pf.GetBitsAllocated();
+    p.stored = pf.GetBitsStored();
+    p.high = pf.GetHighBit();
+    p.isSigned = pf.GetPixelRepresentation() == 1;
+    checkLayout(h, p);
+    const std::size_t count = static_cast<std::size_t>(rows) * static_cast<std::size_t>(columns);
+    const std::size_t bytes = count * static_cast<std::size_t>(p.alloc / 8);
+    const unsigned long len = image.GetBufferLength();
+    if (len < bytes || len > 4 * bytes + 4096)
+        throw DicomError(h.file + ": the decoded pixel data does not match " + std::to_string(rows) + "x" +
+                         std::to_string(columns) + " pixels of " + std::to_string(p.alloc) + " bits");
+    std::vector<unsigned char> buf(len);
+    if (!image.GetBuffer(reinterpret_cast<char*>(buf.data())))
+        throw DicomError(h.file + ": cannot decode the pixel data (transfer syntax " + h.transferSyntax + ")");
+    return storedToHu(h, buf.data(), count, p, dst); // GDCM hands decoded values over in host byte order
+}
+
+// Debian's GDCM is built with assertions on: some malformed files make it call abort() (found
+// by the corruption test in tests/io/test_dicom.cpp). While GDCM parses a file, SIGABRT jumps
+// back here instead, and the file is reported as damaged. What GDCM had allocated then leaks,
+// and no destructor of the abandoned frames runs; GDCM is not re-entered on the same objects.
+// glibc's abort() releases its lock before raising the signal, so leaving the handler by
+// siglongjmp leaves libc consistent. Calls are serialised: the handler is process-wide.
+thread_local sigjmp_buf* tlsAbortJump = nullptr;
+std::mutex gdcmMutex;
+
+extern "C" void onGdcmAbort(int) {
+    if (tlsAbortJump) siglongjmp(*tlsAbortJump, 1);
+    std::signal(SIGABRT, SIG_DFL); // an abort elsewhere: keep its meaning
+    std::raise(SIGABRT);
+}
+
+// Runs fn; false when GDCM aborted inside it. Exceptions from fn propagate.
+bool runGuarded(const std::function<void()>& fn) {
+    std::lock_guard<std::mutex> lock(gdcmMutex);
+    struct sigaction act {}, old {};
+    act.sa_handler = onGdcmAbort;
+    sigemptyset(&act.sa_mask);
+    act.sa_flags = SA_NODEFER;
+    sigaction(SIGABRT, &act, &old);
+    sigjmp_buf env;
+    volatile bool ok = true;
+    try {
+        if (sigsetjmp(env, 1) == 0) {
+            tlsAbortJump = &env;
+            fn();
+        } else {
+            ok = false;
+        }
+    } catch (...) {
+        tlsAbortJump = nullptr;
+        sigaction(SIGABRT, &old, nullptr);
+        throw;
+    }
+    tlsAbortJump = nullptr;
+    sigaction(SIGABRT, &old, nullptr);
+    return ok;
+}
+
+std::optional<SliceHeader> readHeader(const fs::path& file) {
+    std::optional<SliceHeader> out;
+    if (!runGuarded([&] { out = readHeaderUnguarded(file); })) {
+        if (hasDicmMagic(file))
+            throw DicomError(file.string() + ": damaged DICOM file (GDCM cannot parse its header)");
+        return std::nullopt;
+    }
+    return out;
+}
+
+std::size_t decodeSlice(const SliceHeader& h, int rows, int columns, std::int16_t* dst) {
+    std::size_t clamped = 0;
+    if (!runGuarded([&] { clamped = decodeSliceUnguarded(h, rows, columns, dst); }))
+        throw DicomError(h.file + ": damaged DICOM file (GDCM cannot decode its pixel data)");
     return clamped;
 }
 
