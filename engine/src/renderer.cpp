@@ -43,6 +43,9 @@ void AxisLookup::build(const Grid& g, int axis) {
         gap[i] = coord[i + 1] - coord[i];
         invGap[i] = 1.0 / gap[i];
     }
+    gapF.resize(cells);
+    // Rounded up, so the float offset never understates the true one by more than float error.
+    for (std::size_t i = 0; i < cells; ++i) gapF[i] = std::nextafter(static_cast<float>(gap[i]), 1e30f);
     bucket.clear();
     if (!uniform && n > 1) {
         const double minGap = g.minGap(axis);
@@ -80,6 +83,16 @@ Renderer::Impl::Impl(const Scene& scene) {
         if (scene.renderDistance->size() != vol->size() || !scene.renderDistance->grid().sameGeometry(vol->grid()))
             throw InputError("renderer: the distance field is not on the volume's grid");
         dist = scene.renderDistance;
+        const auto& dv = dist->values();
+        distQ.resize(dv.size());
+        const long n = static_cast<long>(dv.size());
+#pragma omp parallel for schedule(static)
+        for (long i = 0; i < n; ++i) {
+            const double d = static_cast<double>(dv[static_cast<std::size_t>(i)]);
+            // floor(d * 32) is exact (a power-of-two scale); NaN and negatives give 0 (no jump).
+            const double q = d > 0.0 ? std::floor(d * 32.0) : 0.0;
+            distQ[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(std::min(q, 65535.0));
+        }
     }
     const Grid& g = vol->grid();
     for (int a = 0; a < 3; ++a) ax[a].build(g, a);
@@ -131,6 +144,71 @@ Renderer::Impl::Impl(const Scene& scene) {
         }
     }
     buildLut(0.5);
+    buildCellVisibility();
+}
+
+void Renderer::Impl::buildCellVisibility() {
+    // visible(lo, hi) for integer corner HU: the point lo itself when lo == hi, else some HU
+    // bucket [h, h+1] in [lo, hi] with opacity > 0 (prefix counts over lutClass).
+    const std::size_t range = static_cast<std::size_t>(maxHU - minHU + 1);
+    std::vector<std::uint32_t> prefix(range + 1, 0);
+    for (std::size_t h = 0; h < range; ++h) prefix[h + 1] = prefix[h] + (lutClass[h] != detail::kZero ? 1u : 0u);
+    std::vector<std::uint8_t> pointVisible(range);
+    for (std::size_t h = 0; h < range; ++h)
+        pointVisible[h] = tf.opacityAt(static_cast<double>(minHU) + static_cast<double>(h)) > 0.0 ? 1 : 0;
+    const std::size_t n = vol->size();
+    cellVisible.assign((n + 63) / 64, 0);
+    const std::size_t snx = static_cast<std::size_t>(nx), sny = static_cast<std::size_t>(ny);
+    const std::int16_t* v = vol->data();
+    const long words = static_cast<long>(cellVisible.size());
+#pragma omp parallel for schedule(static, 256)
+    for (long wd = 0; wd < words; ++wd) {
+        std::uint64_t bits = 0;
+        for (std::size_t b = 0; b < 64; ++b) {
+            const std::size_t idx = static_cast<std::size_t>(wd) * 64 + b;
+            if (idx >= n) break;
+            const std::size_t i = idx % snx, j = (idx / snx) % sny, k = idx / (snx * sny);
+            // Only cells locate() can name: i <= nx-2 (or 0 on a one-voxel axis).
+            if ((ox && i + 1 >= snx) || (oy && j + 1 >= sny) || (oz && k + 1 >= static_cast<std::size_t>(nz))) continue;
+            const std::int16_t* p = v + idx;
+            const std::int16_t c[8] = {p[0], p[ox], p[oy], p[oy + ox], p[oz], p[oz + ox], p[oz + oy], p[oz + oy + ox]};
+            std::int16_t lo = c[0], hi = c[0];
+            for (int q = 1; q < 8; ++q) {
+                lo = std::min(lo, c[q]);
+                hi = std::max(hi, c[q]);
+            }
+            const std::size_t l = static_cast<std::size_t>(lo - minHU), h = static_cast<std::size_t>(hi - minHU);
+            const bool vis = l == h ? pointVisible[l] != 0 : prefix[h] > prefix[l];
+            if (vis) bits |= std::uint64_t{1} << b;
+        }
+        cellVisible[static_cast<std::size_t>(wd)] = bits;
+    }
+    // Deep-empty: no visible cell in the 3x3x3 block, by separable OR-dilation (bytes), then
+    // packed. Cells locate() never names (the last grid line of an axis) stay 0.
+    std::vector<std::uint8_t> a(n), b(n);
+    for (std::size_t idx = 0; idx < n; ++idx) a[idx] = cellMayBeVisible(idx) ? 1 : 0;
+    const std::size_t strides[3] = {1, snx, snx * sny};
+    const int dims[3] = {nx, ny, nz};
+    for (int q = 0; q < 3; ++q) {
+        const std::size_t st = strides[q];
+        const long total = static_cast<long>(n);
+#pragma omp parallel for schedule(static)
+        for (long li = 0; li < total; ++li) {
+            const std::size_t idx = static_cast<std::size_t>(li);
+            const std::size_t coordq = (idx / st) % static_cast<std::size_t>(dims[q]);
+            std::uint8_t m = a[idx];
+            if (coordq > 0) m |= a[idx - st];
+            if (coordq + 1 < static_cast<std::size_t>(dims[q])) m |= a[idx + st];
+            b[idx] = m;
+        }
+        a.swap(b);
+    }
+    cellDeepEmpty.assign(cellVisible.size(), 0);
+    for (std::size_t idx = 0; idx < n; ++idx) {
+        const std::size_t i = idx % snx, j = (idx / snx) % sny, k = idx / (snx * sny);
+        if ((ox && i + 1 >= snx) || (oy && j + 1 >= sny) || (oz && k + 1 >= static_cast<std::size_t>(nz))) continue;
+        if (!a[idx]) cellDeepEmpty[idx >> 6] |= std::uint64_t{1} << (idx & 63);
+    }
 }
 
 float Renderer::Impl::correctedAlpha(double a) const {
@@ -195,9 +273,9 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
     const int tilesX = (c.W + ts - 1) / ts, tilesY = (c.H + ts - 1) / ts;
     const int tiles = tilesX * tilesY;
     const int threads = s.threads > 0 ? s.threads : omp_get_max_threads();
-    std::uint64_t samples = 0, shaded = 0, jumps = 0;
+    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
     bool cancelled = false;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps) \
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps, approach) \
     reduction(|| : cancelled)
     for (int tile = 0; tile < tiles; ++tile) {
         if (cancel && cancel->load(std::memory_order_relaxed)) {
@@ -222,6 +300,7 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
                         if (visit(c, ray, ks[q], acc)) break;
                 }
                 samples += acc.samples;
+                approach += acc.approach;
                 shaded += acc.shaded;
                 jumps += acc.jumps;
                 writePixel(out, idx, acc);
@@ -230,6 +309,7 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
     out.stats.samples += samples;
     out.stats.shadedSamples += shaded;
     out.stats.jumps += jumps;
+    out.stats.approachSamples += approach;
     out.stats.cancelled = out.stats.cancelled || cancelled;
 }
 
@@ -289,6 +369,9 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
         return;
     }
     buildLut(c.step);
+    cellSkip = s.cellSkip;
+    invStep = 1.0 / c.step;
+    dfbNearWallIdle = halfDiagMax < 2.0 * c.step;
     RenderMode mode = s.mode;
     if ((mode == RenderMode::DFB || mode == RenderMode::LEAP) && !dist) mode = RenderMode::PRC;
     out.stats.rays = pixels;

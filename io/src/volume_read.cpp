@@ -28,26 +28,6 @@ namespace fs = std::filesystem;
 
 namespace detail {
 
-std::string lowerExtension(const fs::path& path) {
-    std::string name = path.filename().string();
-    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
-    if (name.size() > 7 && name.compare(name.size() - 7, 7, ".nii.gz") == 0) return ".nii.gz";
-    const auto dot = name.rfind('.');
-    return dot == std::string::npos ? std::string() : name.substr(dot);
-}
-
-std::uintmax_t fileSizeOrThrow(const fs::path& path) {
-    std::error_code ec;
-    const auto st = fs::status(path, ec);
-    if (ec || !fs::exists(st)) throw FileError("cannot read " + path.string() + ": no such file");
-    if (!fs::is_regular_file(st)) throw FileError("cannot read " + path.string() + ": not a regular file");
-    const auto size = fs::file_size(path, ec);
-    if (ec) throw FileError("cannot read " + path.string() + ": " + ec.message());
-    std::ifstream probe(path, std::ios::binary);
-    if (!probe) throw FileError("cannot read " + path.string() + ": permission denied");
-    return size;
-}
-
 StderrSilencer::StderrSilencer() {
     std::fflush(stderr);
     std::cerr.flush();
@@ -380,6 +360,7 @@ LoadedVolume loadVolume(const fs::path& path, const LoadOptions& options) {
     if (ext == ".mha" || ext == ".mhd") return detail::loadItkVolume(path, "mha");
     if (ext == ".nrrd" || ext == ".nhdr") return detail::loadItkVolume(path, "nrrd");
     if (ext == ".nii" || ext == ".nii.gz") return detail::loadItkVolume(path, "nifti");
+    if (ext == ".dcm" || ext == ".dicom" || detail::isDicomFile(path)) return detail::loadDicomFile(path, options);
     // Raw data with a JSON sidecar: X.raw + X.raw.json, or X.json.
     fs::path sidecar = path;
     sidecar += ".json";
