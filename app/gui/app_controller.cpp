@@ -181,9 +181,11 @@ void AppController::setTfPreset(const QString& name) {
         emit statusChanged();
         return;
     }
-    if (name.toStdString() == study_->tfName) {
+    if (name.toStdString() == study_->tfName ||
+        sameEmptySet(study_->tf, it->tf)) {
+        // Same empty set (DESIGN.md sec. 4): the study's render field is exact for it too.
         field_.reset();
-        tf_ = study_->tf;
+        tf_ = it->tf;
         tfName_ = name;
         installRenderer();
         emit statusChanged();

@@ -24,6 +24,7 @@ void FrameLoop::setRenderer(std::shared_ptr<ViewRenderer> renderer, std::shared_
     keepAlive_ = std::move(keepAlive);
     ++rendererGeneration_;
     pending_.reset();
+    answered_ = serial_; // nothing asked of the old renderer will be answered
 }
 
 bool FrameLoop::hasRenderer() const {
@@ -44,7 +45,7 @@ std::uint64_t FrameLoop::request(const ViewParams& view, const RenderSettings& s
 
 bool FrameLoop::busy() const {
     std::lock_guard lock(mutex_);
-    return rendering_ || pending_.has_value();
+    return answered_ < serial_;
 }
 
 std::uint64_t FrameLoop::lastSerial() const {
@@ -90,11 +91,20 @@ void FrameLoop::workerMain() {
             rendering_ = false;
             if (generation != rendererGeneration_ || stop_) continue; // renderer replaced: drop it
         }
-        if (usable) {
-            // Queued into the GUI thread; dropped by Qt if this object is gone by then.
-            QMetaObject::invokeMethod(
-                this, [this, result = std::move(result)] { emit frameReady(result); }, Qt::QueuedConnection);
-        }
+        // Queued into the GUI thread (dropped by Qt if this object is gone by then). The
+        // request counts as answered only there, once the frame is delivered, so that busy()
+        // stays true while a finished frame waits in the event queue.
+        QMetaObject::invokeMethod(
+            this,
+            [this, usable, generation, serial = req.serial, result = std::move(result)] {
+                {
+                    std::lock_guard lock(mutex_);
+                    if (generation != rendererGeneration_) return;
+                    answered_ = std::max(answered_, serial);
+                }
+                if (usable) emit frameReady(result);
+            },
+            Qt::QueuedConnection);
     }
 }
 

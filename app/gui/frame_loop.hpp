@@ -39,7 +39,7 @@ public:
     [[nodiscard]] bool hasRenderer() const;
     // Latest wins. Returns the serial of this request.
     std::uint64_t request(const ViewParams& view, const RenderSettings& settings);
-    // True while a request is pending or rendering.
+    // True while a request is pending, rendering, or its frame is not delivered yet.
     [[nodiscard]] bool busy() const;
     [[nodiscard]] std::uint64_t lastSerial() const;
 
@@ -60,6 +60,7 @@ private:
     bool rendering_ = false;
     bool stop_ = false;
     std::uint64_t serial_ = 0;
+    std::uint64_t answered_ = 0; // newest request whose frame was delivered (or dropped)
     std::uint64_t rendererGeneration_ = 0;
     std::shared_ptr<ViewRenderer> renderer_;
     std::shared_ptr<const void> keepAlive_;

@@ -339,6 +339,8 @@ void MainWindow::buildDocks() {
         if (i >= 0) rate->setCurrentIndex(i);
     });
     bl->addWidget(rate);
+    // One row: the dock must not take the endoluminal view's height.
+    bar->setMaximumHeight(bar->sizeHint().height() + 4);
     playDock_ = new QDockWidget(tr("Playback"), this);
     playDock_->setObjectName(QStringLiteral("playbackDock"));
     playDock_->setWidget(bar);

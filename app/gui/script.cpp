@@ -37,6 +37,8 @@ void ScriptRunner::start() {
 }
 
 void ScriptRunner::fail(const QString& message) {
+    if (failed_) return;
+    failed_ = finishing_ = true;
     std::fprintf(stderr, "vcnav: %s\n", qPrintable(message.simplified()));
     emit done(2);
 }
@@ -70,11 +72,16 @@ void ScriptRunner::onFrame() {
 }
 
 void ScriptRunner::finish() {
+    if (finishing_) return;
     finishing_ = true;
     const double s = static_cast<double>(clock_.elapsed()) / 1000.0;
     std::printf("vcnav: %d frames in %.2f s (%.1f frames/s), mean render time %.1f ms, mode %s, view %dx%d\n",
                 rendered_, s, s > 0 ? rendered_ / s : 0.0, rendered_ ? renderMsSum_ / rendered_ : 0.0,
                 modeName(app_.settings().mode), app_.lastImage().width(), app_.lastImage().height());
+    if (cl_.autopilot != Autopilot::Off && app_.flight().mode() != FlightController::Mode::Autopilot) {
+        const std::string why = app_.flight().stopMessage();
+        std::printf("vcnav: the autopilot stopped: %s\n", why.empty() ? "end of the centerline" : why.c_str());
+    }
     std::fflush(stdout);
     auto allowed = [this](const QString& path) {
         if (cl_.overwrite || !QFileInfo::exists(path)) return true;
@@ -84,13 +91,13 @@ void ScriptRunner::finish() {
         }
         return confirmOverwrite(&window_, path);
     };
-    if (!cl_.windowScreenshot.isEmpty() && allowed(cl_.windowScreenshot)) {
+    if (!cl_.windowScreenshot.isEmpty() && allowed(cl_.windowScreenshot) && !failed_) {
         if (app_.saveImage(cl_.windowScreenshot, window_.grab().toImage())) {
             std::printf("vcnav: wrote %s\n", qPrintable(cl_.windowScreenshot));
             std::fflush(stdout);
         }
     }
-    if (!cl_.screenshot.isEmpty() && allowed(cl_.screenshot)) {
+    if (!cl_.screenshot.isEmpty() && !failed_ && allowed(cl_.screenshot)) {
         ++pendingShots_;
         app_.saveViewScreenshot(cl_.screenshot, app_.lastImage().size());
     }
@@ -98,7 +105,7 @@ void ScriptRunner::finish() {
 }
 
 void ScriptRunner::maybeQuit() {
-    if (finishing_ && pendingShots_ <= 0 && cl_.quit) emit done(0);
+    if (finishing_ && !failed_ && pendingShots_ <= 0 && cl_.quit) emit done(0);
 }
 
 } // namespace vcnav::gui

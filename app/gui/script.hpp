@@ -32,7 +32,7 @@ private:
     CommandLine cl_;
     AppController& app_;
     MainWindow& window_;
-    bool flying_ = false, finishing_ = false;
+    bool flying_ = false, finishing_ = false, failed_ = false;
     std::uint64_t firstFrame_ = 0;
     int pendingShots_ = 0;
     QElapsedTimer clock_;

@@ -17,7 +17,7 @@ namespace vcnav::gui {
 namespace {
 
 constexpr char kMagic[8] = {'V', 'C', 'N', 'C', 'A', 'C', 'H', 'E'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;
 constexpr std::uint32_t kByteOrderMark = 0x01020304u;
 // Any count read from a file is checked against this before allocating (a damaged file must
 // not make us allocate terabytes).
@@ -281,6 +281,22 @@ std::optional<Study> StudyCache::load(const QString& key) const {
         s.pre.lumenVolumeMl = r.pod<double>();
         s.pre.centerlineLengthMm = r.pod<double>();
         s.pre.lumenComponents = r.pod<std::int32_t>();
+        s.pre.navOffset = r.pod<std::array<int, 3>>();
+        s.pre.fluidVoxels = r.pod<std::uint64_t>();
+        s.pre.centerlineMinClearanceVoxels = r.pod<double>();
+        s.pre.notes.resize(r.count());
+        for (auto& n : s.pre.notes) n = r.str();
+        s.pre.components.resize(r.count());
+        for (auto& c : s.pre.components) {
+            c.voxels = r.pod<std::uint64_t>();
+            c.volumeMl = r.pod<double>();
+            c.meanAirHu = r.pod<double>();
+            c.centroidWorld = r.pod<glm::dvec3>();
+            c.lo = r.pod<std::array<int, 3>>();
+            c.hi = r.pod<std::array<int, 3>>();
+            c.voxel = r.pod<std::array<int, 3>>();
+            c.reason = r.str();
+        }
         if (r.pod<std::uint32_t>() != kByteOrderMark) throw ReadError{};
         s.fromCache = true;
         return s;
@@ -336,6 +352,22 @@ bool StudyCache::store(const QString& key, const Study& s) const {
     w.pod(s.pre.lumenVolumeMl);
     w.pod(s.pre.centerlineLengthMm);
     w.pod(static_cast<std::int32_t>(s.pre.lumenComponents));
+    w.pod(s.pre.navOffset);
+    w.pod(static_cast<std::uint64_t>(s.pre.fluidVoxels));
+    w.pod(s.pre.centerlineMinClearanceVoxels);
+    w.pod(static_cast<std::uint64_t>(s.pre.notes.size()));
+    for (const auto& n : s.pre.notes) w.str(n);
+    w.pod(static_cast<std::uint64_t>(s.pre.components.size()));
+    for (const auto& c : s.pre.components) {
+        w.pod(static_cast<std::uint64_t>(c.voxels));
+        w.pod(c.volumeMl);
+        w.pod(c.meanAirHu);
+        w.pod(c.centroidWorld);
+        w.pod(c.lo);
+        w.pod(c.hi);
+        w.pod(c.voxel);
+        w.str(c.reason);
+    }
     w.pod(kByteOrderMark);
     if (!w.ok()) {
         f.cancelWriting();

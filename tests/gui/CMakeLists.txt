@@ -27,7 +27,7 @@ vcnav_gui_test(test_gui_controller
 vcnav_gui_test(test_gui_window
   badFileShowsMessageBoxAndAppKeepsWorking flyAndExport mprClickMovesCamera)
 
-# The application itself, scripted, on a small volume written by the test (see the script).
+# The application itself, scripted, on a coarse colon phantom written by vcnav-cli.
 add_test(NAME gui.vcnav_scripted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripted_run.sh)
 set_tests_properties(gui.vcnav_scripted PROPERTIES LABELS gui TIMEOUT 60 SKIP_RETURN_CODE 77
-  ENVIRONMENT "VCNAV_GUI_EXE=$<TARGET_FILE:vcnav>;VCNAV_GUI_TEST_TOOL=$<TARGET_FILE:test_gui_controller>")
+  ENVIRONMENT "VCNAV_GUI_EXE=$<TARGET_FILE:vcnav>;VCNAV_CLI=$<TARGET_FILE:vcnav-cli>")

@@ -4,7 +4,7 @@
 # refusal to replace an existing screenshot without --overwrite.
 set -u
 exe=${VCNAV_GUI_EXE:?}
-tool=${VCNAV_GUI_TEST_TOOL:?}
+cli=${VCNAV_CLI:?}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 export XDG_CONFIG_HOME=$tmp/config XDG_CACHE_HOME=$tmp/cache XDG_DATA_HOME=$tmp/data XDG_RUNTIME_DIR=$tmp
@@ -25,13 +25,10 @@ timeout 30 "$exe" "$tmp/bad.mha" --quit >"$tmp/out" 2>"$tmp/err"; rc=$?
 [ $rc -eq 2 ] || fail "bad file gave exit $rc: $(cat "$tmp/err")"
 grep -q "^vcnav: " "$tmp/err" || fail "bad file: no message: $(cat "$tmp/err")"
 
-"$tool" --write-tube "$tmp/tube.mha" || fail "writing the test volume"
+# The colon phantom at a coarse scale (small and quick), through the real pipeline.
+"$cli" phantom colon --scale 0.3 -o "$tmp/tube.mha" >/dev/null || fail "writing the test volume"
 timeout 50 "$exe" "$tmp/tube.mha" --autopilot antegrade --frames 10 --size 160x120 \
   --screenshot "$tmp/shot.png" --quit >"$tmp/out" 2>"$tmp/err"; rc=$?
-if grep -q "has no preprocessing yet" "$tmp/err"; then
-  echo "SKIP: this build has no preprocessing module yet"
-  exit 77
-fi
 [ $rc -eq 0 ] || fail "flight gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
 grep -q "10 frames" "$tmp/out" || fail "no frame report: $(cat "$tmp/out")"
 [ "$(head -c 8 "$tmp/shot.png" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] || fail "no PNG written"
