@@ -63,18 +63,15 @@ public:
         const auto& prm = camera_.params();
         camera::Controls c;
         // Held keys are rates; the manual thrust is scaled so that full thrust flies at the
-        // chosen speed. Mouse drags are angles: turned into the rate that covers them in dt
-        // (the camera then turns smoothly, at most at its own rate limit).
+        // chosen speed.
         c.thrust = std::clamp(in.forward * speed / prm.manualSpeed, -1.0, 1.0);
-        const double mouseYaw = dt > 0.0 ? -in.yawRad / (dt * prm.manualTurnSpeed) : 0.0;
-        const double mousePitch = dt > 0.0 ? in.pitchRad / (dt * prm.manualTurnSpeed) : 0.0;
+        c.yaw = -in.turn;
         if (camera_.mode() == camera::Mode::Autopilot) {
-            c.yaw = -in.turn;
+            // Looking around while the autopilot flies: the view returns when the drag ends.
             c.lookYaw = std::clamp(dt > 0.0 ? -in.yawRad / (dt * prm.lookSpeed) : 0.0, -1.0, 1.0);
             c.lookPitch = std::clamp(dt > 0.0 ? in.pitchRad / (dt * prm.lookSpeed) : 0.0, -1.0, 1.0);
-        } else {
-            c.yaw = std::clamp(-in.turn + mouseYaw, -1.0, 1.0);
-            c.pitch = std::clamp(mousePitch, -1.0, 1.0);
+        } else if (in.yawRad != 0.0 || in.pitchRad != 0.0) {
+            camera_.turn(-in.yawRad, in.pitchRad); // a drag turns the travel direction by its angle
         }
         camera_.update(dt, c);
     }

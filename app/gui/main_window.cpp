@@ -87,7 +87,10 @@ MainWindow::MainWindow(AppController& app, QWidget* parent) : QMainWindow(parent
 
     resize(1400, 900);
     if (!app_.settings().geometry.isEmpty()) restoreGeometry(app_.settings().geometry);
-    if (!app_.settings().windowState.isEmpty()) restoreState(app_.settings().windowState);
+    if (!app_.settings().windowState.isEmpty())
+        restoreState(app_.settings().windowState);
+    else // first start: slices and overview wide enough to read beside the endoluminal view
+        resizeDocks({slicesDock_, overviewDock_}, {300, 360}, Qt::Horizontal);
     refreshRecent();
     refreshStatus();
     refreshPlayback();
