@@ -62,14 +62,36 @@ void VtkView::mouseReleaseEvent(QMouseEvent* e) {
 
 // ---------------------------------------------------------------------------------------------
 namespace {
-// Screen axes of each slice (radiological convention for an LPS grid): right and up in local
-// space. Axial: patient's left on screen right, anterior up, seen from the feet; coronal: seen
-// from the front, head up; sagittal: seen from the patient's left, posterior on the right.
-void sliceAxes(int axis, glm::dvec3* right, glm::dvec3* up) {
+// Screen axes of each slice in the grid's local space. The slices are grid planes; their screen
+// axes follow the radiological convention in patient (LPS) space and are mapped into the grid
+// through its direction matrix, each snapped to the nearest grid axis in the slice plane:
+// axial seen from the feet (patient's left on screen right, anterior up), coronal from the
+// front (head up), sagittal from the patient's left (posterior on screen right). So a volume
+// stored flipped (a NIfTI in RAS order, say) is shown the right way round.
+glm::dvec3 snapToAxis(glm::dvec3 v, int normalAxis, glm::dvec3 fallback) {
+    v[normalAxis] = 0.0;
+    int best = -1;
+    for (int a = 0; a < 3; ++a)
+        if (a != normalAxis && (best < 0 || std::abs(v[a]) > std::abs(v[best]))) best = a;
+    if (std::abs(v[best]) < 1e-6) return fallback;
+    glm::dvec3 out{0.0};
+    out[best] = v[best] > 0 ? 1.0 : -1.0;
+    return out;
+}
+
+void sliceAxes(int axis, const glm::dmat3& direction, glm::dvec3* right, glm::dvec3* up) {
+    glm::dvec3 r, u;
     switch (axis) {
-    case 2: *right = {1, 0, 0}, *up = {0, -1, 0}; break;
-    case 1: *right = {1, 0, 0}, *up = {0, 0, 1}; break;
-    default: *right = {0, 1, 0}, *up = {0, 0, 1}; break;
+    case 2: r = {1, 0, 0}, u = {0, -1, 0}; break;
+    case 1: r = {1, 0, 0}, u = {0, 0, 1}; break;
+    default: r = {0, 1, 0}, u = {0, 0, 1}; break;
+    }
+    const glm::dmat3 toLocal = glm::transpose(direction);
+    *right = snapToAxis(toLocal * r, axis, r);
+    *up = snapToAxis(toLocal * u, axis, u);
+    if (glm::dot(*right, *up) != 0.0) { // both snapped onto one axis: keep the grid's own
+        *right = r;
+        *up = u;
     }
 }
 } // namespace
@@ -110,7 +132,7 @@ void MprView::setStudy(std::shared_ptr<const Study> study, vtkSmartPointer<vtkIm
 
 void MprView::resetCamera() {
     glm::dvec3 right, up;
-    sliceAxes(axis_, &right, &up);
+    sliceAxes(axis_, study_->ct.grid().direction(), &right, &up);
     const glm::dvec3 forward = glm::cross(up, right);
     double b[6];
     image_->GetBounds(b);
@@ -144,7 +166,7 @@ void MprView::setCamera(const CameraPose& pose, double fovDeg) {
     // The eye (a small cross), its view direction and the edges of the view cone, projected
     // into the slice plane and drawn just in front of it.
     glm::dvec3 right, up;
-    sliceAxes(axis_, &right, &up);
+    sliceAxes(axis_, g.direction(), &right, &up);
     const glm::dvec3 towardViewer = -glm::cross(up, right);
     auto inPlane = [&](glm::dvec3 p) {
         p[axis_] = slicePos_;
@@ -241,12 +263,16 @@ void OverviewView::setStudy(std::shared_ptr<const Study> study, vtkSmartPointer<
     vtkPolyDataMapper::SafeDownCast(centerline_->GetMapper())
         ->SetInputData(pathPolyline(study_->pre.centerline, study_->ct.grid()));
     for (auto* a : {surface_.Get(), centerline_.Get(), eye_.Get(), cone_.Get()}) renderer_->AddActor(a);
-    // Seen from the front (anterior), head up, for an LPS grid.
-    const glm::dvec3 ext = study_->ct.grid().extent();
+    // Seen from the front (patient space -y is anterior), head (+z) up, mapped into the grid.
+    const Grid& grid = study_->ct.grid();
+    const glm::dvec3 ext = grid.extent();
+    const glm::dmat3 toLocal = glm::transpose(grid.direction());
+    const glm::dvec3 towardFront = toLocal * glm::dvec3(0, -1, 0), head = toLocal * glm::dvec3(0, 0, 1);
     vtkCamera* cam = renderer_->GetActiveCamera();
-    cam->SetFocalPoint(ext.x / 2, ext.y / 2, ext.z / 2);
-    cam->SetPosition(ext.x / 2, ext.y / 2 - 3.0 * glm::length(ext), ext.z / 2);
-    cam->SetViewUp(0, 0, 1);
+    const glm::dvec3 c = ext * 0.5, pos = c + towardFront * (3.0 * glm::length(ext));
+    cam->SetFocalPoint(c.x, c.y, c.z);
+    cam->SetPosition(pos.x, pos.y, pos.z);
+    cam->SetViewUp(head.x, head.y, head.z);
     renderer_->ResetCamera();
     scheduleRender();
 }
