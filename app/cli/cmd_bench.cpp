@@ -98,7 +98,9 @@ timed pass only), samples_per_ray and jumps_per_ray, and against PRC of the same
 wrong_pixel_fraction (pixels with an RGB channel off by more than 1/255), max_abs_diff (8-bit
 levels), psnr_db (null = identical), missed_first_hits (pixels whose first hit lies more than
 one step beyond PRC's, or that PRC hit and the mode did not; summed over frames). LEAP adds
-hole_pixels, reprojected_cells, new_object_pixels (means per frame). Each mode also gets
+hole_pixels, reprojected_cells, new_object_pixels (means per frame), fallback_frames, and
+reprojection_ms, detection_ms (mean wall time per frame of those stages, first repeat; the rest
+of LEAP's time is the final cast). Each mode also gets
 saving = (PRC - mode) / (PRC - ORACLE) and speed-ups, from the median times.
 
 VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flight path:
@@ -185,6 +187,7 @@ struct ModeRun {
     std::vector<double> frameWrong;
     std::uint64_t rays = 0, samples = 0, shaded = 0, jumps = 0;
     std::uint64_t reprojected = 0, holes = 0, newObjects = 0, fellBack = 0;
+    double reprojectMs = 0.0, detectMs = 0.0, leapMs = 0.0; // LEAP stage times (first repeat)
     TimingSummary t;
     std::vector<double> frameMedianMs;
 };
@@ -437,6 +440,9 @@ int cmdBench(const ArgList& argv) {
                 r.holes += st.holePixels;
                 r.newObjects += st.newObjectPixels;
                 r.fellBack += st.leapFellBack ? 1 : 0;
+                r.reprojectMs += st.leapReprojectMs;
+                r.detectMs += st.leapDetectMs;
+                r.leapMs += st.renderMs;
                 // PRC is first in the list: its frame of this view is the reference.
                 const FrameDiff d = compareFrame(prc.frame.rgba, prc.frame.depth, r.frame.rgba, r.frame.depth, step);
                 r.diff.add(d);
@@ -507,6 +513,9 @@ int cmdBench(const ArgList& argv) {
                         "frames rendered by DFB fallback: %llu of %zu\n",
                         static_cast<double>(r.holes) / n, static_cast<double>(r.reprojected) / n,
                         static_cast<double>(r.newObjects) / n, static_cast<unsigned long long>(r.fellBack), nFrames);
+            std::printf("leap time by stage (mean ms per frame, first repeat): reprojection %.2f, detection %.2f, "
+                        "cast %.2f\n",
+                        r.reprojectMs / n, r.detectMs / n, (r.leapMs - r.reprojectMs - r.detectMs) / n);
         }
     if (vtk) {
         const ModeRun* leap = find("leap");
@@ -600,6 +609,8 @@ int cmdBench(const ArgList& argv) {
             m.set("reprojected_cells", static_cast<double>(r.reprojected) / n);
             m.set("new_object_pixels", static_cast<double>(r.newObjects) / n);
             m.set("fallback_frames", r.fellBack);
+            m.set("reprojection_ms", r.reprojectMs / n);
+            m.set("detection_ms", r.detectMs / n);
         }
         std::vector<double> call(r.callMs.begin(), r.callMs.end());
         m.set("call_median_ms", summarizeTimes(call).median);

@@ -144,6 +144,7 @@ struct Renderer::Impl {
     std::vector<std::uint64_t> cellDeepEmpty;
     bool cellSkip = true; // this frame's RenderSettings::cellSkip
     double invStep = 2.0; // this frame's 1 / step
+    std::int64_t blockSkipBeaten = 0; // ceil(6 H / step) + 1: no block skip is this long (march)
     bool dfbNearWallIdle = false; // halfDiagMax < 2 * step (see march)
     void buildCellVisibility();
     inline bool cellIsDeepEmpty(std::size_t base) const { return (cellDeepEmpty[base >> 6] >> (base & 63)) & 1u; }
@@ -415,7 +416,8 @@ struct Renderer::Impl {
         const double free = tExit - slackMm;
         if (!(free >= 2.0 * step)) return 0;
         if (free >= static_cast<double>(kLeft) * step) return kLeft;
-        return static_cast<std::int64_t>(std::floor(free / step));
+        // As in dfbJump: the product may round up by an ulp of the quotient, far inside slackMm.
+        return static_cast<std::int64_t>(free * invStep);
     }
 
     // March from sample k to the end of the ray (or early termination). kJump: DFB jumping at
@@ -439,7 +441,9 @@ struct Renderer::Impl {
                     std::int64_t dk = 0;
                     if (cellIsDeepEmpty(s.base)) {
                         dk = dfbJump(s, ray.kEnd - k, c.step);
-                        if (cellSkip && dk < ray.kEnd - k)
+                        // The 3x3x3 block reaches at most 3 gaps per axis from p (6 H): a field
+                        // jump that long already beats any block skip (same max, less work).
+                        if (cellSkip && dk < ray.kEnd - k && dk < blockSkipBeaten)
                             dk = std::max(dk, blockSkip(ray, s, ray.o + t * ray.d, ray.kEnd - k, c.step));
                     } else if (!dfbNearWallIdle) {
                         dk = dfbJump(s, ray.kEnd - k, c.step);

@@ -11,6 +11,8 @@
 
 #include <omp.h>
 
+#include <chrono>
+
 namespace vcnav {
 namespace {
 
@@ -48,6 +50,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         return;
     }
 
+    const auto tStart = std::chrono::steady_clock::now();
     // (1) Unique cells of the previous cell buffer (paper sec. 6: many pixels share a cell;
     // each is reprojected once). Open-addressing hash, sized for the previous image.
     const std::size_t prevPixels = prevCells.size();
@@ -297,6 +300,8 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     for (float d : depthBuf) holes += d == kHole;
     out.stats.reprojectedCells = reprojected;
     out.stats.holePixels = holes;
+    const auto tReprojected = std::chrono::steady_clock::now();
+    out.stats.leapReprojectMs = std::chrono::duration<double, std::milli>(tReprojected - tStart).count();
 
     auto kStartOf = [&](const Ray& ray, float depth) -> std::int64_t {
         if (!(depth < kHole)) return 0; // hole pixel: DFB from t0
@@ -385,6 +390,8 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         }
     }
     out.stats.newObjectPixels = marked;
+    out.stats.leapDetectMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tReprojected).count();
 
     // (5) Cast every remaining pixel from its reprojected depth; DFB jumps through any empty
     // stretch (paper sec. 4), hole pixels by DFB from t0.

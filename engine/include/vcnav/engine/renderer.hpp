@@ -83,6 +83,11 @@ struct FrameStats {
     std::uint64_t reprojectedCells = 0; // unique cells reprojected (LEAP)
     std::uint64_t holePixels = 0;       // pixels with no reprojected depth (LEAP)
     std::uint64_t newObjectPixels = 0;  // pixels marked by new-object detection (LEAP)
+    // LEAP's wall time by stage (parts of renderMs; 0 when the frame fell back to DFB):
+    // unique cells, hole check and footprints; new-object detection (its DFB re-casts included).
+    // The rest of renderMs is the final cast.
+    double leapReprojectMs = 0.0;
+    double leapDetectMs = 0.0;
     bool cancelled = false;
 };
 
