@@ -10,7 +10,7 @@ PACKAGES=(
   libinsighttoolkit5-dev libgdcm-dev
   libglm-dev nlohmann-json3-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  xvfb xauth jq
+  xvfb xauth jq python3
   clang libclang-rt-14-dev libomp-dev
 )
 
