@@ -38,6 +38,11 @@ foreach(_t ${_cli_tests})
   add_test(NAME cli.${_name} COMMAND bash ${_t})
   set_tests_properties(cli.${_name} PROPERTIES LABELS integration TIMEOUT 900
     ENVIRONMENT "VCNAV_CLI=$<TARGET_FILE:vcnav-cli>;VCNAV_SHARED_DATA=${VCNAV_SHARED_DATA_DIR};VCNAV_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(VCNAV_SANITIZE AND _name STREQUAL "bench")
+    # The vtk mode loads Mesa's GL driver under Xvfb, which leaks in a module that is unloaded
+    # before LeakSanitizer reports (no name to suppress); address and UB checks stay on.
+    set_property(TEST cli.${_name} APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+  endif()
 endforeach()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/gui/CMakeLists.txt AND TARGET vcnav)
@@ -53,4 +58,9 @@ find_package(ITK QUIET COMPONENTS ITKCommon ITKDistanceMap)
 if(ITK_FOUND)
   include(${ITK_USE_FILE})
   vcnav_unit_tests(itkref vcnav_engine ${ITK_LIBRARIES})
+  if(VCNAV_SANITIZE AND TARGET test_itkref)
+    # ITK 5.2's own ConstNeighborhoodIterator (inside the Maurer filter) forms a pointer below a
+    # null buffer; UBSan flags that in ITK's header, not in vcnav code.
+    target_compile_options(test_itkref PRIVATE -fno-sanitize=pointer-overflow)
+  endif()
 endif()
