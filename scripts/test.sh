@@ -30,7 +30,7 @@ if [ -z "${VCNAV_SKIP_SANITIZE:-}" ]; then
   echo "== stage 2: unit and integration tests under ASan + UBSan"
   cmake --preset sanitize >/dev/null
   cmake --build --preset sanitize -j "$JOBS"
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$PWD/tests/sanitizers/lsan.supp \
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$PWD/tests/sanitizers/lsan.supp:print_suppressions=0 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --preset sanitize -j "$JOBS" -LE "gui|slow|perf"
 fi
