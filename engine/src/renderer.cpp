@@ -371,7 +371,7 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
     buildLut(c.step);
     cellSkip = s.cellSkip;
     invStep = 1.0 / c.step;
-    dfbNearWallIdle = halfDiagMax < 2.0 * c.step;
+    dfbNearWallIdle = 2.0 * halfDiagMax < 2.0 * c.step;
     {
         const double beaten = std::ceil(6.0 * halfDiagMax * invStep) + 1.0;
         blockSkipBeaten = beaten < 1e15 ? static_cast<std::int64_t>(beaten) : std::numeric_limits<std::int64_t>::max();

@@ -145,7 +145,7 @@ struct Renderer::Impl {
     bool cellSkip = true; // this frame's RenderSettings::cellSkip
     double invStep = 2.0; // this frame's 1 / step
     std::int64_t blockSkipBeaten = 0; // ceil(6 H / step) + 1: no block skip is this long (march)
-    bool dfbNearWallIdle = false; // halfDiagMax < 2 * step (see march)
+    bool dfbNearWallIdle = false; // 2 * halfDiagMax < 2 * step (see march)
     void buildCellVisibility();
     inline bool cellIsDeepEmpty(std::size_t base) const { return (cellDeepEmpty[base >> 6] >> (base & 63)) & 1u; }
     inline bool cellMayBeVisible(std::size_t base) const {
@@ -356,25 +356,33 @@ struct Renderer::Impl {
     //      and its HU lies in [min corner, max corner] (huAt). Opacity > 0 there means C_q is a
     //      visible cell (TransferFunction::anyOpacityIn is exact, and alphaOf is 0 exactly where
     //      the TF is 0), so all 8 corners of C_q are non-empty voxels (computeEmptyMask). The
-    //      point Q that q's trilinear weights describe lies in the box of C_q, hence within the
-    //      cell's half-diagonal of its nearest corner w: |Q - w| <= h(C_q) <= H, where H is the
-    //      largest half-diagonal of any cell (rectilinear grids: from the largest gap per axis).
-    //  (2) Offset. We read the field at the voxel v nearest to p (per axis the nearer grid line
+    //      point Q that q's trilinear weights describe lies in the closed box B_q of C_q.
+    //  (2) The field bounds the distance to the whole box, not only to its corners. For a grid
+    //      point v, the point of B_q nearest to v clamps each coordinate of v into the cell's
+    //      range [lo_a, hi_a]. lo_a and hi_a are adjacent grid lines and v_a is itself a grid
+    //      line, so the clamped coordinate is lo_a or hi_a in every case (inside the range v_a
+    //      can only equal one of them). The nearest point of B_q is therefore a corner c of C_q,
+    //      a non-empty voxel, and |v - Q| >= |v - c| >= the true distance from v to the nearest
+    //      non-empty voxel. (An earlier version charged the footprint separately, |Q - c| <= H,
+    //      the largest cell half-diagonal; this argument shows that term is not needed, which
+    //      lets every jump near a wall be longer by H.)
+    //  (3) Offset. We read the field at the voxel v nearest to p (per axis the nearer grid line
     //      of p's cell) and compute the offset |P - v| from p's own fractions and gaps (not a
     //      bound: the actual distance, at most p's cell half-diagonal).
-    //  (3) Quantisation. D(v) is rounded toward zero (distanceTransform, then distQ's 1/32 mm
+    //  (4) Quantisation. D(v) is rounded toward zero (distanceTransform, then distQ's 1/32 mm
     //      units, floor again), so the true distance from v to the nearest non-empty voxel is
-    //      >= D(v); in particular |v - w| >= D(v).
-    //  Triangle inequality: |P - Q| >= |v - w| - |P - v| - |Q - w| >= D(v) - |P - v| - H.
-    //  (4) Float rounding. P and Q are where the double positions o + t*d land after locate();
+    //      >= D(v); with (2), |v - Q| >= D(v).
+    //  Triangle inequality: |P - Q| >= |v - Q| - |P - v| >= D(v) - |P - v|.
+    //  (5) Float rounding. P and Q are where the double positions o + t*d land after locate();
     //      they differ from the exact ray points by a rounding error (~1e-16 relative in the
     //      positions, ~6e-8 relative of a gap in the float fractions, ~1e-16 in |d| = 1); slackMm
     //      (>= 1e-3 mm) covers it by orders of magnitude. So every visible sample q on the ray
-    //      has t_q - t_p >= free := D(v) - |P - v| - H - slack.
+    //      has t_q - t_p >= free := D(v) - |P - v| - slack.
     //  Every sample strictly between p and the landing sample t_p + dk*step (dk = floor(free /
     //  step), snapped down to the t_k grid) is nearer than free, so it has opacity 0: skipping
     //  it changes nothing in compositing (adding a zero contribution is exact), and the landing
-    //  sample itself is evaluated. Hence DFB is bit-identical to PRC (tests/engine/test_renderer).
+    //  sample itself is evaluated. Hence DFB is bit-identical to PRC (tests/engine/test_renderer:
+    //  randomised volumes, transfer functions, all three grid kinds, cameras and fields of view).
     inline std::int64_t dfbJump(const Sample& s, std::int64_t kLeft, double step) const {
         const int vi = s.i + ((ox && s.fx >= 0.5f) ? 1 : 0);
         const int vj = s.j + ((oy && s.fy >= 0.5f) ? 1 : 0);
@@ -387,7 +395,7 @@ struct Renderer::Impl {
                                       static_cast<std::size_t>(nx) * (static_cast<std::size_t>(vj) +
                                                                       static_cast<std::size_t>(ny) * static_cast<std::size_t>(vk))];
         const double D = static_cast<double>(q) * (1.0 / 32.0);
-        const double free = D - static_cast<double>(std::sqrt(dx * dx + dy * dy + dz * dz)) - halfDiagMax - slackMm;
+        const double free = D - static_cast<double>(std::sqrt(dx * dx + dy * dy + dz * dz)) - slackMm;
         if (!(free >= 2.0 * step)) return 0;
         if (free >= static_cast<double>(kLeft) * step) return kLeft;
         // Snap down to the t_k grid. free * (1/step) may round up by an ulp of the quotient,
@@ -436,8 +444,9 @@ struct Renderer::Impl {
             if (a == 0.0f) {
                 if constexpr (kJump) {
                     // A cell that is not deep-empty has a non-empty corner w, so D(v) <= |v - w|
-                    // <= 2H and the DFB bound D(v) - |P - v| - H - slack < H: when H < 2 steps it
-                    // cannot jump, and the field need not be read (it is the cache-missing load).
+                    // <= 2H (v and w are corners of the same cell) and the DFB bound
+                    // D(v) - |P - v| - slack < 2H: when 2H < 2 steps it cannot jump, and the field
+                    // need not be read (it is the cache-missing load).
                     std::int64_t dk = 0;
                     if (cellIsDeepEmpty(s.base)) {
                         dk = dfbJump(s, ray.kEnd - k, c.step);
