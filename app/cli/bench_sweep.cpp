@@ -114,12 +114,19 @@ std::vector<Config> buildConfigs(const Job& job, const SweepOptions& options, st
                                   {"epsilon", &LeapOptions::useEpsilon},
                                   {"hole-check", &LeapOptions::holeCheck},
                                   {"new-objects", &LeapOptions::newObjectDetection},
-                                  {"square", &LeapOptions::square}};
+                                  {"square", &LeapOptions::square},
+                                  {"tight", &LeapOptions::tightFootprint},
+                                  {"exact-depth", &LeapOptions::exactCellDepth}};
         for (const auto& t : toggles) {
             LeapOptions o = d;
             o.*t.field = !(d.*t.field);
-            add(with(RenderMode::LEAP, base.stepMm, base.earlyTermination, o), "leap_options",
-                std::string(t.name) + (o.*t.field ? "=1" : "=0"));
+            std::string label = std::string(t.name) + (o.*t.field ? "=1" : "=0");
+            // square vs circle is a choice within the paper's footprint only.
+            if (t.field == &LeapOptions::square && o.tightFootprint) {
+                o.tightFootprint = false;
+                label += ",tight=0";
+            }
+            add(with(RenderMode::LEAP, base.stepMm, base.earlyTermination, o), "leap_options", label);
         }
         LeapOptions cons = d;
         cons.paperDepth = false;
@@ -127,6 +134,7 @@ std::vector<Config> buildConfigs(const Job& job, const SweepOptions& options, st
         cons.holeCheck = true;
         cons.newObjectDetection = true;
         cons.square = true;
+        cons.tightFootprint = false; // the paper's square covers a superset of the tight box
         add(with(RenderMode::LEAP, base.stepMm, base.earlyTermination, cons), "leap_options", "conservative");
     }
     return configs;

@@ -42,14 +42,21 @@ Json leapOptionsJson(const LeapOptions& o) {
         .set("epsilon_voxels", o.epsilonVoxels)
         .set("hole_check", o.holeCheck)
         .set("new_object_detection", o.newObjectDetection)
-        .set("square", o.square);
+        .set("square", o.square)
+        .set("tight_footprint", o.tightFootprint)
+        .set("exact_cell_depth", o.exactCellDepth)
+        .set("footprint_margin_px", o.footprintMarginPx)
+        .set("fallback_angle_deg", o.fallbackAngleDeg)
+        .set("fallback_translation_mm", o.fallbackTranslationMm);
     return j;
 }
 
 std::string describeLeapOptions(const LeapOptions& o) {
     std::ostringstream s;
     s << "paper-depth=" << o.paperDepth << ",epsilon=" << o.useEpsilon << ",eps-voxels=" << o.epsilonVoxels
-      << ",hole-check=" << o.holeCheck << ",new-objects=" << o.newObjectDetection << ",square=" << o.square;
+      << ",hole-check=" << o.holeCheck << ",new-objects=" << o.newObjectDetection << ",square=" << o.square
+      << ",tight=" << o.tightFootprint << ",exact-depth=" << o.exactCellDepth << ",margin-px=" << o.footprintMarginPx
+      << ",fallback-deg=" << o.fallbackAngleDeg << ",fallback-mm=" << o.fallbackTranslationMm;
     return s.str();
 }
 
@@ -74,9 +81,23 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
         } else if (k == "hole-check") o.holeCheck = flag();
         else if (k == "new-objects") o.newObjectDetection = flag();
         else if (k == "square") o.square = flag();
-        else
+        else if (k == "tight") o.tightFootprint = flag();
+        else if (k == "exact-depth") o.exactCellDepth = flag();
+        else if (k == "margin-px") {
+            o.footprintMarginPx = parseNumber(v, "--leap margin-px");
+            if (!(o.footprintMarginPx >= 0.0 && o.footprintMarginPx <= 64.0))
+                throw UsageError("--leap margin-px must be in [0, 64]");
+        } else if (k == "fallback-deg") {
+            o.fallbackAngleDeg = parseNumber(v, "--leap fallback-deg");
+            if (!(o.fallbackAngleDeg >= 0.0 && o.fallbackAngleDeg <= 180.0))
+                throw UsageError("--leap fallback-deg must be in [0, 180]");
+        } else if (k == "fallback-mm") {
+            o.fallbackTranslationMm = parseNumber(v, "--leap fallback-mm");
+            if (!(o.fallbackTranslationMm >= 0.0)) throw UsageError("--leap fallback-mm must be >= 0");
+        } else
             throw UsageError("--leap: unknown option '" + k +
-                             "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, square)");
+                             "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, square, tight, "
+                             "exact-depth, margin-px, fallback-deg, fallback-mm)");
     }
     return o;
 }
@@ -118,7 +139,8 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
 --tf      transfer function file (default: the colon preset)
 --frames  A:B renders frames A..B-1 of the path (either side may be left out; default all)
 --fov     vertical field of view, overriding the path's
---leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=1,new-objects=1,square=1
+--leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=1,new-objects=1,square=1,
+          tight=1,exact-depth=0,margin-px=1,fallback-deg=30,fallback-mm=10 (renderer.hpp LeapOptions)
 --repeat  fly the path R times (LEAP's history restarts each time); a frame's time is the
           median of its R times (default 1). Errors come from the first pass.
 --json    write the report as JSON (atomically)

@@ -190,7 +190,34 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             if (theta - beta >= 0.5 * kPi) continue;
             int x0 = 0, x1 = c.W - 1, y0 = 0, y1 = c.H - 1;
             double u = 0.0, v = 0.0, R2 = std::numeric_limits<double>::infinity();
-            if (theta + beta < 0.5 * kPi - 1e-9) {
+            if (opt.tightFootprint && cp.z > r * (1.0 + 1e-9)) {
+                // The sphere lies wholly in front of the eye plane (z > r, i.e. theta + beta <
+                // 90 deg), so its image is a bounded ellipse. Its extreme columns are where a
+                // plane through the eye that contains the up axis touches the sphere: the plane
+                // of image column u' = u - W/2 has normal (f, 0, -u') in (R, U, F) coordinates,
+                // and it is tangent when (f x - u' z)^2 = r^2 (f^2 + u'^2), a quadratic in u'
+                // with the roots f (x z -+ r sqrt(x^2 + z^2 - r^2)) / (z^2 - r^2) (its
+                // discriminant reduces to f^2 r^2 (x^2 + z^2 - r^2) > 0). Rows likewise with y,
+                // and v = H/2 - v'. Every pixel whose centre ray meets the sphere has its centre
+                // inside this box; the tolerance covers the rounding of these few operations.
+                const double z2r2 = cp.z * cp.z - r * r;
+                const double sx = r * std::sqrt(cp.x * cp.x + z2r2), sy = r * std::sqrt(cp.y * cp.y + z2r2);
+                const double uLo = c.f * (cp.x * cp.z - sx) / z2r2, uHi = c.f * (cp.x * cp.z + sx) / z2r2;
+                const double vLo = c.f * (cp.y * cp.z - sy) / z2r2, vHi = c.f * (cp.y * cp.z + sy) / z2r2;
+                const double tol = 1e-9 * (std::abs(uLo) + std::abs(uHi) + std::abs(vLo) + std::abs(vHi) + c.f) + 1e-6 +
+                                   std::max(0.0, opt.footprintMarginPx);
+                const double fx0 = std::ceil(W * 0.5 + uLo - tol - 0.5), fx1 = std::floor(W * 0.5 + uHi + tol - 0.5);
+                const double fy0 = std::ceil(H * 0.5 - vHi - tol - 0.5), fy1 = std::floor(H * 0.5 - vLo + tol - 0.5);
+                if (fx1 < 0.0 || fy1 < 0.0 || fx0 > W - 1 || fy0 > H - 1 || fx0 > fx1 || fy0 > fy1)
+                    continue; // the sphere misses the view
+                x0 = static_cast<int>(std::max(0.0, fx0));
+                x1 = static_cast<int>(std::min(W - 1, fx1));
+                y0 = static_cast<int>(std::max(0.0, fy0));
+                y1 = static_cast<int>(std::min(H - 1, fy1));
+                u = W * 0.5 + c.f * cp.x / cp.z; // (only the circle test and exactCellDepth read these)
+                v = H * 0.5 - c.f * cp.y / cp.z;
+                R2 = std::numeric_limits<double>::max(); // finite: bounded; the box is the footprint
+            } else if (!opt.tightFootprint && theta + beta < 0.5 * kPi - 1e-9) {
                 u = W * 0.5 + c.f * cp.x / cp.z;
                 v = H * 0.5 - c.f * cp.y / cp.z;
                 // Paper: s2 = r f' / sqrt(d^2 - r^2) (eq. 1 with f' = |EP| = f / cos(theta)), or
@@ -226,7 +253,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             // side of a wide view): its image is unbounded, so it may cover any pixel.
             ++reprojected;
             const float lf = static_cast<float>(l);
-            const bool circle = !opt.square && std::isfinite(R2);
+            const bool circle = !opt.tightFootprint && !opt.square && std::isfinite(R2);
             if (opt.exactCellDepth) {
                 // Per pixel, where its own ray enters the cell's box (ray-box slabs in local
                 // space): exact, so never beyond the cell, and pixels whose ray misses the cell
@@ -235,7 +262,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 const double back = opt.paperDepth ? 0.0 : c.step;
                 const double lMiss = std::max(0.0, d - r - c.step);
                 const bool margin = opt.footprintMarginPx > 0.0;
-                if (std::isfinite(R2)) {
+                if (std::isfinite(R2) && !opt.tightFootprint) {
                     const double ct = std::cos(theta + beta);
                     const double rad = c.f * beta / (ct * ct) * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx);
                     x0 = std::max(x0, static_cast<int>(std::max(0.0, std::ceil(u - rad - 0.5))));

@@ -48,6 +48,7 @@ RenderSettings leapSettings(bool conservative, int threads = 1) {
         s.leap.paperDepth = true;
         s.leap.useEpsilon = true;
         s.leap.footprintMarginPx = 0.0;
+        s.leap.tightFootprint = false; // the paper's 4*s2 square
     }
     return s;
 }
@@ -106,12 +107,13 @@ TEST(Leap, ConservativeEqualsPrcOnSmoothFlights) {
         TestScene ts = makeScene(kind == Kind::Rectilinear ? rectilinearTube(t) : tubeVolume(t),
                                  TransferFunction::colonDefault());
         const Grid& g = ts.volume->grid();
-        for (int variant = 0; variant < 3; ++variant) { // square, circle, exact cell depth
+        for (int variant = 0; variant < 4; ++variant) { // square, circle, exact cell depth, tight footprint
             const bool square = variant != 1;
             Renderer leap(ts.scene()), prc(ts.scene());
             RenderSettings s = leapSettings(true);
             s.leap.square = square;
             s.leap.exactCellDepth = variant == 2;
+            s.leap.tightFootprint = variant == 3;
             std::uint64_t leapSamples = 0, prcSamples = 0, reprojected = 0;
             for (int f = 0; f < 10; ++f) {
                 const ViewParams v = viewAt(tubePose(t, g, 10.0 + 0.8 * f));
@@ -316,10 +318,15 @@ TEST(Leap, JerkyFlightsWithDefaultOptions) {
     const TubeSpec t = tubeOf(Kind::Regular);
     TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
     const Grid& g = ts.volume->grid();
-    for (int variant = 0; variant < 3; ++variant) { // paper, conservative without margin, defaults
+    // paper; conservative depth without margin on the paper's footprint; defaults; conservative
+    // depth without margin on the tight footprint (the margin matters more there: no 2*s2
+    // over-coverage lets a neighbouring cell cover a silhouette pixel).
+    for (int variant = 0; variant < 4; ++variant) {
         Renderer leap(ts.scene()), prc(ts.scene());
         RenderSettings s = leapSettings(variant > 0);
-        if (variant == 1) s.leap.footprintMarginPx = 0.0;
+        if (variant == 1 || variant == 3) s.leap.footprintMarginPx = 0.0;
+        if (variant == 1) s.leap.tightFootprint = false;
+        if (variant == 3) s.leap.tightFootprint = true;
         if (variant == 2) {
             s = RenderSettings{};
             s.threads = 1;
@@ -349,6 +356,9 @@ TEST(Leap, JerkyFlightsWithDefaultOptions) {
         if (variant == 2) { // the defaults meet the error goal on this flight
             EXPECT_EQ(total.missedFirstHits, 0u);
             EXPECT_LT(wrong, 1e-4);
+        } else if (variant == 3) { // measured 69 missed, 1.0e-3 wrong
+            EXPECT_LE(total.missedFirstHits, 120u);
+            EXPECT_LT(wrong, 2e-3);
         } else { // the approximations' measured error, bounded
             EXPECT_LE(total.missedFirstHits, 30u);
             EXPECT_LT(wrong, 1e-3);

@@ -47,6 +47,17 @@ struct LeapOptions {
     // cell are not covered. Exact, so never beyond the cell, and much tighter than one depth for
     // the whole footprint where the wall is seen at a grazing angle.
     bool exactCellDepth = false;
+    // Beyond the paper: the footprint is the exact bounding box of the bounding sphere's image
+    // (an ellipse; the tangent planes through the eye give its extent in closed form), widened
+    // by footprintMarginPx. It holds every pixel whose ray meets the sphere, at any angle and
+    // field of view, and is 2.7 to 4 times smaller in area than the paper's 4*s2 square (near
+    // the axis the ellipse's half-width is s2, not 2*s2). false: the paper's footprint (the
+    // 2*s2 bound, widened where the paper's argument does not hold; square or circle by
+    // `square`). `square` has no effect when this is on. Off by default: measured on the colon
+    // phantom's flight (256x256, frames 0-79), it saves about one sample per ray but misses 35
+    // first hits where the paper's footprint misses none (the over-coverage of the 4*s2 square
+    // is what lets a nearer neighbouring cell cover a pixel whose own cell was not recorded).
+    bool tightFootprint = false;
     // Coherence rule: a frame whose view turned by more than this angle (forward vectors), or
     // whose eye moved by more than this distance, since the previous frame is rendered by DFB
     // alone (leapFellBack), as are the first frame and the frame after resetHistory().
