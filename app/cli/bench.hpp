@@ -46,6 +46,10 @@ struct SweepOptions {
     std::filesystem::path outJson, outSvg, outText;
 };
 
+// A jerky flight from a smooth one: frame f's view turned about its up vector by -swing/2 (even
+// f) or +swing/2 (odd f), so consecutive frames differ by a turn of swingDeg; eyes unchanged.
+void jerkPath(Path& path, double swingDeg);
+
 // InputError when the study's buffers at this image size would not fit in memory.
 void checkSweepFits(const Job& job, const SweepOptions& options);
 // Runs the speed-versus-error study and writes its three files. Returns the JSON written.

@@ -102,6 +102,16 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
     return o;
 }
 
+void jerkPath(Path& path, double swingDeg) {
+    for (std::size_t f = 0; f < path.frames.size(); ++f) {
+        CameraPose& p = path.frames[f].pose;
+        const CameraPose o = p.orthonormalized();
+        const double a = ((f % 2) ? 0.5 : -0.5) * swingDeg * (3.14159265358979323846 / 180.0);
+        p.forward = std::cos(a) * o.forward + std::sin(a) * o.right();
+        p.up = o.up;
+    }
+}
+
 } // namespace bench
 
 namespace {
@@ -139,6 +149,8 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
 --tf      transfer function file (default: the colon preset)
 --frames  A:B renders frames A..B-1 of the path (either side may be left out; default all)
 --fov     vertical field of view, overriding the path's
+--jerk    DEG: a jerky flight: every frame's view is turned about its up vector by -DEG/2 and
+          +DEG/2 alternately, so consecutive frames differ by a turn of DEG (eyes unchanged)
 --leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=1,new-objects=1,square=1,
           tight=1,exact-depth=0,margin-px=1,fallback-deg=30,fallback-mm=10 (renderer.hpp LeapOptions)
 --repeat  fly the path R times (LEAP's history restarts each time); a frame's time is the
@@ -257,7 +269,7 @@ int cmdBench(const ArgList& argv) {
     OptionSpec spec;
     spec.valued = {"--path", "--size", "--modes", "--threads", "--step", "--tf", "--frames", "--json",
                    "--repeat", "--fov", "--early-termination", "--leap", "--sweep-out", "--sweep-steps",
-                   "--sweep-et", "--sweep-ref-step", "--save-frames"};
+                   "--sweep-et", "--sweep-ref-step", "--save-frames", "--jerk"};
     spec.flags = {"--sweep"};
     const Args args(argv, spec);
     if (args.help()) {
@@ -278,6 +290,8 @@ int cmdBench(const ArgList& argv) {
     if (!(et > 0.0 && et <= 1.0)) throw UsageError("--early-termination must be in (0, 1]");
     const int repeat = args.integer("--repeat", 1);
     if (repeat < 1 || repeat > 1000) throw UsageError("--repeat must be between 1 and 1000");
+    const double jerkDeg = args.number("--jerk", 0.0);
+    if (!(jerkDeg >= 0.0 && jerkDeg <= 170.0)) throw UsageError("--jerk must be between 0 and 170 degrees");
     const bool fovGiven = args.has("--fov");
     const double fovOverride = args.number("--fov", 90.0); // used only when given
     if (fovGiven && !(fovOverride >= 1.0 && fovOverride <= 170.0))
@@ -358,6 +372,12 @@ int cmdBench(const ArgList& argv) {
     }
     if (path.frames.empty()) throw InputError("the path has no frames");
     const Range range = parseFrames(args.value("--frames"), path.frames.size());
+    if (jerkDeg > 0.0) {
+        jerkPath(path, jerkDeg);
+        char note[64];
+        std::snprintf(note, sizeof note, " with a %g deg jerk between frames", jerkDeg);
+        pathSource += note;
+    }
 
     // The render field, once, as the application computes it after loading a study.
     const auto tPre0 = std::chrono::steady_clock::now();
@@ -565,7 +585,8 @@ int cmdBench(const ArgList& argv) {
                             .set("frames_in_path", static_cast<std::uint64_t>(path.frames.size()))
                             .set("first_frame", static_cast<std::uint64_t>(range.begin))
                             .set("end_frame", static_cast<std::uint64_t>(range.end))
-                            .set("fov_deg", job.fovDeg));
+                            .set("fov_deg", job.fovDeg)
+                            .set("jerk_deg", jerkDeg));
     context.set("transfer_function", tfSource);
     context.set("settings", Json::object()
                                 .set("width", job.width)

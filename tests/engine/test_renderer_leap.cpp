@@ -312,25 +312,29 @@ TEST(Leap, NewIncomingObjectDetection) {
     EXPECT_GT(marked, 0u);
 }
 
-// Jerky flights: turns of 20 degrees and more between frames (below the coherence threshold,
-// so reprojection is used), with the default options and with exact cell depth.
+// Jerky flights: turns of 25 degrees between frames. Variants 0-3 switch the coherence fallback
+// off so that reprojection itself is measured under the jerks; variant 4 is the defaults, whose
+// fallback rule (LeapOptions::fallbackAngleDeg, measured by scripts/fallback-rule.sh) sends
+// such frames to DFB.
 TEST(Leap, JerkyFlightsWithDefaultOptions) {
     const TubeSpec t = tubeOf(Kind::Regular);
     TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
     const Grid& g = ts.volume->grid();
-    // paper; conservative depth without margin on the paper's footprint; defaults; conservative
-    // depth without margin on the tight footprint (the margin matters more there: no 2*s2
-    // over-coverage lets a neighbouring cell cover a silhouette pixel).
-    for (int variant = 0; variant < 4; ++variant) {
+    // 0 paper; 1 conservative depth without margin on the paper's footprint; 2 defaults without
+    // the fallback; 3 conservative depth without margin on the tight footprint (the margin
+    // matters more there: no 2*s2 over-coverage lets a neighbouring cell cover a silhouette
+    // pixel); 4 defaults.
+    for (int variant = 0; variant < 5; ++variant) {
         Renderer leap(ts.scene()), prc(ts.scene());
         RenderSettings s = leapSettings(variant > 0);
         if (variant == 1 || variant == 3) s.leap.footprintMarginPx = 0.0;
         if (variant == 1) s.leap.tightFootprint = false;
         if (variant == 3) s.leap.tightFootprint = true;
-        if (variant == 2) {
+        if (variant == 2 || variant == 4) {
             s = RenderSettings{};
             s.threads = 1;
         }
+        if (variant < 4) s.leap.fallbackAngleDeg = 180.0;
         Diff total;
         std::uint64_t fellBack = 0;
         for (int f = 0; f < 14; ++f) {
@@ -352,8 +356,14 @@ TEST(Leap, JerkyFlightsWithDefaultOptions) {
         std::printf("[ measured ] jerky flight (25 deg swings), variant %d: wrong pixel fraction %.2e, missed "
                     "first hits %zu, fallbacks %llu\n",
                     variant, wrong, total.missedFirstHits, static_cast<unsigned long long>(fellBack));
+        if (variant == 4) { // every turn is beyond the measured rule: DFB, exact
+            EXPECT_EQ(fellBack, 14u);
+            EXPECT_EQ(total.wrongPixels, 0u);
+            EXPECT_EQ(total.missedFirstHits, 0u);
+            continue;
+        }
         EXPECT_EQ(fellBack, 1u); // only the first frame
-        if (variant == 2) { // the defaults meet the error goal on this flight
+        if (variant == 2) { // reprojection with the default options meets the error goal here too
             EXPECT_EQ(total.missedFirstHits, 0u);
             EXPECT_LT(wrong, 1e-4);
         } else if (variant == 3) { // measured 69 missed, 1.0e-3 wrong

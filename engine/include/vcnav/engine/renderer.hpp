@@ -60,8 +60,11 @@ struct LeapOptions {
     bool tightFootprint = false;
     // Coherence rule: a frame whose view turned by more than this angle (forward vectors), or
     // whose eye moved by more than this distance, since the previous frame is rendered by DFB
-    // alone (leapFellBack), as are the first frame and the frame after resetHistory().
-    double fallbackAngleDeg = 30.0;
+    // alone (leapFellBack), as are the first frame and the frame after resetHistory(). The
+    // angle is measured (scripts/fallback-rule.sh, README): with the fallback off, LEAP is
+    // faster than DFB at turns of 10 degrees between frames and slower at 20 on the colon
+    // phantom (slower at 45 on the pipe), and it starts to miss first hits beyond 30 degrees.
+    double fallbackAngleDeg = 15.0;
     double fallbackTranslationMm = 10.0;
 };
 
