@@ -103,11 +103,11 @@ Renderer::Impl::Impl(const Scene& scene) {
     oy = ny > 1 ? static_cast<std::size_t>(nx) : 0;
     oz = nz > 1 ? static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) : 0;
     extent = g.extent();
-    // H of the DFB margin (see dfbJump): the largest cell half-diagonal, from the largest gap per
+    // H: the largest cell half-diagonal (blockSkipBeaten), from the largest gap per
     // axis (for a rectilinear grid these may come from different cells: an upper bound).
     const double gx = nx > 1 ? g.maxGap(0) : 0.0, gy = ny > 1 ? g.maxGap(1) : 0.0, gz = nz > 1 ? g.maxGap(2) : 0.0;
     halfDiagMax = 0.5 * std::sqrt(gx * gx + gy * gy + gz * gz);
-    // Float slack of a jump (see dfbJump): positions are doubles of magnitude <= the box size
+    // Float slack of a jump (see dfbFree): positions are doubles of magnitude <= the box size
     // plus the eye's distance, rounded to ~1e-16 relative; fractions are floats (~6e-8 relative
     // of a gap). 1e-3 mm plus 1e-7 of the largest extent dominates both by orders of magnitude.
     slackMm = 1e-3 + 1e-7 * std::max({extent.x, extent.y, extent.z, g.maxVoxelWidth() * 1e3});
@@ -269,83 +269,50 @@ void Renderer::Impl::writePixel(Frame& out, std::size_t idx, const Accum& acc) c
 // PRC, DFB and ORACLE's timed pass: one ray per pixel, screen tiles taken dynamically.
 void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Frame& out,
                                  const std::atomic<bool>* cancel, RenderMode mode) {
-    const int ts = std::max(1, s.tileSize);
-    const int tilesX = (c.W + ts - 1) / ts, tilesY = (c.H + ts - 1) / ts;
-    const int tiles = tilesX * tilesY;
     const int threads = s.threads > 0 ? s.threads : omp_get_max_threads();
-    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
-    bool cancelled = false;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps, approach) \
-    reduction(|| : cancelled)
-    for (int tile = 0; tile < tiles; ++tile) {
-        if (cancel && cancel->load(std::memory_order_relaxed)) {
-            cancelled = true;
-            continue;
-        }
-        const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
-        const int x1 = std::min(c.W, x0 + ts), y1 = std::min(c.H, y0 + ts);
-        for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) {
-                const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
-                const Ray ray = makeRay(c, x, y);
-                Accum acc;
-                if (mode == RenderMode::PRC) {
-                    march<false>(c, ray, 0, acc);
-                } else if (mode == RenderMode::DFB) {
-                    march<true>(c, ray, 0, acc);
-                } else { // ORACLE: exactly the visible samples PRC found
-                    const auto& ks = oracleK[static_cast<std::size_t>(tile)];
-                    const std::uint32_t b = oracleBegin[idx], e = b + oracleCount[idx];
-                    for (std::uint32_t q = b; q < e; ++q)
-                        if (visit(c, ray, ks[q], acc)) break;
-                }
-                samples += acc.samples;
-                approach += acc.approach;
-                shaded += acc.shaded;
-                jumps += acc.jumps;
-                writePixel(out, idx, acc);
+    const detail::RayTotals totals = detail::forEachTile(
+        c.W, c.H, s.tileSize, threads, cancel, [](int) {},
+        [&](int tile, int x, int y, std::size_t idx) {
+            const Ray ray = makeRay(c, x, y);
+            Accum acc;
+            if (mode == RenderMode::PRC) {
+                march<false>(c, ray, 0, acc);
+            } else if (mode == RenderMode::DFB) {
+                march<true>(c, ray, 0, acc);
+            } else { // ORACLE: exactly the visible samples PRC found
+                const auto& ks = oracleK[static_cast<std::size_t>(tile)];
+                const std::uint32_t b = oracleBegin[idx], e = b + oracleCount[idx];
+                for (std::uint32_t q = b; q < e; ++q)
+                    if (visit(c, ray, ks[q], acc)) break;
             }
-    }
-    out.stats.samples += samples;
-    out.stats.shadedSamples += shaded;
-    out.stats.jumps += jumps;
-    out.stats.approachSamples += approach;
-    out.stats.cancelled = out.stats.cancelled || cancelled;
+            writePixel(out, idx, acc);
+            return acc;
+        });
+    totals.addTo(out.stats);
 }
 
 // ORACLE's untimed PRC pass: per ray, the k of every sample with opacity > 0 that PRC visits.
 void Renderer::Impl::oracleRecord(const FrameCtx& c, const RenderSettings& s, Frame& out,
                                   const std::atomic<bool>* cancel) {
     const int ts = std::max(1, s.tileSize);
-    const int tilesX = (c.W + ts - 1) / ts, tilesY = (c.H + ts - 1) / ts;
-    const int tiles = tilesX * tilesY;
+    const int tiles = ((c.W + ts - 1) / ts) * ((c.H + ts - 1) / ts);
     const int threads = s.threads > 0 ? s.threads : omp_get_max_threads();
     oracleK.resize(static_cast<std::size_t>(tiles));
     const std::size_t pixels = static_cast<std::size_t>(c.W) * static_cast<std::size_t>(c.H);
     oracleBegin.resize(pixels);
     oracleCount.resize(pixels);
-    bool cancelled = false;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(|| : cancelled)
-    for (int tile = 0; tile < tiles; ++tile) {
-        if (cancel && cancel->load(std::memory_order_relaxed)) {
-            cancelled = true;
-            continue;
-        }
-        auto& ks = oracleK[static_cast<std::size_t>(tile)];
-        ks.clear();
-        const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
-        const int x1 = std::min(c.W, x0 + ts), y1 = std::min(c.H, y0 + ts);
-        for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) {
-                const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
-                const Ray ray = makeRay(c, x, y);
-                Accum acc;
-                oracleBegin[idx] = static_cast<std::uint32_t>(ks.size());
-                march<false>(c, ray, 0, acc, &ks);
-                oracleCount[idx] = static_cast<std::uint32_t>(ks.size()) - oracleBegin[idx];
-            }
-    }
-    out.stats.cancelled = out.stats.cancelled || cancelled;
+    const detail::RayTotals totals = detail::forEachTile(
+        c.W, c.H, s.tileSize, threads, cancel, [&](int tile) { oracleK[static_cast<std::size_t>(tile)].clear(); },
+        [&](int tile, int x, int y, std::size_t idx) {
+            auto& ks = oracleK[static_cast<std::size_t>(tile)];
+            const Ray ray = makeRay(c, x, y);
+            Accum acc;
+            oracleBegin[idx] = static_cast<std::uint32_t>(ks.size());
+            march<false>(c, ray, 0, acc, &ks);
+            oracleCount[idx] = static_cast<std::uint32_t>(ks.size()) - oracleBegin[idx];
+            return Accum{}; // untimed, uncounted: only the record is kept
+        });
+    out.stats.cancelled = out.stats.cancelled || totals.cancelled;
 }
 
 void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Frame& out,
@@ -371,7 +338,6 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
     buildLut(c.step);
     cellSkip = s.cellSkip;
     invStep = 1.0 / c.step;
-    dfbNearWallIdle = 2.0 * halfDiagMax < 2.0 * c.step;
     {
         const double beaten = std::ceil(6.0 * halfDiagMax * invStep) + 1.0;
         blockSkipBeaten = beaten < 1e15 ? static_cast<std::int64_t>(beaten) : std::numeric_limits<std::int64_t>::max();

@@ -8,7 +8,10 @@
 // only samples of opacity exactly 0 composites exactly what PRC composites.
 #include "vcnav/engine/renderer.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -103,6 +106,66 @@ struct Accum {
 
 enum LutClass : std::uint8_t { kZero = 0, kPositive = 1, kMixed = 2 };
 
+// Ray counters of one pass, summed over its rays (FrameStats takes them at the end).
+struct RayTotals {
+    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
+    bool cancelled = false;
+    void add(const Accum& a) {
+        samples += a.samples;
+        shaded += a.shaded;
+        jumps += a.jumps;
+        approach += a.approach;
+    }
+    void addTo(FrameStats& st) const {
+        st.samples += samples;
+        st.shadedSamples += shaded;
+        st.jumps += jumps;
+        st.approachSamples += approach;
+        st.cancelled = st.cancelled || cancelled;
+    }
+};
+
+// The screen-tile loop every pass shares (DESIGN.md sec. 7): tiles of tileSize pixels taken
+// dynamically by an OpenMP team of `threads`; per tile beginTile(tile), then per pixel
+// pixel(tile, x, y, idx), which returns the ray's Accum for the totals. A set cancel flag makes
+// the remaining tiles return at once (the frame is then marked cancelled).
+template <class BeginTile, class Pixel>
+RayTotals forEachTile(int W, int H, int tileSize, int threads, const std::atomic<bool>* cancel, BeginTile&& beginTile,
+                      Pixel&& pixel) {
+    const int ts = std::max(1, tileSize);
+    const int tilesX = (W + ts - 1) / ts, tilesY = (H + ts - 1) / ts;
+    const int tiles = tilesX * tilesY;
+    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
+    bool cancelled = false;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps, approach) \
+    reduction(|| : cancelled)
+    for (int tile = 0; tile < tiles; ++tile) {
+        if (cancel && cancel->load(std::memory_order_relaxed)) {
+            cancelled = true;
+            continue;
+        }
+        beginTile(tile);
+        const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
+        const int x1 = std::min(W, x0 + ts), y1 = std::min(H, y0 + ts);
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(W) + static_cast<std::size_t>(x);
+                const Accum acc = pixel(tile, x, y, idx);
+                samples += acc.samples;
+                approach += acc.approach;
+                shaded += acc.shaded;
+                jumps += acc.jumps;
+            }
+    }
+    RayTotals t;
+    t.samples = samples;
+    t.shaded = shaded;
+    t.jumps = jumps;
+    t.approach = approach;
+    t.cancelled = cancelled;
+    return t;
+}
+
 
 } // namespace vcnav::detail
 
@@ -124,7 +187,7 @@ struct Renderer::Impl {
     std::size_t ox = 0, oy = 0, oz = 0; // offsets to the +1 neighbour (0 on one-voxel axes)
     glm::dvec3 extent{0.0};
     double halfDiagMax = 0.0; // H: largest cell half-diagonal (mm)
-    double slackMm = 0.0;     // float-rounding slack of a DFB jump (see dfbJump)
+    double slackMm = 0.0;     // float-rounding slack of a DFB jump (see dfbFree)
     // The render field quantised for the jump loop: floor(D * 32) in uint16 (1/32 mm units,
     // saturating at 65535), i.e. rounded toward zero again, so never above D: the margin proof
     // holds unchanged, and the field takes half the memory traffic of float.
@@ -145,7 +208,6 @@ struct Renderer::Impl {
     bool cellSkip = true; // this frame's RenderSettings::cellSkip
     double invStep = 2.0; // this frame's 1 / step
     std::int64_t blockSkipBeaten = 0; // ceil(6 H / step) + 1: no block skip is this long (march)
-    bool dfbNearWallIdle = false; // 2 * halfDiagMax < 2 * step (see march)
     void buildCellVisibility();
     inline bool cellIsDeepEmpty(std::size_t base) const { return (cellDeepEmpty[base >> 6] >> (base & 63)) & 1u; }
     inline bool cellMayBeVisible(std::size_t base) const {
@@ -349,7 +411,7 @@ struct Renderer::Impl {
         return acc.a >= c.et;
     }
 
-    // DFB jump at an empty sample: how many sample positions may be skipped (0 = none).
+    // DFB: the free distance ahead of an empty sample, from the render field (jumpOf turns it into samples).
     //
     // Margin, derived. Let p be the empty sample we stand on and q any sample with opacity > 0.
     //  (1) Footprint. q is evaluated in a cell C_q (the cell locate() picks) from its 8 corners,
@@ -383,7 +445,9 @@ struct Renderer::Impl {
     //  it changes nothing in compositing (adding a zero contribution is exact), and the landing
     //  sample itself is evaluated. Hence DFB is bit-identical to PRC (tests/engine/test_renderer:
     //  randomised volumes, transfer functions, all three grid kinds, cameras and fields of view).
-    inline std::int64_t dfbJump(const Sample& s, std::int64_t kLeft, double step) const {
+    //  The same bound with q = p: free > 0 means no visible sample lies within free of P, so
+    //  p itself has opacity 0 and need not be interpolated at all (march reads the field first).
+    inline double dfbFree(const Sample& s) const {
         const int vi = s.i + ((ox && s.fx >= 0.5f) ? 1 : 0);
         const int vj = s.j + ((oy && s.fy >= 0.5f) ? 1 : 0);
         const int vk = s.k + ((oz && s.fz >= 0.5f) ? 1 : 0);
@@ -395,7 +459,10 @@ struct Renderer::Impl {
                                       static_cast<std::size_t>(nx) * (static_cast<std::size_t>(vj) +
                                                                       static_cast<std::size_t>(ny) * static_cast<std::size_t>(vk))];
         const double D = static_cast<double>(q) * (1.0 / 32.0);
-        const double free = D - static_cast<double>(std::sqrt(dx * dx + dy * dy + dz * dz)) - slackMm;
+        return D - static_cast<double>(std::sqrt(dx * dx + dy * dy + dz * dz)) - slackMm;
+    }
+    // Sample positions a jump of `free` mm may advance (0: none, i.e. less than two steps).
+    inline std::int64_t jumpOf(double free, std::int64_t kLeft, double step) const {
         if (!(free >= 2.0 * step)) return 0;
         if (free >= static_cast<double>(kLeft) * step) return kLeft;
         // Snap down to the t_k grid. free * (1/step) may round up by an ulp of the quotient,
@@ -424,7 +491,7 @@ struct Renderer::Impl {
         const double free = tExit - slackMm;
         if (!(free >= 2.0 * step)) return 0;
         if (free >= static_cast<double>(kLeft) * step) return kLeft;
-        // As in dfbJump: the product may round up by an ulp of the quotient, far inside slackMm.
+        // As in jumpOf: the product may round up by an ulp of the quotient, far inside slackMm.
         return static_cast<std::int64_t>(free * invStep);
     }
 
@@ -438,29 +505,40 @@ struct Renderer::Impl {
             const double t = ray.t0 + static_cast<double>(k) * c.step;
             locate(ray.o + t * ray.d, s);
             ++acc.samples;
+            if constexpr (kJump) {
+                // DFB reads the field first: free > 0 proves this sample empty (dfbFree), so the
+                // cell bits and the interpolation are skipped, also in the last two steps before
+                // a wall where no jump is possible yet.
+                const double free = dfbFree(s);
+                if (free > 0.0) {
+                    const std::int64_t kLeft = ray.kEnd - k;
+                    std::int64_t dk = jumpOf(free, kLeft, c.step);
+                    // The 3x3x3 block reaches at most 3 gaps per axis from p (6 H): a field jump
+                    // that long already beats any block skip (same max, less work).
+                    if (cellSkip && dk < kLeft && dk < blockSkipBeaten && cellIsDeepEmpty(s.base))
+                        dk = std::max(dk, blockSkip(ray, s, ray.o + t * ray.d, kLeft, c.step));
+                    if (dk > 0) {
+                        k += dk;
+                        ++acc.jumps;
+                    } else {
+                        ++k;
+                    }
+                    continue;
+                }
+            }
             int h = 0;
             float w = 0.0f;
             const float a = cellMayBeVisible(s.base) ? alphaOf(huAt(s), h, w) : 0.0f;
             if (a == 0.0f) {
                 if constexpr (kJump) {
-                    // A cell that is not deep-empty has a non-empty corner w, so D(v) <= |v - w|
-                    // <= 2H (v and w are corners of the same cell) and the DFB bound
-                    // D(v) - |P - v| - slack < 2H: when 2H < 2 steps it cannot jump, and the field
-                    // need not be read (it is the cache-missing load).
-                    std::int64_t dk = 0;
-                    if (cellIsDeepEmpty(s.base)) {
-                        dk = dfbJump(s, ray.kEnd - k, c.step);
-                        // The 3x3x3 block reaches at most 3 gaps per axis from p (6 H): a field
-                        // jump that long already beats any block skip (same max, less work).
-                        if (cellSkip && dk < ray.kEnd - k && dk < blockSkipBeaten)
-                            dk = std::max(dk, blockSkip(ray, s, ray.o + t * ray.d, ray.kEnd - k, c.step));
-                    } else if (!dfbNearWallIdle) {
-                        dk = dfbJump(s, ray.kEnd - k, c.step);
-                    }
-                    if (dk > 0) {
-                        k += dk;
-                        ++acc.jumps;
-                        continue;
+                    // The field gave nothing here (free <= 0); the block skip may still.
+                    if (cellSkip && cellIsDeepEmpty(s.base)) {
+                        const std::int64_t dk = blockSkip(ray, s, ray.o + t * ray.d, ray.kEnd - k, c.step);
+                        if (dk > 0) {
+                            k += dk;
+                            ++acc.jumps;
+                            continue;
+                        }
                     }
                 }
                 ++k;

@@ -97,7 +97,11 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         u = ctx.W * 0.5 + ctx.f * q.x / q.z;
         v = ctx.H * 0.5 - ctx.f * q.y / q.z;
     };
-    for (CellProj& cp : unique) {
+    const long nUnique = static_cast<long>(unique.size());
+    // Independent per cell; parallel once there are enough cells to pay for the team.
+#pragma omp parallel for schedule(static) num_threads(threads) if (nUnique >= 4096)
+    for (long q = 0; q < nUnique; ++q) {
+        CellProj& cp = unique[static_cast<std::size_t>(q)];
         const auto lin = static_cast<std::size_t>(cp.cell);
         const int i = static_cast<int>(lin % snx), j = static_cast<int>((lin / snx) % static_cast<std::size_t>(ny)),
                   k = static_cast<int>(lin / sxy);
@@ -422,38 +426,20 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
 
     // (5) Cast every remaining pixel from its reprojected depth; DFB jumps through any empty
     // stretch (paper sec. 4), hole pixels by DFB from t0.
-    const int ts = std::max(1, s.tileSize);
-    const int tilesX = (c.W + ts - 1) / ts, tilesY = (c.H + ts - 1) / ts;
-    const int tiles = tilesX * tilesY;
-    bool cancelled = false;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps, approach) \
-    reduction(|| : cancelled)
-    for (int tile = 0; tile < tiles; ++tile) {
-        if (cancel && cancel->load(std::memory_order_relaxed)) {
-            cancelled = true;
-            continue;
-        }
-        const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
-        const int x1 = std::min(c.W, x0 + ts), y1 = std::min(c.H, y0 + ts);
-        for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) {
-                const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
-                if (pixelDone[idx]) continue;
-                const Ray ray = makeRay(c, x, y);
-                Accum acc;
-                march<true>(c, ray, kStartOf(ray, depthBuf[idx]), acc);
-                samples += acc.samples;
-                approach += acc.approach;
-                shaded += acc.shaded;
-                jumps += acc.jumps;
-                writePixel(out, idx, acc);
-            }
-    }
-    out.stats.samples += samples;
-    out.stats.shadedSamples += shaded;
-    out.stats.jumps += jumps;
-    out.stats.approachSamples += approach;
-    out.stats.cancelled = out.stats.cancelled || cancelled;
+    detail::RayTotals totals = detail::forEachTile(
+        c.W, c.H, s.tileSize, threads, cancel, [](int) {}, [&](int, int x, int y, std::size_t idx) {
+            Accum acc;
+            if (pixelDone[idx]) return acc; // rendered (and counted) by the detection
+            const Ray ray = makeRay(c, x, y);
+            march<true>(c, ray, kStartOf(ray, depthBuf[idx]), acc);
+            writePixel(out, idx, acc);
+            return acc;
+        });
+    totals.samples += samples;
+    totals.shaded += shaded;
+    totals.jumps += jumps;
+    totals.approach += approach;
+    totals.addTo(out.stats);
 }
 
 } // namespace vcnav
