@@ -219,7 +219,7 @@ struct ModeRun {
     FrameDiff diff;
     std::vector<std::uint64_t> frameMissed;
     std::vector<double> frameWrong;
-    std::uint64_t rays = 0, samples = 0, shaded = 0, jumps = 0;
+    std::uint64_t rays = 0, samples = 0, shaded = 0, jumps = 0, approach = 0;
     std::uint64_t reprojected = 0, holes = 0, newObjects = 0, fellBack = 0;
     double reprojectMs = 0.0, detectMs = 0.0, leapMs = 0.0; // LEAP stage times (first repeat)
     TimingSummary t;
@@ -477,6 +477,7 @@ int cmdBench(const ArgList& argv) {
                 r.rays += st.rays;
                 r.samples += st.samples;
                 r.shaded += st.shadedSamples;
+                r.approach += st.approachSamples;
                 r.jumps += st.jumps;
                 r.reprojected += st.reprojectedCells;
                 r.holes += st.holePixels;
@@ -547,6 +548,16 @@ int cmdBench(const ArgList& argv) {
                     psnr ? fmt(*psnr, 1).c_str() : "inf", static_cast<unsigned long long>(r.diff.missedFirstHits),
                     fmtOpt(saving).c_str(), fmt(med > 0 ? prc.t.median / med : 0.0).c_str(), fmtOpt(xdfb).c_str(),
                     fmtOpt(vsOracle).c_str());
+    }
+    {
+        std::printf("samples per ray before the first hit / after it (shaded):");
+        for (const auto& r : runs) {
+            if (r.vtk || !r.rays) continue;
+            const double rays = static_cast<double>(r.rays);
+            std::printf(" %s %.1f / %.1f (%.1f)", r.name.c_str(), static_cast<double>(r.approach) / rays,
+                        static_cast<double>(r.samples - r.approach) / rays, static_cast<double>(r.shaded) / rays);
+        }
+        std::printf("\n");
     }
     for (const auto& r : runs)
         if (r.name == "leap") {
@@ -639,6 +650,8 @@ int cmdBench(const ArgList& argv) {
         const double rays = r.rays ? static_cast<double>(r.rays) : 1.0;
         m.set("samples_per_ray", static_cast<double>(r.samples) / rays);
         m.set("shaded_samples_per_ray", static_cast<double>(r.shaded) / rays);
+        // Samples before each ray's first hit (all of a ray's samples if it hits nothing).
+        m.set("approach_samples_per_ray", static_cast<double>(r.approach) / rays);
         m.set("jumps_per_ray", static_cast<double>(r.jumps) / rays);
         m.set("reference", r.name == "prc");
         m.set("wrong_pixel_fraction", r.diff.wrongPixelFraction());
