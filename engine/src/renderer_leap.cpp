@@ -11,6 +11,7 @@
 
 #include <omp.h>
 
+#include <atomic>
 #include <chrono>
 
 namespace vcnav {
@@ -142,8 +143,11 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             if (!A.zPos || !B.zPos) return;
             const double before = horizontal ? B.uPrev - A.uPrev : B.vPrev - A.vPrev;
             const double after = horizontal ? B.uCur - A.uCur : B.vCur - A.vCur;
-            if (before * after < 0.0) (A.d > B.d ? A : B).discard = true;
+            // Threads may mark the same cell: an atomic store of the same value, so the result
+            // does not depend on the order (nor on the thread count).
+            if (before * after < 0.0) std::atomic_ref<bool>((A.d > B.d ? A : B).discard).store(true, std::memory_order_relaxed);
         };
+#pragma omp parallel for schedule(static) num_threads(threads) if (static_cast<long>(pw) * ph >= 16384)
         for (int y = 0; y < ph; ++y)
             for (int x = 0; x < pw; ++x) {
                 const std::size_t p = static_cast<std::size_t>(y) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(x);
