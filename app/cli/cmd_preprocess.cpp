@@ -127,6 +127,11 @@ int cmdPreprocess(const ArgList& argv) {
     j << "\n  },\n";
     j << "  \"preprocess_s\": " << num(stagesS) << ",\n  \"total_s\": " << num(totalS) << ",\n";
     j << "  \"peak_memory_bytes\": " << peak << ",\n  \"peak_memory_bytes_preprocess\": " << r.peakMemoryBytes << ",\n";
+    // The process's peak resident set at the end of each stage (the stage that raises it set the peak).
+    j << "  \"peak_memory_bytes_after\": {";
+    for (std::size_t i = 0; i < r.timings.size(); ++i)
+        j << (i ? "," : "") << "\n    " << jsonString(r.timings[i].stage) << ": " << r.timings[i].peakMemoryBytesAfter;
+    j << "\n  },\n";
     j << "  \"int16_volume_bytes\": " << int16Bytes << ",\n";
     j << "  \"peak_memory_vs_int16_volume\": " << num(static_cast<double>(peak) / static_cast<double>(std::max<std::size_t>(1, int16Bytes))) << ",\n";
     j << "  \"lumen_volume_ml\": " << num(r.lumenVolumeMl) << ",\n  \"fluid_voxels\": " << r.fluidVoxels << ",\n";

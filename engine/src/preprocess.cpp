@@ -47,7 +47,7 @@ public:
     void lap(const std::string& stage) {
         const auto now = std::chrono::steady_clock::now();
         const double cpu = cpuNow();
-        out_.push_back({stage, std::chrono::duration<double>(now - t_).count(), cpu - cpu_});
+        out_.push_back({stage, std::chrono::duration<double>(now - t_).count(), cpu - cpu_, peakRssBytes()});
         t_ = now;
         cpu_ = cpu;
     }

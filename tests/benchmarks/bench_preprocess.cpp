@@ -121,7 +121,9 @@ int main(int argc, char** argv) {
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     double cpu = 0.0;
     for (const auto& t : r.timings) {
-        std::printf("  %-18s %.3f s wall  %.3f s CPU\n", t.stage.c_str(), t.seconds, t.cpuSeconds);
+        const double peak = static_cast<double>(t.peakMemoryBytesAfter) / (1 << 20);
+        std::printf("  %-18s %.3f s wall  %.3f s CPU  peak after %5.0f MiB = %.2fx\n", t.stage.c_str(), t.seconds,
+                    t.cpuSeconds, peak, peak / volMiB);
         cpu += t.cpuSeconds;
     }
     std::printf("preprocess CPU     %.3f s (all threads)\n", cpu);

@@ -26,6 +26,9 @@ struct StageTiming {
     std::string stage;
     double seconds = 0.0;    // wall time
     double cpuSeconds = 0.0; // CPU time of the process (all threads, user + system) in the stage
+    // Peak resident set of the process (getrusage ru_maxrss) when the stage ended: the stage
+    // whose value first exceeds the previous one's set a new peak, and what it held then shows.
+    std::size_t peakMemoryBytesAfter = 0;
 };
 
 struct PreprocessResult {
