@@ -8,6 +8,10 @@
 #include <sstream>
 #include <unistd.h>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 namespace vcnav {
 
 const char* toString(GridKind kind) {
@@ -219,6 +223,22 @@ template <class T> float trilinear(const Image3<T>& v, glm::dvec3 idx) {
 float sampleTrilinear(const Volume& v, glm::dvec3 idx) { return trilinear(v, idx); }
 float sampleTrilinear(const FloatField& f, glm::dvec3 idx) { return trilinear(f, idx); }
 float sampleWorld(const Volume& v, glm::dvec3 world) { return trilinear(v, v.grid().worldToIndex(world)); }
+
+namespace detail {
+void adviseHugePages(void* p, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+    if (p == nullptr || bytes < 4 * kHuge) return;
+    const auto a = reinterpret_cast<std::uintptr_t>(p);
+    const std::uintptr_t lo = (a + kHuge - 1) & ~(kHuge - 1), hi = (a + bytes) & ~(kHuge - 1);
+    // Advice only: if the kernel refuses (THP disabled), the buffer simply uses 4 KiB pages.
+    if (hi > lo) (void)madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#else
+    (void)p;
+    (void)bytes;
+#endif
+}
+} // namespace detail
 
 std::size_t physicalMemoryBytes() {
     const long pages = sysconf(_SC_PHYS_PAGES);

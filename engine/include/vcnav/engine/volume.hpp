@@ -93,11 +93,44 @@ private:
     glm::dmat3 direction_{1.0};
 };
 
+namespace detail {
+// Asks the kernel to back [p, p + bytes) with transparent huge pages (Linux madvise
+// MADV_HUGEPAGE on the 2 MiB-aligned interior; no-op for small buffers and elsewhere). Call it
+// on memory that is allocated but not yet touched. Why: on this project's machines (virtual
+// machines) a 4 KiB page fault costs ~14 us, so first touching a 430 MB distance field costs
+// 1.5 s of faults, against 0.05 s with 2 MiB pages (measured). The CLI gets the same effect by
+// re-executing itself with GLIBC_TUNABLES=glibc.malloc.hugetlb=1; doing it here makes every
+// user of the engine (GUI, tests, benchmarks) get it for the big buffers.
+void adviseHugePages(void* p, std::size_t bytes);
+} // namespace detail
+
 // A scalar image on a grid, x fastest: index = i + nx * (j + ny * k).
+// The buffer is reserved first (malloc maps large blocks without touching them), advised to use
+// huge pages, and only then filled, so that the first touch already faults in huge pages.
 template <class T> class Image3 {
 public:
     Image3() = default;
-    explicit Image3(Grid grid, T fill = T{}) : grid_(std::move(grid)), data_(grid_.voxelCount(), fill) {}
+    explicit Image3(Grid grid, T fill = T{}) : grid_(std::move(grid)) {
+        const std::size_t n = grid_.voxelCount();
+        data_.reserve(n);
+        detail::adviseHugePages(data_.data(), n * sizeof(T));
+        data_.assign(n, fill);
+    }
+    Image3(const Image3& o) : grid_(o.grid_) {
+        data_.reserve(o.data_.size());
+        detail::adviseHugePages(data_.data(), o.data_.size() * sizeof(T));
+        data_.assign(o.data_.begin(), o.data_.end());
+    }
+    Image3& operator=(const Image3& o) {
+        if (this != &o) {
+            Image3 copy(o);
+            *this = std::move(copy);
+        }
+        return *this;
+    }
+    Image3(Image3&&) noexcept = default;
+    Image3& operator=(Image3&&) noexcept = default;
+    ~Image3() = default;
 
     [[nodiscard]] const Grid& grid() const { return grid_; }
     [[nodiscard]] const std::array<int, 3>& dims() const { return grid_.dims(); }
