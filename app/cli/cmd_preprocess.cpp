@@ -82,6 +82,11 @@ int cmdPreprocess(const ArgList& argv) {
         opts.seedsWorld.emplace_back(v[0], v[1], v[2]);
     }
     opts.cleansing = !args.flag("--no-cleansing");
+    // Keep only what is written: empty.mha is read back from the render field below (exact), and
+    // the navigation field is not written (the report gives its box). Together with the render
+    // field built without a mask buffer, this keeps the peak under 4x the int16 volume.
+    opts.keepEmptyMask = false;
+    opts.keepNavigationField = false;
     if (const auto tf = args.value("--tf")) opts.tf = io::readTransferFunction(*tf);
 
     using Clock = std::chrono::steady_clock;
@@ -100,7 +105,10 @@ int cmdPreprocess(const ArgList& argv) {
 
     const auto tw = Clock::now();
     io::writeMha(outDir / "lumen.mha", r.lumen);
-    io::writeMha(outDir / "empty.mha", r.empty);
+    // Written and not needed again (the report uses the lumen's volume, not the mask): freeing it
+    // makes room for the empty mask, so writing does not raise the peak above preprocess's.
+    r.lumen = Mask();
+    io::writeMha(outDir / "empty.mha", emptyMaskFromRenderDistance(r.renderDistance));
     io::writeMha(outDir / "distance.mha", r.renderDistance);
     io::writePath(outDir / "centerline.json", r.centerline);
     const double writeS = std::chrono::duration<double>(Clock::now() - tw).count();
@@ -147,8 +155,7 @@ int cmdPreprocess(const ArgList& argv) {
     j << "  \"centerline_frames\": " << r.centerline.frames.size() << ",\n";
     j << "  \"centerline_min_clearance_voxels\": " << num(r.centerlineMinClearanceVoxels) << ",\n";
     j << "  \"navigation_box\": {\"offset\": [" << r.navOffset[0] << ", " << r.navOffset[1] << ", " << r.navOffset[2]
-      << "], \"dims\": [" << r.navDistance.grid().dim(0) << ", " << r.navDistance.grid().dim(1) << ", "
-      << r.navDistance.grid().dim(2) << "]},\n";
+      << "], \"dims\": [" << r.navDims[0] << ", " << r.navDims[1] << ", " << r.navDims[2] << "]},\n";
     j << "  \"notes\": [";
     for (std::size_t i = 0; i < r.notes.size(); ++i) j << (i ? ", " : "") << jsonString(r.notes[i]);
     j << "]\n}\n";

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -72,41 +73,72 @@ void envelope1d(const float* f, const double* x, const double* x2, int n, float*
 
 // First pass (x, the contiguous axis) straight from the mask: on a binary feature set the 1-D
 // squared distance is the distance to the nearest feature on the row to the left or right, found
-// by two scans; no envelope is needed.
+// by two scans; no envelope is needed. One row: mask row mr in, squared distances o out.
+void scanRowX(const std::uint8_t* mr, bool featureIsZero, int nx, const double* x, float* o) {
+    const std::uint8_t want = featureIsZero ? 0 : 1;
+    auto isFeature = [&](int i) { return (mr[i] != 0) == (want != 0); };
+    int last = -1;
+    for (int i = 0; i < nx; ++i) {
+        if (isFeature(i)) {
+            last = i;
+            o[i] = 0.0f;
+        } else if (last < 0) {
+            o[i] = kInfF;
+        } else {
+            const double d = x[i] - x[last];
+            o[i] = floatDown(d * d);
+        }
+    }
+    int next = -1;
+    for (int i = nx - 1; i >= 0; --i) {
+        if (isFeature(i)) {
+            next = i;
+        } else if (next >= 0) {
+            const double d = x[next] - x[i];
+            o[i] = std::min(o[i], floatDown(d * d));
+        }
+    }
+}
+
 void passX(const Mask& feature, bool featureIsZero, std::vector<float>& sq) {
     const Grid& g = feature.grid();
     const int nx = g.dim(0);
     const long rows = static_cast<long>(g.dim(1)) * g.dim(2);
-    const std::vector<double>& x = g.coords(0);
+    const double* x = g.coords(0).data();
     const std::uint8_t* m = feature.data();
     float* out = sq.data();
 #pragma omp parallel for schedule(static, 64)
-    for (long r = 0; r < rows; ++r) {
-        const std::uint8_t* mr = m + static_cast<std::size_t>(r) * static_cast<std::size_t>(nx);
-        float* o = out + static_cast<std::size_t>(r) * static_cast<std::size_t>(nx);
-        const std::uint8_t want = featureIsZero ? 0 : 1;
-        auto isFeature = [&](int i) { return (mr[i] != 0) == (want != 0); };
-        int last = -1;
-        for (int i = 0; i < nx; ++i) {
-            if (isFeature(i)) {
-                last = i;
-                o[i] = 0.0f;
-            } else if (last < 0) {
-                o[i] = kInfF;
-            } else {
-                const double d = x[static_cast<std::size_t>(i)] - x[static_cast<std::size_t>(last)];
-                o[i] = floatDown(d * d);
-            }
-        }
-        int next = -1;
-        for (int i = nx - 1; i >= 0; --i) {
-            if (isFeature(i)) {
-                next = i;
-            } else if (next >= 0) {
-                const double d = x[static_cast<std::size_t>(next)] - x[static_cast<std::size_t>(i)];
-                o[i] = std::min(o[i], floatDown(d * d));
-            }
-        }
+    for (long r = 0; r < rows; ++r)
+        scanRowX(m + static_cast<std::size_t>(r) * static_cast<std::size_t>(nx), featureIsZero, nx, x,
+                 out + static_cast<std::size_t>(r) * static_cast<std::size_t>(nx));
+}
+
+// passX (feature = 0) for a mask that lies in the last quarter of the output buffer itself: with
+// N voxels, mask byte q is buffer byte 3N + q. Why this is safe: float row r (R rows of nx
+// voxels, N = R * nx) covers bytes [4 nx r, 4 nx (r + 1)), mask row r' covers
+// [3N + nx r', 3N + nx (r' + 1)); they overlap only if 3N + nx r' < 4 nx (r + 1), i.e.
+// r' < 4 (r + 1) - 3R <= r + 1 (because r + 1 <= R). So writing float row r destroys only
+// mask rows r' <= r. The rows go in rounds in increasing order; each round first copies its
+// mask rows to a scratch buffer (one thread, before the parallel writes) and then writes its
+// float rows from the copy: every mask row a write can destroy (<= the round's last row) has
+// been copied by then, and no write reaches a later round's mask rows. At the end every byte
+// of the buffer holds a float of the pass.
+void passXFromTail(const Grid& g, std::vector<float>& sq) {
+    const int nx = g.dim(0);
+    const long rows = static_cast<long>(g.dim(1)) * g.dim(2);
+    const double* x = g.coords(0).data();
+    const std::size_t unx = static_cast<std::size_t>(nx);
+    float* out = sq.data();
+    const std::uint8_t* mask = reinterpret_cast<const std::uint8_t*>(out) + 3 * sq.size();
+    const long kRound = std::max<long>(1, (2l << 20) / nx); // ~2 MiB of mask per round
+    std::vector<std::uint8_t> scratch(static_cast<std::size_t>(std::min(rows, kRound)) * unx);
+    for (long a = 0; a < rows; a += kRound) {
+        const long b = std::min(rows, a + kRound);
+        std::copy_n(mask + static_cast<std::size_t>(a) * unx, static_cast<std::size_t>(b - a) * unx, scratch.data());
+#pragma omp parallel for schedule(static, 64)
+        for (long r = a; r < b; ++r)
+            scanRowX(scratch.data() + static_cast<std::size_t>(r - a) * unx, true, nx, x,
+                     out + static_cast<std::size_t>(r) * unx);
     }
 }
 
@@ -179,19 +211,25 @@ void passStrided(std::vector<float>& sq, const Grid& g, int axis, bool finalSqrt
     if (cancelled) throw Cancelled();
 }
 
+// The y and z passes on the x pass's squared distances in out.
+void finishPasses(FloatField& out, bool takeSqrt, Progress* progress) {
+    static const char* kStage = "distance field";
+    auto& sq = out.values();
+    reportProgress(progress, kStage, 1.0 / 3.0);
+    if (isCancelled(progress)) throw Cancelled();
+    passStrided(sq, out.grid(), 1, false, progress);
+    reportProgress(progress, kStage, 2.0 / 3.0);
+    if (isCancelled(progress)) throw Cancelled();
+    passStrided(sq, out.grid(), 2, takeSqrt, progress);
+    reportProgress(progress, kStage, 1.0);
+}
+
 FloatField transform(const Mask& feature, bool featureIsZero, bool takeSqrt, Progress* progress) {
     FloatField out(feature.grid());
     auto& sq = out.values();
     if (sq.empty()) return out;
-    static const char* kStage = "distance field";
     passX(feature, featureIsZero, sq);
-    reportProgress(progress, kStage, 1.0 / 3.0);
-    if (isCancelled(progress)) throw Cancelled();
-    passStrided(sq, feature.grid(), 1, false, progress);
-    reportProgress(progress, kStage, 2.0 / 3.0);
-    if (isCancelled(progress)) throw Cancelled();
-    passStrided(sq, feature.grid(), 2, takeSqrt, progress);
-    reportProgress(progress, kStage, 1.0);
+    finishPasses(out, takeSqrt, progress);
     return out;
 }
 
@@ -206,5 +244,20 @@ FloatField distanceTransform(const Mask& feature, Progress* progress) {
 }
 
 FloatField distanceToZeros(const Mask& mask, Progress* progress) { return transform(mask, true, true, progress); }
+
+FloatField distanceToZerosBuiltInPlace(const Grid& grid, const std::function<void(std::uint8_t*)>& fillMask,
+                                       Progress* progress) {
+    FloatField out(grid);
+    auto& sq = out.values();
+    if (sq.empty()) return out;
+    static_assert(sizeof(float) == 4, "the mask takes the last quarter of the float buffer");
+    // The buffer's bytes are storage for the mask until passXFromTail has read them (unsigned
+    // char may alias any object); passXFromTail then writes every float of the buffer.
+    fillMask(reinterpret_cast<std::uint8_t*>(sq.data()) + 3 * sq.size());
+    if (isCancelled(progress)) throw Cancelled();
+    passXFromTail(grid, sq);
+    finishPasses(out, true, progress);
+    return out;
+}
 
 } // namespace vcnav

@@ -1,3 +1,4 @@
+#include "empty_mask.hpp"
 #include "vcnav/engine/renderer.hpp"
 
 #include "vcnav/engine/distance_transform.hpp"
@@ -18,14 +19,27 @@ namespace vcnav {
 // non-empty voxels: the render distance field (distance to the nearest non-empty voxel) bounds
 // the distance to any visible sample (the DFB margin derivation in the renderer builds on this).
 Mask computeEmptyMask(const Volume& volume, const TransferFunction& tf) {
+    Mask empty(volume.grid(), 1);
+    detail::computeEmptyMaskInto(volume, tf, empty.data());
+    return empty;
+}
+
+void detail::computeEmptyMaskInto(const Volume& volume, const TransferFunction& tf, std::uint8_t* out) {
     const Grid& g = volume.grid();
     const auto& d = g.dims();
     const int nx = d[0], ny = d[1], nz = d[2];
-    Mask empty(g, 1);
+    if (volume.empty()) return;
+    const std::size_t unx = static_cast<std::size_t>(nx), uny = static_cast<std::size_t>(ny);
+    // Row (j, k) of the mask, x fastest like the volume.
+    auto maskRow = [&](int j, int k) { return out + unx * (static_cast<std::size_t>(j) + uny * static_cast<std::size_t>(k)); };
+    {
+        const long n = static_cast<long>(volume.size());
+#pragma omp parallel for schedule(static)
+        for (long i = 0; i < n; ++i) out[i] = 1;
+    }
 
     // Visibility per HU interval is answered by a table over int16 so the hot loop is a lookup:
     // visibleFrom[lo - minHU] = smallest hi >= lo for which [lo, hi] is visible.
-    if (volume.empty()) return empty;
     std::int16_t minHU = 32767, maxHU = -32768;
     {
         const std::int16_t* v = volume.data();
@@ -87,7 +101,7 @@ Mask computeEmptyMask(const Volume& volume, const TransferFunction& tf) {
                     for (int i = 0; i < nx; ++i)
                         mark[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(
                             (i < cx && vis[static_cast<std::size_t>(i)]) || (i >= 1 && i - 1 < cx && vis[static_cast<std::size_t>(i - 1)]));
-                    std::uint8_t* rows[4] = {&empty.at(0, j, k), &empty.at(0, j1, k), &empty.at(0, j, k1), &empty.at(0, j1, k1)};
+                    std::uint8_t* rows[4] = {maskRow(j, k), maskRow(j1, k), maskRow(j, k1), maskRow(j1, k1)};
                     for (std::uint8_t* row : rows)
                         for (int i = 0; i < nx; ++i)
                             row[i] = static_cast<std::uint8_t>(row[i] & (mark[static_cast<std::size_t>(i)] ^ 1u));
@@ -95,12 +109,13 @@ Mask computeEmptyMask(const Volume& volume, const TransferFunction& tf) {
             }
         }
     }
-    return empty;
 }
 
 FloatField computeRenderDistance(const Volume& volume, const TransferFunction& tf) {
-    // Distance to the nearest non-empty voxel = to the nearest 0 of the empty mask.
-    return distanceToZeros(computeEmptyMask(volume, tf));
+    // Distance to the nearest non-empty voxel = to the nearest 0 of the empty mask, built inside
+    // the field's own buffer (no mask buffer beside the field).
+    return distanceToZerosBuiltInPlace(volume.grid(),
+                                       [&](std::uint8_t* mask) { detail::computeEmptyMaskInto(volume, tf, mask); });
 }
 
 } // namespace vcnav

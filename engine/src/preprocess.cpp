@@ -1,5 +1,6 @@
 #include "vcnav/engine/preprocess.hpp"
 
+#include "empty_mask.hpp"
 #include "vcnav/engine/centerline.hpp"
 #include "vcnav/engine/distance_transform.hpp"
 #include "vcnav/engine/errors.hpp"
@@ -58,13 +59,25 @@ private:
     double cpu_ = cpuNow();
 };
 
-void computeRenderField(PreprocessResult& r, const TransferFunction& tf, Progress* progress) {
-    r.empty = computeEmptyMask(r.renderVolume, tf);
-    // Distance to the nearest non-empty voxel = to the nearest 0 of the empty mask.
-    r.renderDistance = distanceToZeros(r.empty, progress);
+// Distance to the nearest non-empty voxel = to the nearest 0 of the empty mask. The mask is
+// built inside the field's own buffer (distanceToZerosBuiltInPlace), so the stage needs one
+// float field, not a float field plus a mask: this stage sets the preprocess's peak memory.
+FloatField renderField(const Volume& v, const TransferFunction& tf, Progress* progress) {
+    return distanceToZerosBuiltInPlace(v.grid(), [&](std::uint8_t* mask) { detail::computeEmptyMaskInto(v, tf, mask); },
+                                       progress);
 }
 
 } // namespace
+
+Mask emptyMaskFromRenderDistance(const FloatField& renderDistance) {
+    Mask m(renderDistance.grid(), 0);
+    const float* d = renderDistance.data();
+    std::uint8_t* o = m.data();
+    const long n = static_cast<long>(m.size());
+#pragma omp parallel for schedule(static)
+    for (long i = 0; i < n; ++i) o[i] = d[i] > 0.0f ? 1 : 0;
+    return m;
+}
 
 bool sameEmptySet(const TransferFunction& a, const TransferFunction& b, int minHu, int maxHu) {
     for (int h = minHu; h <= maxHu; ++h) {
@@ -80,7 +93,10 @@ bool updateTransferFunction(PreprocessResult& result, const TransferFunction& ol
     if (v.empty()) return false;
     const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
     if (!result.renderDistance.empty() && sameEmptySet(oldTf, newTf, *lo, *hi)) return false;
-    computeRenderField(result, newTf, progress);
+    FloatField d = renderField(result.renderVolume, newTf, progress);
+    // A result without an empty mask (keepEmptyMask = false) stays without one.
+    if (!result.empty.empty()) result.empty = emptyMaskFromRenderDistance(d);
+    result.renderDistance = std::move(d);
     return true;
 }
 
@@ -139,6 +155,7 @@ PreprocessResult preprocess(Volume&& ct, const PreprocessOptions& options, Progr
                 std::copy_n(&r.lumen.at(lo[0], lo[1] + j, lo[2] + k), dims[0], &box.at(0, j, k));
         r.navDistance = distanceToZeros(box, progress);
         r.navOffset = lo;
+        r.navDims = dims;
     }
     watch.lap("navigation field");
 
@@ -154,13 +171,17 @@ PreprocessResult preprocess(Volume&& ct, const PreprocessOptions& options, Progr
         r.centerlineMinClearanceVoxels = cl.minClearanceVoxels;
         for (auto& n : cl.notes) r.notes.push_back(std::move(n));
     }
+    // Released here, before the render field, so that it is not live at the peak (the centerline,
+    // its last user in here, is done).
+    if (!options.keepNavigationField) r.navDistance = FloatField();
     watch.lap("centerline");
 
-    // 4. Empty mask and render field for the transfer function.
-    r.empty = computeEmptyMask(r.renderVolume, options.tf);
-    watch.lap("empty mask");
-    r.renderDistance = distanceToZeros(r.empty, progress);
+    // 4. Render field for the transfer function (the empty mask is built and consumed inside
+    //    it), then the empty mask, read back from the field (exact, emptyMaskFromRenderDistance).
+    r.renderDistance = renderField(r.renderVolume, options.tf, progress);
     watch.lap("render field");
+    if (options.keepEmptyMask) r.empty = emptyMaskFromRenderDistance(r.renderDistance);
+    watch.lap("empty mask");
     r.peakMemoryBytes = peakRssBytes();
     return r;
 }

@@ -1,6 +1,10 @@
 // Whole-preprocess benchmark on a synthetic CT colonography (no data files needed):
 //
-//   bench_preprocess [--dims 512,512,430] [--spacing 0.7,0.7,1.0] [--threads 2] [--no-fluid]
+//   bench_preprocess [--dims 512,512,430] [--spacing 0.7,0.7,1.0] [--threads 2] [--no-fluid] [--full-result]
+//
+// By default the preprocess runs as vcnav-cli preprocess runs it (the result keeps no empty mask
+// and releases the navigation field after the centerline); --full-result keeps both (the
+// library's defaults, what the GUI and fly use).
 //
 // The volume: an elliptic body (soft tissue +40 HU, fat -100 HU) in air, a colon of radius
 // 18-24 mm with haustral narrowing along a rectum -> sigmoid -> descending -> transverse ->
@@ -99,9 +103,11 @@ int main(int argc, char** argv) {
     glm::dvec3 sp(0.7, 0.7, 1.0);
     int threads = 2;
     bool fluid = true;
+    bool fullResult = false;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--no-fluid") fluid = false;
+        else if (a == "--full-result") fullResult = true;
         else if (a == "--dims" && i + 1 < argc) std::sscanf(argv[++i], "%d,%d,%d", &dims[0], &dims[1], &dims[2]);
         else if (a == "--spacing" && i + 1 < argc) std::sscanf(argv[++i], "%lf,%lf,%lf", &sp.x, &sp.y, &sp.z);
         else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
@@ -117,7 +123,12 @@ int main(int argc, char** argv) {
     std::printf("synthetic CTC %dx%dx%d, %.2gx%.2gx%.2g mm, %d threads; int16 volume %.0f MiB; RSS after generation %.0f MiB\n",
                 dims[0], dims[1], dims[2], sp.x, sp.y, sp.z, threads, volMiB, genRss);
     const auto t0 = std::chrono::steady_clock::now();
-    const PreprocessResult r = preprocess(std::move(ct), {});
+    std::printf("result: %s\n", fullResult ? "full (library defaults: empty mask and navigation field kept)"
+                                            : "as vcnav-cli preprocess (no empty mask, navigation field released)");
+    PreprocessOptions opts;
+    opts.keepEmptyMask = fullResult;
+    opts.keepNavigationField = fullResult;
+    const PreprocessResult r = preprocess(std::move(ct), opts);
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     double cpu = 0.0;
     for (const auto& t : r.timings) {

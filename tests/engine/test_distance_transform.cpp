@@ -1,8 +1,10 @@
 #include "vcnav/engine/distance_transform.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <gtest/gtest.h>
 #include <random>
+#include <vector>
 
 using namespace vcnav;
 
@@ -91,4 +93,27 @@ TEST(DistanceTransform, NoFeatureGivesInfinity) {
     Mask m(Grid::uniform({4, 4, 4}, glm::dvec3(1.0)));
     const FloatField d = distanceTransform(m);
     for (float v : d.values()) EXPECT_TRUE(std::isinf(v));
+}
+
+// The render field's variant that builds the mask inside its own output buffer: the same values
+// as distanceToZeros, bit for bit, on grids with one row, one voxel per row, one voxel, many
+// rounds of the tail copy (a tall grid with short rows), rectilinear axes and all-zero/all-one masks.
+TEST(DistanceTransform, BuiltInPlaceEqualsDistanceToZeros) {
+    std::mt19937 rng(11);
+    std::vector<Grid> grids = {Grid::uniform({1, 1, 1}, glm::dvec3(1.0)), Grid::uniform({1, 7, 5}, glm::dvec3(0.7, 1.1, 2.0)),
+                               Grid::uniform({9, 1, 1}, glm::dvec3(0.5)), Grid::uniform({3, 900, 1300}, glm::dvec3(1.0)),
+                               Grid::uniform({37, 23, 19}, glm::dvec3(0.7, 0.7, 1.25)),
+                               Grid::rectilinear({std::vector<double>{0, 1, 3, 4.5, 8}, std::vector<double>{0, 2, 3, 7},
+                                                  std::vector<double>{0, 0.5, 2, 2.25, 6, 9}})};
+    for (const Grid& g : grids)
+        for (double p : {0.0, 0.05, 0.5, 0.95, 1.0}) {
+            Mask m(g);
+            std::bernoulli_distribution on(p);
+            for (auto& v : m.values()) v = on(rng) ? 1 : 0;
+            const FloatField want = distanceToZeros(m);
+            const FloatField got = distanceToZerosBuiltInPlace(
+                g, [&](std::uint8_t* mask) { std::copy(m.values().begin(), m.values().end(), mask); });
+            ASSERT_EQ(got.grid().dims(), g.dims());
+            ASSERT_EQ(got.values(), want.values()) << g.dim(0) << "x" << g.dim(1) << "x" << g.dim(2) << " p " << p;
+        }
 }

@@ -245,3 +245,29 @@ TEST(Preprocess, SameEmptySetDetectsTransferFunctionChanges) {
     EXPECT_TRUE(updateTransferFunction(r, a, c));
     EXPECT_EQ(r.empty.values(), computeEmptyMask(r.renderVolume, c).values());
 }
+
+// What vcnav-cli preprocess asks for: no empty mask, the navigation field released. Everything
+// else is as with the defaults, and the empty mask read back from the render field is exact.
+TEST(Preprocess, LeanResultKeepsTheRestAndTheEmptyMaskIsReadBackExactly) {
+    const SynthScene s = makeScene(kGrid, true);
+    const PreprocessResult full = preprocess(s.ct, {});
+    PreprocessOptions o;
+    o.keepEmptyMask = false;
+    o.keepNavigationField = false;
+    const PreprocessResult lean = preprocess(s.ct, o);
+    EXPECT_TRUE(lean.empty.empty());
+    EXPECT_TRUE(lean.navDistance.empty());
+    EXPECT_EQ(lean.navOffset, full.navOffset);
+    EXPECT_EQ(lean.navDims, full.navDistance.dims());
+    EXPECT_EQ(lean.lumen.values(), full.lumen.values());
+    EXPECT_EQ(lean.renderVolume.values(), full.renderVolume.values());
+    EXPECT_EQ(lean.renderDistance.values(), full.renderDistance.values());
+    ASSERT_EQ(lean.centerline.frames.size(), full.centerline.frames.size());
+    EXPECT_EQ(lean.centerlineLengthMm, full.centerlineLengthMm);
+    const Mask empty = computeEmptyMask(lean.renderVolume, TransferFunction::colonDefault());
+    EXPECT_EQ(emptyMaskFromRenderDistance(lean.renderDistance).values(), empty.values());
+    EXPECT_EQ(full.empty.values(), empty.values());
+    // The render field without the preprocess: the same values.
+    EXPECT_EQ(computeRenderDistance(lean.renderVolume, TransferFunction::colonDefault()).values(),
+              lean.renderDistance.values());
+}

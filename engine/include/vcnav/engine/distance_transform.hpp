@@ -8,6 +8,9 @@
 #include "vcnav/engine/progress.hpp"
 #include "vcnav/engine/volume.hpp"
 
+#include <cstdint>
+#include <functional>
+
 namespace vcnav {
 
 // Distance in mm from each voxel centre to the nearest voxel whose mask value is non-zero
@@ -24,5 +27,14 @@ namespace vcnav {
 // from the empty mask (nearest non-empty voxel) and the navigation field from the lumen mask
 // (nearest non-lumen voxel), without building the complement mask.
 [[nodiscard]] FloatField distanceToZeros(const Mask& mask, Progress* progress = nullptr);
+
+// distanceToZeros of the mask on grid that fillMask writes (grid.voxelCount() bytes, x fastest,
+// every byte) into the memory it is handed, with no buffer of its own for the mask: the mask is
+// built in the last quarter of the result's float buffer and the first pass consumes it before
+// overwriting it. Same values as distanceToZeros; the peak memory is one float field instead of
+// a float field plus a mask (the render field of a whole CT: 4 instead of 5 bytes per voxel).
+[[nodiscard]] FloatField distanceToZerosBuiltInPlace(const Grid& grid,
+                                                     const std::function<void(std::uint8_t* mask)>& fillMask,
+                                                     Progress* progress = nullptr);
 
 } // namespace vcnav

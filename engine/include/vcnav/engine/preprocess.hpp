@@ -20,6 +20,14 @@ struct PreprocessOptions {
     // Thresholds and rules of the segmentation; seedsWorld and cleansing above take precedence.
     SegmentationOptions segmentation;
     double centerlineSpeedMmPerS = 10.0; // nominal speed of the centerline path (t = s / speed)
+    // What the result keeps. The defaults keep everything. A caller that needs less saves memory
+    // (vcnav-cli preprocess sets both false: with them, the peak stays under 4x the int16 CT):
+    //  keepEmptyMask = false: result.empty stays empty (0 voxels); the mask is still computed,
+    //    inside the render field's buffer, and equals emptyMaskFromRenderDistance(renderDistance).
+    //  keepNavigationField = false: result.navDistance is released after the centerline (before
+    //    the render field, so it is not live at the peak); navOffset and navDims still give its box.
+    bool keepEmptyMask = true;
+    bool keepNavigationField = true;
 };
 
 struct StageTiming {
@@ -45,6 +53,7 @@ struct PreprocessResult {
     // clearance at a world point).
     FloatField navDistance;
     std::array<int, 3> navOffset{0, 0, 0};
+    std::array<int, 3> navDims{0, 0, 0}; // navDistance's dims (also when it was not kept)
     Path centerline;            // end to end through the lumen components, in order
     std::vector<StageTiming> timings;
     std::size_t peakMemoryBytes = 0;
@@ -57,6 +66,13 @@ struct PreprocessResult {
     std::vector<std::string> notes;         // what the stages noticed (airway rule, narrow parts)
 };
 
+// The empty mask from the render field: a voxel is empty exactly when its render distance is
+// > 0. Exact, not a threshold: a non-empty voxel is its own nearest non-empty voxel (distance
+// exactly 0), and an empty voxel's nearest non-empty voxel is at least the smallest grid gap
+// away, a positive distance that the EDT's round-toward-zero keeps positive for any gap above
+// ~1e-22 mm (or +inf when the volume has no non-empty voxel).
+[[nodiscard]] Mask emptyMaskFromRenderDistance(const FloatField& renderDistance);
+
 [[nodiscard]] PreprocessResult preprocess(const Volume& ct, const PreprocessOptions& options,
                                           Progress* progress = nullptr);
 // Same, taking the CT by value: it becomes renderVolume (cleansed in place), which saves a copy
@@ -68,8 +84,9 @@ struct PreprocessResult {
 // zero-opacity set over [minHu, maxHu] (exact: the same test as computeEmptyMask).
 [[nodiscard]] bool sameEmptySet(const TransferFunction& a, const TransferFunction& b, int minHu = -32768,
                                 int maxHu = 32767);
-// Switches result to a new transfer function: recomputes empty and renderDistance only when the
-// zero-opacity set over the volume's HU range changed. Returns true when it recomputed.
+// Switches result to a new transfer function: recomputes renderDistance (and empty, when the
+// result holds one) only when the zero-opacity set over the volume's HU range changed. Returns
+// true when it recomputed.
 bool updateTransferFunction(PreprocessResult& result, const TransferFunction& oldTf, const TransferFunction& newTf,
                             Progress* progress = nullptr);
 
