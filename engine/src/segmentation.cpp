@@ -26,6 +26,22 @@ constexpr std::uint8_t kCand = 128;    // lumen candidate
 
 using Box = std::array<int, 3>;
 
+// The row kernels of dilateBit, as functions of their own: with every bound and pointer a
+// by-value argument (and restrict where the rows are distinct), the compiler vectorises them.
+// Written inline in the lambda below they ran one byte at a time: the bounds were captured by
+// reference, and a byte store may alias anything, so each iteration reloaded them.
+void orRow(std::uint8_t* __restrict acc, const std::uint8_t* __restrict src, int n, std::uint8_t from) {
+    for (int i = 0; i < n; ++i) acc[i] |= src[i] & from;
+}
+void setBitWhere(std::uint8_t* __restrict row, const std::uint8_t* __restrict acc, int n, std::uint8_t to) {
+    const std::uint8_t keep = static_cast<std::uint8_t>(~to);
+    for (int i = 0; i < n; ++i) row[i] = static_cast<std::uint8_t>((row[i] & keep) | (acc[i] ? to : 0));
+}
+void moveTmpTo(std::uint8_t* row, int n, std::uint8_t dst, std::uint8_t tmp) {
+    for (int i = 0; i < n; ++i)
+        row[i] = static_cast<std::uint8_t>(((row[i] & tmp) ? (row[i] | dst) : (row[i] & ~dst)) & ~tmp);
+}
+
 // Box dilation of bit src into bit dst (Chebyshev radius r) inside [lo, hi], separable: three
 // passes of (2r+1)-wide ORs along x, y, z, each done on whole rows (vectorisable) and split
 // over the axis it does not read along, so no thread reads a row that another one writes.
@@ -48,7 +64,8 @@ void dilateBit(Mask& m, std::uint8_t src, std::uint8_t dst, int r, Box lo, Box h
                     if (axis == 0) {
                         for (int s = -r; s <= r; ++s) {
                             const int i0 = std::max(0, -s), i1 = std::min(w, w - s);
-                            for (int i = i0; i < i1; ++i) acc[static_cast<std::size_t>(i)] |= row[i + s] & from;
+                            // acc and row are distinct buffers (acc is the thread's own).
+                            if (i1 > i0) orRow(acc.data() + i0, row + i0 + s, i1 - i0, from);
                         }
                     } else {
                         const int pos = axis == 1 ? j : k;
@@ -56,13 +73,10 @@ void dilateBit(Mask& m, std::uint8_t src, std::uint8_t dst, int r, Box lo, Box h
                         const int q0 = std::max(pos - r, lo[static_cast<std::size_t>(axis)]),
                                   q1 = std::min(pos + r, hi[static_cast<std::size_t>(axis)]);
                         for (int q = q0; q <= q1; ++q) {
-                            const std::uint8_t* rq = row + (q - pos) * stride;
-                            for (int i = 0; i < w; ++i) acc[static_cast<std::size_t>(i)] |= rq[i] & from;
+                            orRow(acc.data(), row + (q - pos) * stride, w, from);
                         }
                     }
-                    const std::uint8_t keep = static_cast<std::uint8_t>(~to);
-                    for (int i = 0; i < w; ++i)
-                        row[i] = static_cast<std::uint8_t>((row[i] & keep) | (acc[static_cast<std::size_t>(i)] ? to : 0));
+                    setBitWhere(row, acc.data(), w, to);
                 }
         }
     };
@@ -71,16 +85,18 @@ void dilateBit(Mask& m, std::uint8_t src, std::uint8_t dst, int r, Box lo, Box h
     pass(dst, kTmp, 2); // the z pass reads dst and writes kTmp ...
 #pragma omp parallel for schedule(static)
     for (int k = lo[2]; k <= hi[2]; ++k) // ... and kTmp becomes dst
-        for (int j = lo[1]; j <= hi[1]; ++j) {
-            std::uint8_t* row = p + x0 + nx * j + nxy * k;
-            for (int i = 0; i < w; ++i)
-                row[i] = static_cast<std::uint8_t>(((row[i] & kTmp) ? (row[i] | dst) : (row[i] & ~dst)) & ~kTmp);
-        }
+        for (int j = lo[1]; j <= hi[1]; ++j) moveTmpTo(p + x0 + nx * j + nxy * k, w, dst, kTmp);
 }
 
 // Air connected to the border of its axial slice is outside the body. Done per 2-D slice, not
 // in 3-D: a rectal catheter or a gap in the body outline links the lumen to the outside in a
 // few slices only, and then only those slices are lost, not the whole colon.
+//
+// Scan-line flood fill (4-neighbours in the slice): a popped seed grows to the whole run of open
+// (air, not yet outside) pixels along u, the run is marked, and each open sub-run of the two
+// neighbouring lines within the run's extent gets one seed (its first pixel). Every open pixel
+// 4-connected to a border pixel is reached, exactly as by a pixel-by-pixel fill, but with one
+// stack entry per run instead of per pixel (outside air is half of a CT slice).
 void markOutside(Mask& work, int axialAxis) {
     const auto& d = work.dims();
     const int a = axialAxis, u = a == 0 ? 1 : 0, w = a == 2 ? 1 : 2;
@@ -94,28 +110,39 @@ void markOutside(Mask& work, int axialAxis) {
         for (int s = 0; s < d[static_cast<std::size_t>(a)]; ++s) {
             const long base = s * st[a];
             auto at = [&](int x, int y) -> std::uint8_t& { return p[base + x * st[u] + y * st[w]]; };
-            auto push = [&](int x, int y) {
-                std::uint8_t& v = at(x, y);
-                if ((v & kAir) && !(v & kOutside)) {
-                    v |= kOutside;
-                    stack.emplace_back(x, y);
+            auto open = [&](int x, int y) {
+                const std::uint8_t v = at(x, y);
+                return (v & kAir) && !(v & kOutside);
+            };
+            auto fillFrom = [&](int x0, int y0) {
+                if (!open(x0, y0)) return;
+                stack.emplace_back(x0, y0);
+                while (!stack.empty()) {
+                    const auto [x, y] = stack.back();
+                    stack.pop_back();
+                    if (!open(x, y)) continue; // filled since it was pushed
+                    int l = x, r = x;
+                    while (l > 0 && open(l - 1, y)) --l;
+                    while (r + 1 < nu && open(r + 1, y)) ++r;
+                    for (int i = l; i <= r; ++i) at(i, y) |= kOutside;
+                    for (const int yn : {y - 1, y + 1}) {
+                        if (yn < 0 || yn >= nw) continue;
+                        bool inRun = false;
+                        for (int i = l; i <= r; ++i) {
+                            const bool o = open(i, yn);
+                            if (o && !inRun) stack.emplace_back(i, yn);
+                            inRun = o;
+                        }
+                    }
                 }
             };
             for (int x = 0; x < nu; ++x) {
-                push(x, 0);
-                push(x, nw - 1);
+                fillFrom(x, 0);
+                fillFrom(x, nw - 1);
             }
             for (int y = 0; y < nw; ++y) {
-                push(0, y);
-                push(nu - 1, y);
-            }
-            while (!stack.empty()) {
-                const auto [x, y] = stack.back();
-                stack.pop_back();
-                if (x > 0) push(x - 1, y);
-                if (x + 1 < nu) push(x + 1, y);
-                if (y > 0) push(x, y - 1);
-                if (y + 1 < nw) push(x, y + 1);
+                fillFrom(0, y);
+                fillFrom(nu - 1, y);
             }
         }
     }
