@@ -2,3 +2,15 @@
 # phantoms, renderer. Links only the C++ standard library, OpenMP and GLM (DESIGN.md sec. 1).
 vcnav_module(vcnav_engine ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vcnav_engine PUBLIC glm::glm OpenMP::OpenMP_CXX Threads::Threads)
+
+# The preprocessing kernels (row-wise mask passes, the distance transform's gathers and
+# envelopes, the empty mask) are written to be vectorised; RelWithDebInfo's -O2 (GCC 12: the
+# "very cheap" vectoriser cost model) leaves most of them scalar. -O3 for these files only, so
+# that the development build (where bench_preprocess is built) measures what a release build runs.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_BUILD_TYPE STREQUAL "RelWithDebInfo")
+  set_source_files_properties(
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/segmentation.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/components.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/distance_transform.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/empty_mask.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/centerline.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/preprocess.cpp
+    PROPERTIES COMPILE_OPTIONS "-O3")
+endif()
