@@ -42,7 +42,7 @@ struct StageTiming {
 struct PreprocessResult {
     Mask lumen;                 // 1 = lumen (air, plus tagged fluid when cleansing)
     Volume renderVolume;        // the volume to render (cleansed, or a copy of the input)
-    Mask empty;                 // 1 = voxel the renderer may skip (computeEmptyMask)
+    Mask empty;                 // 1 = voxel the renderer may skip (computeEmptyMask); none if !keepEmptyMask
     FloatField renderDistance;  // mm to the nearest non-empty voxel, whole grid
     // mm to the nearest non-lumen voxel, computed and stored only in the lumen's bounding box
     // grown by one voxel: navDistance has its own grid, the sub-grid of the CT grid whose voxel
@@ -51,6 +51,7 @@ struct PreprocessResult {
     // outer layer is non-lumen (0), so clamped sampling outside the box also gives 0: the field
     // equals the full-grid field everywhere (centerline.hpp navClearanceAt gives a conservative
     // clearance at a world point).
+    // None (0 voxels) if !keepNavigationField.
     FloatField navDistance;
     std::array<int, 3> navOffset{0, 0, 0};
     std::array<int, 3> navDims{0, 0, 0}; // navDistance's dims (also when it was not kept)
