@@ -8,6 +8,10 @@
 
 #include <sys/resource.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <algorithm>
 #include <chrono>
 
@@ -178,6 +182,11 @@ PreprocessResult preprocess(Volume&& ct, const PreprocessOptions& options, Progr
 
     // 4. Render field for the transfer function (the empty mask is built and consumed inside
     //    it), then the empty mask, read back from the field (exact, emptyMaskFromRenderDistance).
+    //    The render field sets the peak: give the heap memory that the earlier stages freed back
+    //    to the system first (glibc keeps up to 64 MiB of freed heap resident otherwise).
+#if defined(__GLIBC__)
+    malloc_trim(0);
+#endif
     r.renderDistance = renderField(r.renderVolume, options.tf, progress);
     watch.lap("render field");
     if (options.keepEmptyMask) r.empty = emptyMaskFromRenderDistance(r.renderDistance);
