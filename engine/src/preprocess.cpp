@@ -1,11 +1,16 @@
 #include "vcnav/engine/preprocess.hpp"
 
+#include "empty_mask.hpp"
 #include "vcnav/engine/centerline.hpp"
 #include "vcnav/engine/distance_transform.hpp"
 #include "vcnav/engine/errors.hpp"
 #include "vcnav/engine/renderer.hpp"
 
 #include <sys/resource.h>
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include <algorithm>
 #include <chrono>
@@ -47,7 +52,7 @@ public:
     void lap(const std::string& stage) {
         const auto now = std::chrono::steady_clock::now();
         const double cpu = cpuNow();
-        out_.push_back({stage, std::chrono::duration<double>(now - t_).count(), cpu - cpu_});
+        out_.push_back({stage, std::chrono::duration<double>(now - t_).count(), cpu - cpu_, peakRssBytes()});
         t_ = now;
         cpu_ = cpu;
     }
@@ -58,13 +63,25 @@ private:
     double cpu_ = cpuNow();
 };
 
-void computeRenderField(PreprocessResult& r, const TransferFunction& tf, Progress* progress) {
-    r.empty = computeEmptyMask(r.renderVolume, tf);
-    // Distance to the nearest non-empty voxel = to the nearest 0 of the empty mask.
-    r.renderDistance = distanceToZeros(r.empty, progress);
+// Distance to the nearest non-empty voxel = to the nearest 0 of the empty mask. The mask is
+// built inside the field's own buffer (distanceToZerosBuiltInPlace), so the stage needs one
+// float field, not a float field plus a mask: this stage sets the preprocess's peak memory.
+FloatField renderField(const Volume& v, const TransferFunction& tf, Progress* progress) {
+    return distanceToZerosBuiltInPlace(v.grid(), [&](std::uint8_t* mask) { detail::computeEmptyMaskInto(v, tf, mask); },
+                                       progress);
 }
 
 } // namespace
+
+Mask emptyMaskFromRenderDistance(const FloatField& renderDistance) {
+    Mask m(renderDistance.grid(), 0);
+    const float* d = renderDistance.data();
+    std::uint8_t* o = m.data();
+    const long n = static_cast<long>(m.size());
+#pragma omp parallel for schedule(static)
+    for (long i = 0; i < n; ++i) o[i] = d[i] > 0.0f ? 1 : 0;
+    return m;
+}
 
 bool sameEmptySet(const TransferFunction& a, const TransferFunction& b, int minHu, int maxHu) {
     for (int h = minHu; h <= maxHu; ++h) {
@@ -80,7 +97,10 @@ bool updateTransferFunction(PreprocessResult& result, const TransferFunction& ol
     if (v.empty()) return false;
     const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
     if (!result.renderDistance.empty() && sameEmptySet(oldTf, newTf, *lo, *hi)) return false;
-    computeRenderField(result, newTf, progress);
+    FloatField d = renderField(result.renderVolume, newTf, progress);
+    // A result without an empty mask (keepEmptyMask = false) stays without one.
+    if (!result.empty.empty()) result.empty = emptyMaskFromRenderDistance(d);
+    result.renderDistance = std::move(d);
     return true;
 }
 
@@ -139,6 +159,7 @@ PreprocessResult preprocess(Volume&& ct, const PreprocessOptions& options, Progr
                 std::copy_n(&r.lumen.at(lo[0], lo[1] + j, lo[2] + k), dims[0], &box.at(0, j, k));
         r.navDistance = distanceToZeros(box, progress);
         r.navOffset = lo;
+        r.navDims = dims;
     }
     watch.lap("navigation field");
 
@@ -154,13 +175,22 @@ PreprocessResult preprocess(Volume&& ct, const PreprocessOptions& options, Progr
         r.centerlineMinClearanceVoxels = cl.minClearanceVoxels;
         for (auto& n : cl.notes) r.notes.push_back(std::move(n));
     }
+    // Released here, before the render field, so that it is not live at the peak (the centerline,
+    // its last user in here, is done).
+    if (!options.keepNavigationField) r.navDistance = FloatField();
     watch.lap("centerline");
 
-    // 4. Empty mask and render field for the transfer function.
-    r.empty = computeEmptyMask(r.renderVolume, options.tf);
-    watch.lap("empty mask");
-    r.renderDistance = distanceToZeros(r.empty, progress);
+    // 4. Render field for the transfer function (the empty mask is built and consumed inside
+    //    it), then the empty mask, read back from the field (exact, emptyMaskFromRenderDistance).
+    //    The render field sets the peak: give the heap memory that the earlier stages freed back
+    //    to the system first (glibc keeps up to 64 MiB of freed heap resident otherwise).
+#if defined(__GLIBC__)
+    malloc_trim(0);
+#endif
+    r.renderDistance = renderField(r.renderVolume, options.tf, progress);
     watch.lap("render field");
+    if (options.keepEmptyMask) r.empty = emptyMaskFromRenderDistance(r.renderDistance);
+    watch.lap("empty mask");
     r.peakMemoryBytes = peakRssBytes();
     return r;
 }
