@@ -61,10 +61,12 @@ struct LeapOptions {
     // Coherence rule: a frame whose view turned by more than this angle (forward vectors), or
     // whose eye moved by more than this distance, since the previous frame is rendered by DFB
     // alone (leapFellBack), as are the first frame and the frame after resetHistory(). The
-    // angle is measured (scripts/fallback-rule.sh, README): with the fallback off, LEAP is
-    // faster than DFB at turns of 10 degrees between frames and slower at 20 on the colon
-    // phantom (slower at 45 on the pipe), and it starts to miss first hits beyond 30 degrees.
-    double fallbackAngleDeg = 15.0;
+    // angle is measured (scripts/fallback-rule.sh, README; 256x256, 1 thread, idle machine):
+    // with the fallback off, LEAP beats DFB at turns of up to 20 degrees between frames on the
+    // colon phantom (1.09x) and up to 30 on the pipe, is slower at 30 on the colon (0.97x) and
+    // at 45 on the pipe, and misses first hits from 45 degrees on (none up to 30). So frames
+    // that turned by more than 20 degrees go to DFB: it is faster there, and exact.
+    double fallbackAngleDeg = 20.0;
     double fallbackTranslationMm = 10.0;
 };
 

@@ -1,1 +1,0 @@
-build/app/vcnav-cli bench phantom:pipe --size 512x512 --threads 2 --modes prc,dfb,leap,oracle,vtk --repeat 3 --frames 0:8 --json out/bt3/pipe-512x512-t2.json

@@ -1,1 +1,0 @@
-build/app/vcnav-cli bench phantom:pipe --size 256x256 --threads 2 --modes prc,dfb,leap,oracle,vtk --repeat 1 --frames 0:16 --json out/bt/pipe-256x256-t2.json
