@@ -1,6 +1,7 @@
 // The exact EDT against ITK's SignedMaurerDistanceMapImageFilter on larger random volumes
-// (cubic and regular grids: Maurer takes a spacing per axis) and against brute force on a
-// rectilinear grid (Maurer has no rectilinear grids).
+// (cubic and regular grids: Maurer takes a spacing per axis; rectilinear grids through a fine
+// uniform grid that holds every rectilinear grid point, see below) and against brute force on
+// a rectilinear grid.
 #include "vcnav/engine/distance_transform.hpp"
 
 #include <gtest/gtest.h>
@@ -127,4 +128,52 @@ TEST(EdtVsItk, RectilinearGridEqualsBruteForce) {
                 ASSERT_LE(o, exact * (1 + 1e-12)) << i << "," << j << "," << k; // rounded toward zero
                 ASSERT_NEAR(o, exact, 4e-7 * std::max(1.0, exact)) << i << "," << j << "," << k;
             }
+}
+
+// Maurer has no rectilinear grids, but a rectilinear grid whose coordinates are all multiples
+// of a unit u per axis is a subset of the uniform grid of spacing u. Put the rectilinear mask's
+// values at those points and background everywhere else: the features are then exactly the
+// rectilinear features, at the same positions, so Maurer's distance at an embedded point is
+// the rectilinear grid's exact EDT there.
+TEST(EdtVsItk, RectilinearGridEqualsMaurerOnAnEmbeddingGrid) {
+    std::mt19937 rng(21);
+    const glm::dvec3 unit(0.35, 0.5, 0.25);
+    const std::array<int, 3> n{56, 47, 40};
+    std::array<std::vector<double>, 3> c;
+    std::array<std::vector<int>, 3> fineIndex;
+    std::array<int, 3> fineDims{};
+    for (int a = 0; a < 3; ++a) {
+        int f = 0;
+        for (int i = 0; i < n[static_cast<std::size_t>(a)]; ++i) {
+            fineIndex[static_cast<std::size_t>(a)].push_back(f);
+            c[static_cast<std::size_t>(a)].push_back(f * unit[a]);
+            f += std::uniform_int_distribution<int>(1, 6)(rng); // gaps of 1 to 6 units
+        }
+        fineDims[static_cast<std::size_t>(a)] = fineIndex[static_cast<std::size_t>(a)].back() + 1;
+    }
+    const Grid g = Grid::rectilinear(c);
+    ASSERT_EQ(g.kind(), GridKind::Rectilinear);
+    const Mask m = randomMask(g, 22);
+    Mask fine(Grid::uniform(fineDims, unit), 0);
+    for (int k = 0; k < n[2]; ++k)
+        for (int j = 0; j < n[1]; ++j)
+            for (int i = 0; i < n[0]; ++i)
+                fine.at(fineIndex[0][static_cast<std::size_t>(i)], fineIndex[1][static_cast<std::size_t>(j)],
+                        fineIndex[2][static_cast<std::size_t>(k)]) = m.at(i, j, k);
+    const FloatField ours = distanceTransform(m);
+    const std::vector<double> ref = maurer(fine);
+    std::size_t checked = 0;
+    for (int k = 0; k < n[2]; ++k)
+        for (int j = 0; j < n[1]; ++j)
+            for (int i = 0; i < n[0]; ++i) {
+                const std::size_t fi = static_cast<std::size_t>(fineIndex[0][static_cast<std::size_t>(i)]) +
+                                       static_cast<std::size_t>(fineDims[0]) *
+                                           (static_cast<std::size_t>(fineIndex[1][static_cast<std::size_t>(j)]) +
+                                            static_cast<std::size_t>(fineDims[1]) *
+                                                static_cast<std::size_t>(fineIndex[2][static_cast<std::size_t>(k)]));
+                const double o = ours.at(i, j, k), r = ref[fi];
+                ASSERT_NEAR(o, r, 4e-7 * std::max(1.0, r)) << i << "," << j << "," << k;
+                checked += r > 0.0;
+            }
+    EXPECT_GT(checked, m.size() / 2);
 }
