@@ -231,6 +231,13 @@ struct Renderer::Impl {
     std::vector<std::int64_t> hashTable;    // unique-cell hash (open addressing)
     std::vector<std::int32_t> hashSlotCell; // unique index per slot
     std::vector<std::int32_t> pixelUnique;  // previous pixel -> unique cell index (-1 none)
+    // Per-thread unique cells of a band of the previous cell buffer (parallel hashing), and
+    // each band's local -> global unique index.
+    struct BandUnique {
+        std::vector<std::int64_t> table, cells;
+        std::vector<std::int32_t> slot, toGlobal;
+    };
+    std::vector<BandUnique> bands;
     struct CellProj {
         std::int64_t cell;
         double uPrev, vPrev, uCur, vCur; // centre projected in the previous / current frame

@@ -53,41 +53,91 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
 
     const auto tStart = std::chrono::steady_clock::now();
     // (1) Unique cells of the previous cell buffer (paper sec. 6: many pixels share a cell;
-    // each is reprojected once). Open-addressing hash, sized for the previous image.
+    // each is reprojected once). Open-addressing hashes: each thread dedupes its own band of
+    // the buffer, then the bands are merged in order. A cell's first occurrence in scan order
+    // lies in the first band that holds it, at its first place there, so the merged list is
+    // ordered exactly as a single scan would order it, for any thread count.
     const std::size_t prevPixels = prevCells.size();
-    std::size_t cap = 1;
-    while (cap < 2 * prevPixels + 2) cap <<= 1;
-    hashTable.assign(cap, -1);
-    hashSlotCell.resize(cap);
+    const int hThreads = prevPixels >= 65536 ? std::max(1, threads) : 1;
+    if (bands.size() < static_cast<std::size_t>(hThreads)) bands.resize(static_cast<std::size_t>(hThreads));
     pixelUnique.resize(prevPixels);
+    auto insert = [](std::vector<std::int64_t>& table, std::vector<std::int32_t>& slot, std::int64_t cell,
+                     std::int32_t next, bool& added) -> std::int32_t {
+        const std::size_t mask = table.size() - 1;
+        for (std::size_t h = ((static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> 20) & mask;; h = (h + 1) & mask) {
+            if (table[h] == cell) {
+                added = false;
+                return slot[h];
+            }
+            if (table[h] < 0) {
+                table[h] = cell;
+                slot[h] = next;
+                added = true;
+                return next;
+            }
+        }
+    };
+    // A loop over the bands (not one band per team member): the team may be smaller than
+    // asked for (a render called from inside another parallel region gets one thread).
+#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
+    for (int t = 0; t < hThreads; ++t) {
+        BandUnique& band = bands[static_cast<std::size_t>(t)];
+        const std::size_t p0 = prevPixels * static_cast<std::size_t>(t) / static_cast<std::size_t>(hThreads);
+        const std::size_t p1 = prevPixels * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(hThreads);
+        std::size_t cap = 1;
+        while (cap < 2 * (p1 - p0) + 2) cap <<= 1;
+        band.table.assign(cap, -1);
+        band.slot.resize(cap);
+        band.cells.clear();
+        for (std::size_t p = p0; p < p1; ++p) {
+            const std::int64_t cell = prevCells[p];
+            if (cell < 0) {
+                pixelUnique[p] = -1;
+                continue;
+            }
+            if (p > p0 && prevCells[p - 1] == cell) {
+                pixelUnique[p] = pixelUnique[p - 1];
+                continue;
+            }
+            bool added = false;
+            pixelUnique[p] = insert(band.table, band.slot, cell, static_cast<std::int32_t>(band.cells.size()), added);
+            if (added) band.cells.push_back(cell);
+        }
+    }
     unique.clear();
-    const std::size_t mask = cap - 1;
-    for (std::size_t p = 0; p < prevPixels; ++p) {
-        const std::int64_t cell = prevCells[p];
-        if (cell < 0) {
-            pixelUnique[p] = -1;
-            continue;
+    if (hThreads == 1) {
+        for (std::int64_t cell : bands[0].cells) {
+            CellProj cp{};
+            cp.cell = cell;
+            unique.push_back(cp);
         }
-        if (p > 0 && prevCells[p - 1] == cell) {
-            pixelUnique[p] = pixelUnique[p - 1];
-            continue;
+    } else {
+        std::size_t total = 0;
+        for (int t = 0; t < hThreads; ++t) total += bands[static_cast<std::size_t>(t)].cells.size();
+        std::size_t cap = 1;
+        while (cap < 2 * total + 2) cap <<= 1;
+        hashTable.assign(cap, -1);
+        hashSlotCell.resize(cap);
+        for (int t = 0; t < hThreads; ++t) {
+            BandUnique& band = bands[static_cast<std::size_t>(t)];
+            band.toGlobal.resize(band.cells.size());
+            for (std::size_t q = 0; q < band.cells.size(); ++q) {
+                bool added = false;
+                band.toGlobal[q] = insert(hashTable, hashSlotCell, band.cells[q], static_cast<std::int32_t>(unique.size()), added);
+                if (added) {
+                    CellProj cp{};
+                    cp.cell = band.cells[q];
+                    unique.push_back(cp);
+                }
+            }
         }
-        std::size_t h = (static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> 20;
-        for (;; h = (h + 1) & mask) {
-            h &= mask;
-            if (hashTable[h] == cell) {
-                pixelUnique[p] = hashSlotCell[h];
-                break;
-            }
-            if (hashTable[h] < 0) {
-                hashTable[h] = cell;
-                hashSlotCell[h] = static_cast<std::int32_t>(unique.size());
-                pixelUnique[p] = hashSlotCell[h];
-                CellProj cp{};
-                cp.cell = cell;
-                unique.push_back(cp);
-                break;
-            }
+#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
+        for (int t = 0; t < hThreads; ++t) {
+            const BandUnique& band = bands[static_cast<std::size_t>(t)];
+            const std::size_t p0 = prevPixels * static_cast<std::size_t>(t) / static_cast<std::size_t>(hThreads);
+            const std::size_t p1 = prevPixels * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(hThreads);
+            for (std::size_t p = p0; p < p1; ++p)
+                if (pixelUnique[p] >= 0) pixelUnique[p] = band.toGlobal[static_cast<std::size_t>(pixelUnique[p])];
         }
     }
 

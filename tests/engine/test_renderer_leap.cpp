@@ -157,6 +157,25 @@ TEST(Leap, SameImageForAnyThreadCount) {
         EXPECT_EQ(a.stats.newObjectPixels, b.stats.newObjectPixels);
         EXPECT_EQ(a.stats.holePixels, b.stats.holePixels);
     }
+    // From 65536 pixels the unique cells are hashed in bands, one per thread, and merged.
+    Renderer three(ts.scene());
+    one.resetHistory();
+    two.resetHistory();
+    for (int f = 0; f < 3; ++f) {
+        const ViewParams v = viewAt(tubePose(t, g, 20.0 + 1.0 * f), 256, 256);
+        Frame a, b, c;
+        one.render(v, leapSettings(false, 1), a);
+        two.render(v, leapSettings(false, 2), b);
+        three.render(v, leapSettings(false, 3), c);
+        EXPECT_TRUE(sameFrame(a, b)) << f;
+        EXPECT_TRUE(sameFrame(a, c)) << f;
+        EXPECT_EQ(a.stats.reprojectedCells, b.stats.reprojectedCells);
+        EXPECT_EQ(a.stats.reprojectedCells, c.stats.reprojectedCells);
+        EXPECT_EQ(a.stats.samples, c.stats.samples);
+        if (f > 0) {
+            EXPECT_GT(a.stats.reprojectedCells, 0u);
+        }
+    }
 }
 
 TEST(Leap, FrameCutsAndCoherenceRule) {
