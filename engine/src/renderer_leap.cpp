@@ -77,13 +77,15 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             }
         }
     };
+    auto bandStart = [&](int t) {
+        return prevPixels * static_cast<std::size_t>(t) / static_cast<std::size_t>(hThreads);
+    };
     // A loop over the bands (not one band per team member): the team may be smaller than
     // asked for (a render called from inside another parallel region gets one thread).
 #pragma omp parallel for schedule(static, 1) num_threads(hThreads)
     for (int t = 0; t < hThreads; ++t) {
         BandUnique& band = bands[static_cast<std::size_t>(t)];
-        const std::size_t p0 = prevPixels * static_cast<std::size_t>(t) / static_cast<std::size_t>(hThreads);
-        const std::size_t p1 = prevPixels * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(hThreads);
+        const std::size_t p0 = bandStart(t), p1 = bandStart(t + 1);
         std::size_t cap = 1;
         while (cap < 2 * (p1 - p0) + 2) cap <<= 1;
         band.table.assign(cap, -1);
@@ -134,9 +136,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
 #pragma omp parallel for schedule(static, 1) num_threads(hThreads)
         for (int t = 0; t < hThreads; ++t) {
             const BandUnique& band = bands[static_cast<std::size_t>(t)];
-            const std::size_t p0 = prevPixels * static_cast<std::size_t>(t) / static_cast<std::size_t>(hThreads);
-            const std::size_t p1 = prevPixels * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(hThreads);
-            for (std::size_t p = p0; p < p1; ++p)
+            for (std::size_t p = bandStart(t); p < bandStart(t + 1); ++p)
                 if (pixelUnique[p] >= 0) pixelUnique[p] = band.toGlobal[static_cast<std::size_t>(pixelUnique[p])];
         }
     }
