@@ -111,11 +111,11 @@ void detail::computeEmptyMaskInto(const Volume& volume, const TransferFunction& 
     }
 }
 
-FloatField computeRenderDistance(const Volume& volume, const TransferFunction& tf) {
+FloatField computeRenderDistance(const Volume& volume, const TransferFunction& tf, Progress* progress) {
     // Distance to the nearest non-empty voxel = to the nearest 0 of the empty mask, built inside
     // the field's own buffer (no mask buffer beside the field).
-    return distanceToZerosBuiltInPlace(volume.grid(),
-                                       [&](std::uint8_t* mask) { detail::computeEmptyMaskInto(volume, tf, mask); });
+    return distanceToZerosBuiltInPlace(
+        volume.grid(), [&](std::uint8_t* mask) { detail::computeEmptyMaskInto(volume, tf, mask); }, progress);
 }
 
 } // namespace vcnav

@@ -1,6 +1,5 @@
 #include "vcnav/engine/preprocess.hpp"
 
-#include "empty_mask.hpp"
 #include "vcnav/engine/centerline.hpp"
 #include "vcnav/engine/distance_transform.hpp"
 #include "vcnav/engine/errors.hpp"
@@ -63,14 +62,6 @@ private:
     double cpu_ = cpuNow();
 };
 
-// Distance to the nearest non-empty voxel = to the nearest 0 of the empty mask. The mask is
-// built inside the field's own buffer (distanceToZerosBuiltInPlace), so the stage needs one
-// float field, not a float field plus a mask: this stage sets the preprocess's peak memory.
-FloatField renderField(const Volume& v, const TransferFunction& tf, Progress* progress) {
-    return distanceToZerosBuiltInPlace(v.grid(), [&](std::uint8_t* mask) { detail::computeEmptyMaskInto(v, tf, mask); },
-                                       progress);
-}
-
 } // namespace
 
 Mask emptyMaskFromRenderDistance(const FloatField& renderDistance) {
@@ -97,7 +88,7 @@ bool updateTransferFunction(PreprocessResult& result, const TransferFunction& ol
     if (v.empty()) return false;
     const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
     if (!result.renderDistance.empty() && sameEmptySet(oldTf, newTf, *lo, *hi)) return false;
-    FloatField d = renderField(result.renderVolume, newTf, progress);
+    FloatField d = computeRenderDistance(result.renderVolume, newTf, progress);
     // A result without an empty mask (keepEmptyMask = false) stays without one.
     if (!result.empty.empty()) result.empty = emptyMaskFromRenderDistance(d);
     result.renderDistance = std::move(d);
@@ -187,7 +178,7 @@ PreprocessResult preprocess(Volume&& ct, const PreprocessOptions& options, Progr
 #if defined(__GLIBC__)
     malloc_trim(0);
 #endif
-    r.renderDistance = renderField(r.renderVolume, options.tf, progress);
+    r.renderDistance = computeRenderDistance(r.renderVolume, options.tf, progress); // sets the peak
     watch.lap("render field");
     if (options.keepEmptyMask) r.empty = emptyMaskFromRenderDistance(r.renderDistance);
     watch.lap("empty mask");

@@ -110,12 +110,6 @@ enum LutClass : std::uint8_t { kZero = 0, kPositive = 1, kMixed = 2 };
 struct RayTotals {
     std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
     bool cancelled = false;
-    void add(const Accum& a) {
-        samples += a.samples;
-        shaded += a.shaded;
-        jumps += a.jumps;
-        approach += a.approach;
-    }
     void addTo(FrameStats& st) const {
         st.samples += samples;
         st.shadedSamples += shaded;

@@ -3,6 +3,7 @@
 // One Renderer per view stream: LEAP keeps the previous frame's cell buffer between calls.
 // The render loop never throws; configuration errors are reported when a Scene is built.
 #include "vcnav/engine/path.hpp"
+#include "vcnav/engine/progress.hpp"
 #include "vcnav/engine/transfer_function.hpp"
 #include "vcnav/engine/volume.hpp"
 
@@ -155,7 +156,9 @@ private:
 // trilinear sample in the cells around it has opacity 0 (DESIGN.md sec. 3/4). 1 = empty.
 [[nodiscard]] Mask computeEmptyMask(const Volume& volume, const TransferFunction& tf);
 // The render field for a transfer function: distanceTransform(!computeEmptyMask(volume, tf)),
-// mm from each voxel to the nearest voxel the renderer may not skip (rounded toward zero).
-[[nodiscard]] FloatField computeRenderDistance(const Volume& volume, const TransferFunction& tf);
+// mm from each voxel to the nearest voxel the renderer may not skip (rounded toward zero). The
+// mask is built inside the field's own buffer, so it needs one float field of memory, no more.
+[[nodiscard]] FloatField computeRenderDistance(const Volume& volume, const TransferFunction& tf,
+                                               Progress* progress = nullptr);
 
 } // namespace vcnav
