@@ -193,8 +193,10 @@ struct Renderer::Impl {
     std::vector<std::uint8_t> lutClass;        // bucket [minHU + h, minHU + h + 1]
     // One bit per cell (named by its lowest corner): may a sample in it have opacity > 0? Same
     // rule as computeEmptyMask (TF positive somewhere in [min corner, max corner]). A sample in
-    // an invisible cell has opacity exactly 0 (huAt stays in the corner range), so every mode
-    // may return 0 for it without interpolating, and all modes do, identically.
+    // an invisible cell has opacity exactly 0 (huAt stays in the corner range), so a mode may
+    // return 0 for it without interpolating. DFB and LEAP do; PRC, pure ray casting,
+    // interpolates and gets the same 0, so the property tests (DFB == PRC bit for bit) check
+    // this bit as well.
     std::vector<std::uint64_t> cellVisible;
     // One bit per cell: the cell and every cell sharing a corner with it are invisible (all 8
     // corners are empty voxels), so the whole 3x3x3 block of cells around it is free.
@@ -529,7 +531,10 @@ struct Renderer::Impl {
             }
             int h = 0;
             float w = 0.0f;
-            const float a = cellMayBeVisible(s.base) ? alphaOf(huAt(s), h, w) : 0.0f;
+            // PRC is pure ray casting (DESIGN.md sec. 4): it interpolates every sample. The
+            // skipping modes first ask the cell's visibility bit: a sample in an invisible cell
+            // has opacity exactly 0 (see cellVisible), so the answer is the same, bit for bit.
+            const float a = (!kJump || cellMayBeVisible(s.base)) ? alphaOf(huAt(s), h, w) : 0.0f;
             if (a == 0.0f) {
                 if constexpr (kJump) {
                     // The field gave nothing here (free <= 0); the block skip may still.

@@ -89,8 +89,9 @@ struct RenderSettings {
 struct FrameStats {
     double renderMs = 0.0;           // wall time of the render call (ORACLE: its timed pass only)
     std::uint64_t rays = 0;
-    // Sample positions visited (t_k evaluated). A sample in a cell with no visible HU range is
-    // known to be 0 from a per-cell bit without interpolation; it still counts. ORACLE: only
+    // Sample positions visited (t_k evaluated). DFB and LEAP know a sample in a cell with no
+    // visible HU range to be 0 from a per-cell bit without interpolating; it still counts
+    // (PRC interpolates every sample). ORACLE: only
     // the visible samples it visits. Empty samples = samples - shadedSamples.
     std::uint64_t samples = 0;
     std::uint64_t shadedSamples = 0; // samples with opacity > 0 (gradient + shading)
