@@ -17,6 +17,15 @@
 #include <limits>
 #include <vector>
 
+// The per-sample functions inline into every pass's ray loop: left to itself GCC kept march
+// (and gradientAt inside it) out of line in LEAP's cast (perf, pipe 256x256), a call per ray
+// and per shaded sample; PRC's and DFB's loops had them inline.
+#if defined(__GNUC__)
+#define VCNAV_HOT [[gnu::always_inline]]
+#else
+#define VCNAV_HOT
+#endif
+
 namespace vcnav::detail {
 
 // Local mm -> (cell index, fraction) along one axis. Uniform axes divide; rectilinear axes
@@ -329,7 +338,7 @@ struct Renderer::Impl {
     float exactAlpha(float hu) const { return correctedAlpha(tf.opacityAt(static_cast<double>(hu))); }
 
     // Gradient: central differences at the cell's 8 corners, trilinearly interpolated.
-    inline void gradientAt(const Sample& s, float g[3]) const {
+    VCNAV_HOT inline void gradientAt(const Sample& s, float g[3]) const {
         if (s.i >= 1 && s.i + 2 < nx && s.j >= 1 && s.j + 2 < ny && s.k >= 1 && s.k + 2 < nz) {
             // Interior cell (almost every shaded sample): fixed neighbour offsets.
             const std::int16_t* p = vol->data() + s.base;
@@ -384,7 +393,7 @@ struct Renderer::Impl {
 
     // Headlight shading (light at the eye, diffuse + specular), depth cueing, front-to-back
     // compositing. Returns true when the ray reached the early-termination opacity.
-    inline bool shadeComposite(const FrameCtx& c, const Ray& ray, const Sample& s, double t, float a, int h,
+    VCNAV_HOT inline bool shadeComposite(const FrameCtx& c, const Ray& ray, const Sample& s, double t, float a, int h,
                                float w, Accum& acc) const {
         ++acc.shaded;
         float g[3];
@@ -501,7 +510,7 @@ struct Renderer::Impl {
     // March from sample k to the end of the ray (or early termination). kJump: DFB jumping at
     // empty samples. record: ORACLE's list of visible k (nullptr otherwise).
     template <bool kJump>
-    inline void march(const FrameCtx& c, const Ray& ray, std::int64_t k, Accum& acc,
+    VCNAV_HOT inline void march(const FrameCtx& c, const Ray& ray, std::int64_t k, Accum& acc,
                       std::vector<std::int32_t>* record = nullptr) const {
         Sample s;
         while (k < ray.kEnd) {

@@ -242,10 +242,22 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             // where that ray entered the visible region; a neighbouring ray can enter it up to
             // that much earlier (measured: without the step, turns give one-step-late hits).
             const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : d - r - c.step);
-            const double beta = std::asin(r / d); // half-angle of the sphere's cone from E
-            const double theta = std::acos(std::clamp(cp.z / d, -1.0, 1.0)); // centre off the axis
-            // Behind the eye: no direction of the cone reaches the half-space in front of E.
-            if (theta - beta >= 0.5 * kPi) continue;
+            // beta: half-angle of the sphere's cone from E; theta: the centre's angle off the
+            // view axis. Their sines and cosines come from the camera coordinates without any
+            // libm call (four per cell before; the reprojection runs this for every unique
+            // cell): sin beta = r/d, cos theta = z/d, sin theta = |(x, y)|/d (no cancellation
+            // near the axis), and cos(theta -+ beta) by the addition theorem.
+            const double sinB = r / d, cosB = std::sqrt(std::max(0.0, 1.0 - sinB * sinB));
+            const double cosT = std::clamp(cp.z / d, -1.0, 1.0);
+            const double sinT = std::min(1.0, std::sqrt(cp.x * cp.x + cp.y * cp.y) / d);
+            // Behind the eye (theta - beta >= 90 deg): no direction of the cone reaches the
+            // half-space in front of E.
+            if (cosT * cosB + sinT * sinB <= 0.0) continue;
+            // cos(theta + beta) > sin(1e-9) ~ 1e-9, i.e. theta + beta < 90 deg - 1e-9.
+            const double ctb = cosT * cosB - sinT * sinB;
+            // beta <= tan(beta) = r / sqrt(d^2 - r^2): the angle bound below uses tan(beta),
+            // larger by a factor 1 + beta^2/3 at most (conservative).
+            const double tanB = sinB / std::max(cosB, 1e-300);
             int x0 = 0, x1 = c.W - 1, y0 = 0, y1 = c.H - 1;
             double u = 0.0, v = 0.0, R2 = std::numeric_limits<double>::infinity();
             if (opt.tightFootprint && cp.z > r * (1.0 + 1e-9)) {
@@ -275,13 +287,13 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 u = W * 0.5 + c.f * cp.x / cp.z; // (only the circle test and exactCellDepth read these)
                 v = H * 0.5 - c.f * cp.y / cp.z;
                 R2 = std::numeric_limits<double>::max(); // finite: bounded; the box is the footprint
-            } else if (!opt.tightFootprint && theta + beta < 0.5 * kPi - 1e-9) {
+            } else if (!opt.tightFootprint && ctb > 1e-9) {
                 u = W * 0.5 + c.f * cp.x / cp.z;
                 v = H * 0.5 - c.f * cp.y / cp.z;
                 // Paper: s2 = r f' / sqrt(d^2 - r^2) (eq. 1 with f' = |EP| = f / cos(theta)), or
                 // eq. 2, r f' / (d - eps), where d >= (r^2 + eps^2) / (2 eps) makes it >= eq. 1;
                 // the bounding circle has radius 2 s2 (appendix).
-                const double fp = c.f / std::cos(theta);
+                const double fp = c.f / cosT;
                 double s2 = r * fp / std::sqrt(d * d - r * r);
                 if (opt.useEpsilon) {
                     const double eps = opt.epsilonVoxels * cp.maxGap;
@@ -293,8 +305,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 // lies within beta * max|d(image)/d(angle)| of P, and the gnomonic projection
                 // stretches by at most f / cos^2(phi) at angle phi <= theta + beta from the axis.
                 // The radius is the larger of the two, so it is the paper's where the paper holds.
-                const double ct = std::cos(theta + beta);
-                double rad = std::max(2.0 * s2, c.f * beta / (ct * ct));
+                double rad = std::max(2.0 * s2, c.f * tanB / (ctb * ctb));
                 rad = rad * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx); // rounding of u, v
                 R2 = rad * rad;
                 // Pixel centres (x + 0.5, y + 0.5) inside the square [u +- rad] x [v +- rad].
@@ -321,8 +332,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 const double lMiss = std::max(0.0, d - r - c.step);
                 const bool margin = opt.footprintMarginPx > 0.0;
                 if (std::isfinite(R2) && !opt.tightFootprint) {
-                    const double ct = std::cos(theta + beta);
-                    const double rad = c.f * beta / (ct * ct) * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx);
+                    const double rad = c.f * tanB / (ctb * ctb) * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx);
                     x0 = std::max(x0, static_cast<int>(std::max(0.0, std::ceil(u - rad - 0.5))));
                     x1 = std::min(x1, static_cast<int>(std::min(W - 1, std::floor(u + rad - 0.5))));
                     y0 = std::max(y0, static_cast<int>(std::max(0.0, std::ceil(v - rad - 0.5))));
@@ -360,12 +370,16 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             }
             for (int y = y0; y <= y1; ++y) {
                 float* row = buf + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
+                if (!circle) {
+                    // The square: an unconditional min per pixel, which the compiler vectorises
+                    // (the footprints are most of the reprojection's time).
+                    for (int x = x0; x <= x1; ++x) row[x] = std::min(row[x], lf);
+                    continue;
+                }
                 const double dy = (y + 0.5) - v;
                 for (int x = x0; x <= x1; ++x) {
-                    if (circle) {
-                        const double dx = (x + 0.5) - u;
-                        if (dx * dx + dy * dy > R2) continue;
-                    }
+                    const double dx = (x + 0.5) - u;
+                    if (dx * dx + dy * dy > R2) continue;
                     if (lf < row[x]) row[x] = lf;
                 }
             }
