@@ -241,7 +241,13 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             // cell holds its ray's first visible *sample*, which lies up to one step beyond
             // where that ray entered the visible region; a neighbouring ray can enter it up to
             // that much earlier (measured: without the step, turns give one-step-late hits).
-            const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : d - r - c.step);
+            // The conservative depth uses the cell's box rather than its bounding sphere: every
+            // point of the box lies at least |clamp(E, box) - E| from the eye (the nearest point
+            // of a box clamps each coordinate), and along a unit ray t is that distance, so no
+            // ray meets the box before it. It is never below d - r (the sphere holds the box)
+            // and up to r - g/2 above it for a cell seen face-on (g its smallest gap).
+            const double boxDist = glm::length(glm::clamp(glm::dvec3(0.0), cp.lo, cp.hi));
+            const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : boxDist - c.step);
             // beta: half-angle of the sphere's cone from E; theta: the centre's angle off the
             // view axis. Their sines and cosines come from the camera coordinates without any
             // libm call (four per cell before; the reprojection runs this for every unique

@@ -32,7 +32,7 @@ struct LeapOptions {
     // Defaults: measured (tests/engine/test_renderer_leap.cpp, Leap.JerkyFlights...): the
     // paper's depth misses first hits on 25-degree swings, the conservative depth with a
     // one-pixel margin does not; the cost is about two samples per ray.
-    bool paperDepth = false;        // l = d - r/2 (paper eq. 3); false: conservative l = d - r - step
+    bool paperDepth = false;        // l = d - r/2 (paper eq. 3); false: conservative l = |box - E| - step (>= d - r - step)
     bool useEpsilon = true;         // eq. 2 with epsilon where d >= (r^2 + eps^2) / (2 eps)
     double epsilonVoxels = 1.0;     // epsilon in voxel widths
     bool holeCheck = true;          // artificial-hole order check (sec. 3.3)
