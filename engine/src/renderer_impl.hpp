@@ -513,29 +513,42 @@ struct Renderer::Impl {
     VCNAV_HOT inline void march(const FrameCtx& c, const Ray& ray, std::int64_t k, Accum& acc,
                       std::vector<std::int32_t>* record = nullptr) const {
         Sample s;
+        // DFB's order of the two exact tests, adapted to where the ray is. In free space the
+        // field comes first: free > 0 proves the sample empty (dfbFree), so the cell bits and
+        // the interpolation are skipped, also in the last two steps before a wall where no jump
+        // is possible yet. Once the field has given nothing (free <= 0: the sample is within
+        // the wall's shell, where every corner of a visible cell has D = 0), the cell bit comes
+        // first: a visible cell is interpolated at once, without the field read it could not
+        // use, and only an invisible one asks the field again. Either order gives the same
+        // opacity for every sample, so the image is unchanged.
+        bool fieldFirst = true;
         while (k < ray.kEnd) {
             const double t = ray.t0 + static_cast<double>(k) * c.step;
             locate(ray.o + t * ray.d, s);
             ++acc.samples;
+            bool visibleCell = true;
             if constexpr (kJump) {
-                // DFB reads the field first: free > 0 proves this sample empty (dfbFree), so the
-                // cell bits and the interpolation are skipped, also in the last two steps before
-                // a wall where no jump is possible yet.
-                const double free = dfbFree(s);
-                if (free > 0.0) {
-                    const std::int64_t kLeft = ray.kEnd - k;
-                    std::int64_t dk = jumpOf(free, kLeft, c.step);
-                    // The 3x3x3 block reaches at most 3 gaps per axis from p (6 H): a field jump
-                    // that long already beats any block skip (same max, less work).
-                    if (cellSkip && dk < kLeft && dk < blockSkipBeaten && cellIsDeepEmpty(s.base))
-                        dk = std::max(dk, blockSkip(ray, s, ray.o + t * ray.d, kLeft, c.step));
-                    if (dk > 0) {
-                        k += dk;
-                        ++acc.jumps;
-                    } else {
-                        ++k;
+                if (!fieldFirst) visibleCell = cellMayBeVisible(s.base);
+                if (fieldFirst || !visibleCell) {
+                    const double free = dfbFree(s);
+                    if (free > 0.0) {
+                        fieldFirst = true;
+                        const std::int64_t kLeft = ray.kEnd - k;
+                        std::int64_t dk = jumpOf(free, kLeft, c.step);
+                        // The 3x3x3 block reaches at most 3 gaps per axis from p (6 H): a field
+                        // jump that long already beats any block skip (same max, less work).
+                        if (cellSkip && dk < kLeft && dk < blockSkipBeaten && cellIsDeepEmpty(s.base))
+                            dk = std::max(dk, blockSkip(ray, s, ray.o + t * ray.d, kLeft, c.step));
+                        if (dk > 0) {
+                            k += dk;
+                            ++acc.jumps;
+                        } else {
+                            ++k;
+                        }
+                        continue;
                     }
-                    continue;
+                    if (fieldFirst) visibleCell = cellMayBeVisible(s.base);
+                    fieldFirst = false;
                 }
             }
             int h = 0;
@@ -543,11 +556,12 @@ struct Renderer::Impl {
             // PRC is pure ray casting (DESIGN.md sec. 4): it interpolates every sample. The
             // skipping modes first ask the cell's visibility bit: a sample in an invisible cell
             // has opacity exactly 0 (see cellVisible), so the answer is the same, bit for bit.
-            const float a = (!kJump || cellMayBeVisible(s.base)) ? alphaOf(huAt(s), h, w) : 0.0f;
+            const float a = visibleCell ? alphaOf(huAt(s), h, w) : 0.0f;
             if (a == 0.0f) {
                 if constexpr (kJump) {
-                    // The field gave nothing here (free <= 0); the block skip may still.
-                    if (cellSkip && cellIsDeepEmpty(s.base)) {
+                    // The field gave nothing here (free <= 0); the block skip may still (only an
+                    // invisible cell can be deep-empty).
+                    if (cellSkip && !visibleCell && cellIsDeepEmpty(s.base)) {
                         const std::int64_t dk = blockSkip(ray, s, ray.o + t * ray.d, ray.kEnd - k, c.step);
                         if (dk > 0) {
                             k += dk;
