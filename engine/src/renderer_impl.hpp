@@ -233,15 +233,16 @@ struct Renderer::Impl {
     std::vector<float> depthBuf;            // reprojected depth, +inf = hole
     std::vector<std::uint8_t> pixelDone;    // 1: final colour already written (detection)
     std::vector<std::uint8_t> pixelVisited; // detection: probed
-    std::vector<std::int64_t> hashTable;    // unique-cell hash (open addressing)
-    std::vector<std::int32_t> hashSlotCell; // unique index per slot
     std::vector<std::int32_t> pixelUnique;  // previous pixel -> unique cell index (-1 none)
     // Per-thread unique cells of a band of the previous cell buffer (parallel hashing), and
     // each band's local -> global unique index.
     struct BandUnique {
         std::vector<std::int64_t> table, cells;
         std::vector<std::int32_t> slot, toGlobal;
+        std::vector<std::int32_t> ownerBand; // merge: earliest band holding the cell (-1: this one)
+        std::size_t fresh = 0, offset = 0;   // merge: first occurrences, and their first number
     };
+    std::vector<std::int64_t> uniqueOrder; // unique cells in scan order of first occurrence
     std::vector<BandUnique> bands;
     struct CellProj {
         std::int64_t cell;

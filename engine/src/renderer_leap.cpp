@@ -86,8 +86,13 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     for (int t = 0; t < hThreads; ++t) {
         BandUnique& band = bands[static_cast<std::size_t>(t)];
         const std::size_t p0 = bandStart(t), p1 = bandStart(t + 1);
+        // A band holds at most as many distinct cells as it has runs of equal cells (rows of
+        // the buffer repeat a cell over neighbouring pixels): the table is sized by the runs,
+        // at most half full, rather than by the pixels.
+        std::size_t runs = 0;
+        for (std::size_t p = p0; p < p1; ++p) runs += (prevCells[p] >= 0 && (p == p0 || prevCells[p - 1] != prevCells[p])) ? 1 : 0;
         std::size_t cap = 1;
-        while (cap < 2 * (p1 - p0) + 2) cap <<= 1;
+        while (cap < 2 * runs + 2) cap <<= 1;
         band.table.assign(cap, -1);
         band.slot.resize(cap);
         band.cells.clear();
@@ -106,40 +111,75 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             if (added) band.cells.push_back(cell);
         }
     }
-    unique.clear();
+    // Merge: a cell's global index is its rank among first occurrences in scan order. A cell
+    // of band t occurs first in band t unless an earlier band holds it (looked up in their
+    // read-only tables, in parallel); the first occurrences are then numbered band by band
+    // (a prefix over the bands' counts), and every later occurrence takes the number of its
+    // first. The whole merge is parallel over the bands; only the prefix is serial.
+    std::vector<std::int64_t>& order = uniqueOrder;
     if (hThreads == 1) {
-        for (std::int64_t cell : bands[0].cells) {
-            CellProj cp{};
-            cp.cell = cell;
-            unique.push_back(cp);
-        }
+        order.assign(bands[0].cells.begin(), bands[0].cells.end());
     } else {
-        std::size_t total = 0;
-        for (int t = 0; t < hThreads; ++t) total += bands[static_cast<std::size_t>(t)].cells.size();
-        std::size_t cap = 1;
-        while (cap < 2 * total + 2) cap <<= 1;
-        hashTable.assign(cap, -1);
-        hashSlotCell.resize(cap);
-        for (int t = 0; t < hThreads; ++t) {
-            BandUnique& band = bands[static_cast<std::size_t>(t)];
-            band.toGlobal.resize(band.cells.size());
-            for (std::size_t q = 0; q < band.cells.size(); ++q) {
-                bool added = false;
-                band.toGlobal[q] = insert(hashTable, hashSlotCell, band.cells[q], static_cast<std::int32_t>(unique.size()), added);
-                if (added) {
-                    CellProj cp{};
-                    cp.cell = band.cells[q];
-                    unique.push_back(cp);
-                }
+        auto find = [](const BandUnique& band, std::int64_t cell) -> std::int32_t {
+            const std::size_t mask = band.table.size() - 1;
+            for (std::size_t h = ((static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> 20) & mask;;
+                 h = (h + 1) & mask) {
+                if (band.table[h] == cell) return band.slot[h];
+                if (band.table[h] < 0) return -1;
             }
-        }
+        };
 #pragma omp parallel for schedule(static, 1) num_threads(hThreads)
         for (int t = 0; t < hThreads; ++t) {
-            const BandUnique& band = bands[static_cast<std::size_t>(t)];
+            BandUnique& band = bands[static_cast<std::size_t>(t)];
+            const std::size_t n = band.cells.size();
+            band.ownerBand.assign(n, -1);
+            band.toGlobal.resize(n);
+            std::size_t fresh = 0;
+            for (std::size_t q = 0; q < n; ++q) {
+                for (int e = 0; e < t; ++e) {
+                    const std::int32_t idx = find(bands[static_cast<std::size_t>(e)], band.cells[q]);
+                    if (idx >= 0) {
+                        band.ownerBand[q] = e;
+                        band.toGlobal[q] = idx;
+                        break;
+                    }
+                }
+                fresh += band.ownerBand[q] < 0 ? 1 : 0;
+            }
+            band.fresh = fresh;
+        }
+        std::size_t total = 0;
+        for (int t = 0; t < hThreads; ++t) {
+            bands[static_cast<std::size_t>(t)].offset = total;
+            total += bands[static_cast<std::size_t>(t)].fresh;
+        }
+        order.resize(total);
+#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
+        for (int t = 0; t < hThreads; ++t) {
+            BandUnique& band = bands[static_cast<std::size_t>(t)];
+            std::size_t r = band.offset;
+            for (std::size_t q = 0; q < band.cells.size(); ++q)
+                if (band.ownerBand[q] < 0) {
+                    band.toGlobal[q] = static_cast<std::int32_t>(r);
+                    order[r++] = band.cells[q];
+                }
+        }
+        // Later occurrences read their first occurrence's number (always a first occurrence
+        // in its band, numbered above, and never rewritten here).
+#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
+        for (int t = 0; t < hThreads; ++t) {
+            BandUnique& band = bands[static_cast<std::size_t>(t)];
+            for (std::size_t q = 0; q < band.cells.size(); ++q)
+                if (band.ownerBand[q] >= 0)
+                    band.toGlobal[q] =
+                        bands[static_cast<std::size_t>(band.ownerBand[q])].toGlobal[static_cast<std::size_t>(band.toGlobal[q])];
             for (std::size_t p = bandStart(t); p < bandStart(t + 1); ++p)
                 if (pixelUnique[p] >= 0) pixelUnique[p] = band.toGlobal[static_cast<std::size_t>(pixelUnique[p])];
         }
     }
+    // Every field of a CellProj is written by the projection below (the previous frame's
+    // entries are reused, not cleared).
+    unique.resize(order.size());
 
     // Cell centre V and bounding-sphere radius r (half the cell's own diagonal, so each cell of
     // a rectilinear grid has its own sphere: paper sec. 3), projected in both frames.
@@ -153,6 +193,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
 #pragma omp parallel for schedule(static) num_threads(threads) if (nUnique >= 4096)
     for (long q = 0; q < nUnique; ++q) {
         CellProj& cp = unique[static_cast<std::size_t>(q)];
+        cp.cell = order[static_cast<std::size_t>(q)];
         const auto lin = static_cast<std::size_t>(cp.cell);
         const int i = static_cast<int>(lin % snx), j = static_cast<int>((lin / snx) % static_cast<std::size_t>(ny)),
                   k = static_cast<int>(lin / sxy);
