@@ -61,21 +61,22 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     const int hThreads = prevPixels >= 65536 ? std::max(1, threads) : 1;
     if (bands.size() < static_cast<std::size_t>(hThreads)) bands.resize(static_cast<std::size_t>(hThreads));
     pixelUnique.resize(prevPixels);
-    auto insert = [](std::vector<std::int64_t>& table, std::vector<std::int32_t>& slot, std::int64_t cell,
-                     std::int32_t next, bool& added) -> std::int32_t {
+    // Open addressing: the slot that holds `cell`, or the empty slot where it would go.
+    auto probe = [](const std::vector<std::int64_t>& table, std::int64_t cell) -> std::size_t {
         const std::size_t mask = table.size() - 1;
-        for (std::size_t h = ((static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> 20) & mask;; h = (h + 1) & mask) {
-            if (table[h] == cell) {
-                added = false;
-                return slot[h];
-            }
-            if (table[h] < 0) {
-                table[h] = cell;
-                slot[h] = next;
-                added = true;
-                return next;
-            }
+        std::size_t h = ((static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+        while (table[h] != cell && table[h] >= 0) h = (h + 1) & mask;
+        return h;
+    };
+    auto insert = [&](std::vector<std::int64_t>& table, std::vector<std::int32_t>& slot, std::int64_t cell,
+                      std::int32_t next, bool& added) -> std::int32_t {
+        const std::size_t h = probe(table, cell);
+        added = table[h] != cell;
+        if (added) {
+            table[h] = cell;
+            slot[h] = next;
         }
+        return slot[h];
     };
     auto bandStart = [&](int t) {
         return prevPixels * static_cast<std::size_t>(t) / static_cast<std::size_t>(hThreads);
@@ -120,13 +121,9 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     if (hThreads == 1) {
         order.assign(bands[0].cells.begin(), bands[0].cells.end());
     } else {
-        auto find = [](const BandUnique& band, std::int64_t cell) -> std::int32_t {
-            const std::size_t mask = band.table.size() - 1;
-            for (std::size_t h = ((static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> 20) & mask;;
-                 h = (h + 1) & mask) {
-                if (band.table[h] == cell) return band.slot[h];
-                if (band.table[h] < 0) return -1;
-            }
+        auto find = [&](const BandUnique& band, std::int64_t cell) -> std::int32_t {
+            const std::size_t h = probe(band.table, cell);
+            return band.table[h] == cell ? band.slot[h] : -1;
         };
 #pragma omp parallel for schedule(static, 1) num_threads(hThreads)
         for (int t = 0; t < hThreads; ++t) {
@@ -290,10 +287,10 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             const double boxDist = glm::length(glm::clamp(glm::dvec3(0.0), cp.lo, cp.hi));
             const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : boxDist - c.step);
             // beta: half-angle of the sphere's cone from E; theta: the centre's angle off the
-            // view axis. Their sines and cosines come from the camera coordinates without any
-            // libm call (four per cell before; the reprojection runs this for every unique
-            // cell): sin beta = r/d, cos theta = z/d, sin theta = |(x, y)|/d (no cancellation
-            // near the axis), and cos(theta -+ beta) by the addition theorem.
+            // view axis. Their sines and cosines come from the camera coordinates without a
+            // libm call (this runs for every unique cell of every frame): sin beta = r/d,
+            // cos theta = z/d, sin theta = |(x, y)|/d (no cancellation near the axis), and
+            // cos(theta -+ beta) by the addition theorem.
             const double sinB = r / d, cosB = std::sqrt(std::max(0.0, 1.0 - sinB * sinB));
             const double cosT = std::clamp(cp.z / d, -1.0, 1.0);
             const double sinT = std::min(1.0, std::sqrt(cp.x * cp.x + cp.y * cp.y) / d);
@@ -303,7 +300,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             // cos(theta + beta) > sin(1e-9) ~ 1e-9, i.e. theta + beta < 90 deg - 1e-9.
             const double ctb = cosT * cosB - sinT * sinB;
             // beta <= tan(beta) = r / sqrt(d^2 - r^2): the angle bound below uses tan(beta),
-            // larger by a factor 1 + beta^2/3 at most (conservative).
+            // larger by a factor of about 1 + beta^2/3 for small beta (conservative).
             const double tanB = sinB / std::max(cosB, 1e-300);
             int x0 = 0, x1 = c.W - 1, y0 = 0, y1 = c.H - 1;
             double u = 0.0, v = 0.0, R2 = std::numeric_limits<double>::infinity();
