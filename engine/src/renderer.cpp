@@ -156,59 +156,81 @@ void Renderer::Impl::buildCellVisibility() {
     std::vector<std::uint8_t> pointVisible(range);
     for (std::size_t h = 0; h < range; ++h)
         pointVisible[h] = tf.opacityAt(static_cast<double>(minHU) + static_cast<double>(h)) > 0.0 ? 1 : 0;
+    // Per cell a byte first (rows in parallel, no index arithmetic per cell: this runs for
+    // every renderer, i.e. at every change of transfer function in the GUI), packed to bits
+    // after. Only cells locate() can name get a 1: i <= nx-2 (or 0 on a one-voxel axis).
     const std::size_t n = vol->size();
-    cellVisible.assign((n + 63) / 64, 0);
-    const std::size_t snx = static_cast<std::size_t>(nx), sny = static_cast<std::size_t>(ny);
+    const std::size_t snx = static_cast<std::size_t>(nx), sxy = snx * static_cast<std::size_t>(ny);
     const std::int16_t* v = vol->data();
-    const long words = static_cast<long>(cellVisible.size());
-#pragma omp parallel for schedule(static, 256)
-    for (long wd = 0; wd < words; ++wd) {
-        std::uint64_t bits = 0;
-        for (std::size_t b = 0; b < 64; ++b) {
-            const std::size_t idx = static_cast<std::size_t>(wd) * 64 + b;
-            if (idx >= n) break;
-            const std::size_t i = idx % snx, j = (idx / snx) % sny, k = idx / (snx * sny);
-            // Only cells locate() can name: i <= nx-2 (or 0 on a one-voxel axis).
-            if ((ox && i + 1 >= snx) || (oy && j + 1 >= sny) || (oz && k + 1 >= static_cast<std::size_t>(nz))) continue;
-            const std::int16_t* p = v + idx;
-            const std::int16_t c[8] = {p[0], p[ox], p[oy], p[oy + ox], p[oz], p[oz + ox], p[oz + oy], p[oz + oy + ox]};
-            std::int16_t lo = c[0], hi = c[0];
-            for (int q = 1; q < 8; ++q) {
-                lo = std::min(lo, c[q]);
-                hi = std::max(hi, c[q]);
+    const int ci = ox ? nx - 1 : 1, cj = oy ? ny - 1 : 1, ck = oz ? nz - 1 : 1;
+    std::vector<std::uint8_t> a(n, 0), b(n);
+#pragma omp parallel for collapse(2) schedule(static)
+    for (int k = 0; k < ck; ++k)
+        for (int j = 0; j < cj; ++j) {
+            const std::size_t row = static_cast<std::size_t>(j) * snx + static_cast<std::size_t>(k) * sxy;
+            const std::int16_t *r00 = v + row, *r10 = r00 + oy, *r01 = r00 + oz, *r11 = r00 + oy + oz;
+            std::uint8_t* out = a.data() + row;
+            for (int i = 0; i < ci; ++i) {
+                const std::size_t x0 = static_cast<std::size_t>(i), x1 = x0 + ox;
+                const std::int16_t lo = std::min(std::min(std::min(r00[x0], r00[x1]), std::min(r10[x0], r10[x1])),
+                                                 std::min(std::min(r01[x0], r01[x1]), std::min(r11[x0], r11[x1])));
+                const std::int16_t hi = std::max(std::max(std::max(r00[x0], r00[x1]), std::max(r10[x0], r10[x1])),
+                                                 std::max(std::max(r01[x0], r01[x1]), std::max(r11[x0], r11[x1])));
+                const std::size_t l = static_cast<std::size_t>(lo - minHU), h = static_cast<std::size_t>(hi - minHU);
+                out[i] = (l == h ? pointVisible[l] != 0 : prefix[h] > prefix[l]) ? 1 : 0;
             }
-            const std::size_t l = static_cast<std::size_t>(lo - minHU), h = static_cast<std::size_t>(hi - minHU);
-            const bool vis = l == h ? pointVisible[l] != 0 : prefix[h] > prefix[l];
-            if (vis) bits |= std::uint64_t{1} << b;
         }
-        cellVisible[static_cast<std::size_t>(wd)] = bits;
-    }
-    // Deep-empty: no visible cell in the 3x3x3 block, by separable OR-dilation (bytes), then
-    // packed. Cells locate() never names (the last grid line of an axis) stay 0.
-    std::vector<std::uint8_t> a(n), b(n);
-    for (std::size_t idx = 0; idx < n; ++idx) a[idx] = cellMayBeVisible(idx) ? 1 : 0;
-    const std::size_t strides[3] = {1, snx, snx * sny};
+    const long words = static_cast<long>((n + 63) / 64);
+    cellVisible.assign(static_cast<std::size_t>(words), 0);
+    auto pack = [&](std::vector<std::uint64_t>& bitsOut, std::uint8_t want) {
+#pragma omp parallel for schedule(static)
+        for (long wd = 0; wd < words; ++wd) {
+            const std::size_t first = static_cast<std::size_t>(wd) * 64, last = std::min(n, first + 64);
+            std::uint64_t bits = 0;
+            for (std::size_t idx = first; idx < last; ++idx)
+                if (a[idx] == want) bits |= std::uint64_t{1} << (idx - first);
+            bitsOut[static_cast<std::size_t>(wd)] = bits;
+        }
+    };
+    pack(cellVisible, 1);
+    // Deep-empty: no visible cell in the 3x3x3 block, by separable OR-dilation of the bytes
+    // along x, y and z (rows in parallel), then packed. Cells locate() never names (the last
+    // grid line of an axis) stay 0.
+    const std::size_t strides[3] = {1, snx, sxy};
     const int dims[3] = {nx, ny, nz};
     for (int q = 0; q < 3; ++q) {
         const std::size_t st = strides[q];
-        const long total = static_cast<long>(n);
-#pragma omp parallel for schedule(static)
-        for (long li = 0; li < total; ++li) {
-            const std::size_t idx = static_cast<std::size_t>(li);
-            const std::size_t coordq = (idx / st) % static_cast<std::size_t>(dims[q]);
-            std::uint8_t m = a[idx];
-            if (coordq > 0) m |= a[idx - st];
-            if (coordq + 1 < static_cast<std::size_t>(dims[q])) m |= a[idx + st];
-            b[idx] = m;
-        }
+#pragma omp parallel for collapse(2) schedule(static)
+        for (int k = 0; k < nz; ++k)
+            for (int j = 0; j < ny; ++j) {
+                const std::size_t row = static_cast<std::size_t>(j) * snx + static_cast<std::size_t>(k) * sxy;
+                const int along = q == 1 ? j : k; // the row's coordinate on axis q (q > 0)
+                const bool hasLo = q == 0 || along > 0, hasHi = q == 0 || along + 1 < dims[q];
+                const std::uint8_t* in = a.data() + row;
+                std::uint8_t* o = b.data() + row;
+                if (q == 0) {
+                    for (int i = 0; i < nx; ++i)
+                        o[i] = static_cast<std::uint8_t>(in[i] | (i > 0 ? in[i - 1] : 0) | (i + 1 < nx ? in[i + 1] : 0));
+                } else {
+                    for (int i = 0; i < nx; ++i) {
+                        std::uint8_t m = in[i];
+                        if (hasLo) m = static_cast<std::uint8_t>(m | in[static_cast<std::ptrdiff_t>(i) - static_cast<std::ptrdiff_t>(st)]);
+                        if (hasHi) m = static_cast<std::uint8_t>(m | in[static_cast<std::size_t>(i) + st]);
+                        o[i] = m;
+                    }
+                }
+            }
         a.swap(b);
     }
-    cellDeepEmpty.assign(cellVisible.size(), 0);
-    for (std::size_t idx = 0; idx < n; ++idx) {
-        const std::size_t i = idx % snx, j = (idx / snx) % sny, k = idx / (snx * sny);
-        if ((ox && i + 1 >= snx) || (oy && j + 1 >= sny) || (oz && k + 1 >= static_cast<std::size_t>(nz))) continue;
-        if (!a[idx]) cellDeepEmpty[idx >> 6] |= std::uint64_t{1} << (idx & 63);
-    }
+    // Mark the cells locate() can name that have no visible cell in their block with 2, then pack them.
+#pragma omp parallel for collapse(2) schedule(static)
+    for (int k = 0; k < ck; ++k)
+        for (int j = 0; j < cj; ++j) {
+            std::uint8_t* r = a.data() + static_cast<std::size_t>(j) * snx + static_cast<std::size_t>(k) * sxy;
+            for (int i = 0; i < ci; ++i) r[i] = r[i] ? 1 : 2;
+        }
+    cellDeepEmpty.assign(static_cast<std::size_t>(words), 0);
+    pack(cellDeepEmpty, 2);
 }
 
 float Renderer::Impl::correctedAlpha(double a) const {
