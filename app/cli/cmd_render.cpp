@@ -126,7 +126,9 @@ int cmdRender(const ArgList& argv) {
     const auto t0 = std::chrono::steady_clock::now();
     const FloatField dist = computeRenderDistance(lv.volume, tf);
     const double prepMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const auto t1 = std::chrono::steady_clock::now();
     Renderer renderer(Scene{&lv.volume, &dist, tf});
+    const double setupMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
 
     ViewParams view;
     view.width = size[0];
@@ -149,8 +151,9 @@ int cmdRender(const ArgList& argv) {
     const double rays = static_cast<double>(std::max<std::uint64_t>(1, f.stats.rays));
     std::printf("mode %s  %dx%d  fov %.1f  step %.3f mm  threads %d\n", toString(s.mode), f.width, f.height, fov,
                 s.stepMm, s.threads);
-    std::printf("frame %.2f ms  (render field %.0f ms, once per volume and transfer function)\n", f.stats.renderMs,
-                prepMs);
+    std::printf("frame %.2f ms  (render field %.0f ms and renderer setup %.0f ms, once per volume and transfer "
+                "function)\n",
+                f.stats.renderMs, prepMs, setupMs);
     std::printf("samples/ray %.2f  shaded/ray %.2f  jumps/ray %.2f  hit pixels %zu of %zu\n",
                 static_cast<double>(f.stats.samples) / rays, static_cast<double>(f.stats.shadedSamples) / rays,
                 static_cast<double>(f.stats.jumps) / rays, hits, f.depth.size());

@@ -101,6 +101,7 @@ AppController::AppController(Backend& backend, AppSettings settings, QObject* pa
 
 AppController::~AppController() {
     shot_.waitForFinished();
+    build_.waitForFinished();
     loader_.cancel();
     loader_.wait();
 }
@@ -130,6 +131,7 @@ void AppController::onStudy(std::shared_ptr<const Study> study) {
         // The old study stays alive until the render thread lets go of it.
         frames_.setRenderer(renderer, study);
         study_ = study;
+        buildAgain_ = false; // a transfer-function build still running is for the old study
         field_.reset();
         tf_ = study->tf;
         tfName_ = QString::fromStdString(study->tfName);
@@ -144,25 +146,61 @@ void AppController::onStudy(std::shared_ptr<const Study> study) {
     }
 }
 
+// A renderer for the current transfer function, built off the GUI thread: building one
+// (the render field quantised, a visibility bit per cell) took 0.19 s on the colon phantom and
+// 0.42 s on the 512x512x98 chest CT of ../shared/data (`vcnav-cli render` prints it), growing
+// with the voxel count, and the menu must not freeze for it. The old
+// renderer keeps drawing until the new one is ready. Requests that come while a build runs are
+// coalesced: the running build's result is dropped and one more build starts for the latest
+// state, so quick clicks through the presets never pile up renderers in memory.
 void AppController::installRenderer() {
     if (!study_) return;
-    try {
-        const FloatField& field = field_ ? *field_ : study_->pre.renderDistance;
-        auto renderer = std::shared_ptr<ViewRenderer>(backend_.makeRenderer(study_->pre.renderVolume, field, tf_));
-        struct Hold {
-            std::shared_ptr<const Study> s;
-            std::shared_ptr<const FloatField> f;
-        };
-        frames_.setRenderer(renderer, std::make_shared<Hold>(Hold{study_, field_}));
-        requestFrame();
-    } catch (const std::exception& e) {
-        emit errorOccurred(tr("Cannot render"), QString::fromStdString(e.what()));
+    if (build_.isRunning()) {
+        buildAgain_ = true;
+        return;
     }
+    buildAgain_ = false;
+    auto study = study_;
+    auto field = field_;
+    const TransferFunction tf = tf_;
+    build_ = QtConcurrent::run([this, study, field, tf] {
+        std::shared_ptr<ViewRenderer> renderer;
+        QString error;
+        try {
+            renderer = std::shared_ptr<ViewRenderer>(
+                backend_.makeRenderer(study->pre.renderVolume, field ? *field : study->pre.renderDistance, tf));
+        } catch (const std::bad_alloc&) {
+            error = tr("Not enough memory for the renderer.");
+        } catch (const std::exception& e) {
+            error = QString::fromStdString(e.what());
+        }
+        QMetaObject::invokeMethod(
+            this,
+            [this, study, field, renderer, error] {
+                if (buildAgain_) { // superseded while it was built
+                    installRenderer();
+                    return;
+                }
+                if (study != study_) return; // another study was opened meanwhile
+                if (!error.isEmpty()) {
+                    emit errorOccurred(tr("Cannot render"), error);
+                    return;
+                }
+                struct Hold {
+                    std::shared_ptr<const Study> s;
+                    std::shared_ptr<const FloatField> f;
+                };
+                frames_.setRenderer(renderer, std::make_shared<Hold>(Hold{study, field}));
+                ++renderersInstalled_;
+                requestFrame();
+            },
+            Qt::QueuedConnection);
+    });
 }
 
 void AppController::onField(std::shared_ptr<const Study> study, std::shared_ptr<const FloatField> field,
                             const TransferFunction& tf, const QString& name) {
-    if (study != study_) return;
+    if (study != study_ || name != requestedTf_) return;
     field_ = std::move(field);
     tf_ = tf;
     tfName_ = name;
@@ -173,7 +211,11 @@ void AppController::onField(std::shared_ptr<const Study> study, std::shared_ptr<
 
 void AppController::setTfPreset(const QString& name) {
     auto it = std::find_if(presets_.begin(), presets_.end(), [&](const TfPreset& p) { return p.name == name; });
-    if (it == presets_.end() || name == tfName_) return;
+    if (it == presets_.end()) return;
+    // The latest choice wins: a render field still being computed for an earlier choice is
+    // dropped when it arrives (onField), also when the user went back to the current preset.
+    requestedTf_ = name;
+    if (name == tfName_) return;
     settings_.tfPreset = name;
     if (!study_) {
         tf_ = it->tf;

@@ -76,6 +76,8 @@ public:
     [[nodiscard]] const QImage& lastImage() const { return lastImage_; }
     [[nodiscard]] const FrameResult& lastFrame() const { return last_; }
     [[nodiscard]] std::uint64_t framesDisplayed() const { return displayed_; }
+    // Renderers installed for a change of transfer function (built off the GUI thread).
+    [[nodiscard]] std::uint64_t renderersInstalled() const { return renderersInstalled_; }
     [[nodiscard]] double framesPerSecond() const { return fps_; }
     [[nodiscard]] ViewParams currentView() const;
     [[nodiscard]] RenderSettings currentRenderSettings() const;
@@ -120,6 +122,7 @@ private:
     std::shared_ptr<const FloatField> field_; // render field for tf_ when it is not the study's
     TransferFunction tf_ = TransferFunction::colonDefault();
     QString tfName_ = QStringLiteral("colon-wall");
+    QString requestedTf_; // the preset last chosen (setTfPreset)
     QSize viewSize_{640, 480};
     bool askSeries_ = true, useCache_ = true;
     bool lockstep_ = false;
@@ -131,7 +134,10 @@ private:
     std::uint64_t displayed_ = 0;
     double fps_ = 0.0;
     QString pendingPath_;
-    QFuture<void> shot_; // the offscreen screenshot in flight
+    QFuture<void> shot_;  // the offscreen screenshot in flight
+    QFuture<void> build_; // a renderer being built for a new transfer function (installRenderer)
+    bool buildAgain_ = false;
+    std::uint64_t renderersInstalled_ = 0;
 };
 
 } // namespace vcnav::gui

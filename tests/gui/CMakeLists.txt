@@ -23,7 +23,7 @@ endfunction()
 
 vcnav_gui_test(test_gui_controller
   commandLine cacheRoundTrip openGood openBadFile preprocessCancel autopilotStartStop
-  recordAndPlayBack viewScreenshot eventLoopRespondsWhileRendering)
+  recordAndPlayBack viewScreenshot tfPresetBuildsOffTheGuiThread eventLoopRespondsWhileRendering)
 vcnav_gui_test(test_gui_window
   badFileShowsMessageBoxAndAppKeepsWorking flyAndExport mprClickMovesCamera)
 

@@ -92,6 +92,8 @@ private:
 
 std::unique_ptr<ViewRenderer> TestBackend::makeRenderer(const Volume& volume, const FloatField& d,
                                                         const TransferFunction& tf) {
+    if (const int ms = makeRendererDelayMs.load(); ms > 0) QThread::msleep(static_cast<unsigned long>(ms));
+    ++renderersMade;
     return std::make_unique<SlowRenderer>(real_->makeRenderer(volume, d, tf), renderDelayMs);
 }
 

@@ -19,6 +19,8 @@ public:
     TestBackend();
     std::atomic<bool> blockPreprocessUntilCancelled{false};
     std::atomic<int> renderDelayMs{0};
+    std::atomic<int> makeRendererDelayMs{0}; // makeRenderer sleeps this long first
+    std::atomic<int> renderersMade{0};
     std::atomic<int> preprocessCalls{0};
 
     io::LoadedVolume load(const std::filesystem::path& path, const io::LoadOptions& options) override;

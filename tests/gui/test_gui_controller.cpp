@@ -271,6 +271,60 @@ private slots:
         QVERIFY2(diff / (80 * 60) < 25.0, qPrintable(QString("mean difference %1").arg(diff / (80 * 60))));
     }
 
+    void tfPresetBuildsOffTheGuiThread() {
+        test::TestBackend b;
+        auto app = openTube(b);
+        QVERIFY(app);
+        QVERIFY(app->tfPresets().size() >= 2);
+        // Presets that share the study's empty set go straight to a new renderer; the others
+        // (all of the built-in ones) first get a render field in the background. Both end in
+        // a renderer built off the GUI thread, which here takes 600 ms.
+        b.makeRendererDelayMs = 600;
+        for (const TfPreset& p : app->tfPresets()) {
+            if (p.name == app->currentTfName()) continue;
+            const auto installed = app->renderersInstalled();
+            QElapsedTimer t;
+            t.start();
+            app->setTfPreset(p.name);
+            QVERIFY2(t.elapsed() < 300, qPrintable(QString("setTfPreset(%1) blocked for %2 ms").arg(p.name).arg(t.elapsed())));
+            // The event loop keeps turning while the renderer is built: no gap between two
+            // ticks of a 10 ms timer comes near the build's 600 ms.
+            QElapsedTimer sinceTick;
+            sinceTick.start();
+            qint64 maxGap = 0;
+            QTimer timer;
+            connect(&timer, &QTimer::timeout, [&] {
+                maxGap = std::max(maxGap, sinceTick.restart());
+            });
+            timer.start(10);
+            QVERIFY2(waitFor([&] { return app->renderersInstalled() > installed; }),
+                     qPrintable("no renderer installed for " + p.name));
+            timer.stop();
+            QVERIFY2(maxGap < 300, qPrintable(QString("the event loop stood still for %1 ms").arg(maxGap)));
+            QCOMPARE(app->currentTfName(), p.name); // a new empty set: named once its field is ready
+            const auto frames = app->framesDisplayed();
+            QVERIFY(waitFor([&] { app->requestFrame(); return app->framesDisplayed() > frames; }));
+        }
+        // Quick changes coalesce: seven while a build runs give far fewer builds than seven.
+        QVERIFY(waitFor([&] { return !app->loader().busy(); }));
+        const QString x = app->currentTfName();
+        const QString y = app->tfPresets()[0].name == x ? app->tfPresets()[1].name : app->tfPresets()[0].name;
+        const int made = b.renderersMade.load();
+        const auto installed = app->renderersInstalled();
+        for (int i = 0; i < 7; ++i) app->setTfPreset(i % 2 ? x : y); // y, x, ..., y: the last choice wins
+        QVERIFY(waitFor([&] { return app->renderersInstalled() > installed && !app->loader().busy(); }));
+        QTest::qWait(2000); // a build still to come
+        QVERIFY2(b.renderersMade.load() - made <= 3, qPrintable(QString("%1 renderers built").arg(b.renderersMade.load() - made)));
+        QCOMPARE(app->currentTfName(), y);
+        // Back to the preset in use while another one's field is computed: the field is dropped.
+        app->setTfPreset(x);
+        app->setTfPreset(y);
+        QVERIFY(waitFor([&] { return !app->loader().busy(); }));
+        QTest::qWait(1500);
+        QCOMPARE(app->currentTfName(), y);
+        b.makeRendererDelayMs = 0;
+    }
+
     void eventLoopRespondsWhileRendering() {
         test::TestBackend b;
         auto app = openTube(b);
