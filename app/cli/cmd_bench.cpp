@@ -119,7 +119,7 @@ namespace {
 using namespace bench;
 
 const char* kUsage = R"(usage: vcnav-cli bench VOLUME [--path P.json] [--size WxH] [--modes prc,dfb,leap,oracle,vtk]
-          [--threads N] [--step MM] [--early-termination A] [--tf TF.json] [--frames A:B]
+          [--threads N] [--simd 0|1] [--step MM] [--early-termination A] [--tf TF.json] [--frames A:B]
           [--fov DEG] [--leap OPTIONS] [--repeat R] [--json OUT.json]
           [--sweep] [--sweep-out DIR] [--sweep-steps LIST] [--sweep-et LIST] [--sweep-ref-step MM]
 
@@ -145,6 +145,8 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
           vtk needs an X display: on a headless machine run under `xvfb-run -a`.
 --threads render threads (default 0: OpenMP's default)
 --step    sample spacing along rays in mm (default 0.5)
+--simd    1 (default): DFB's and LEAP's free-space phase four rays at a time with AVX2 where the
+          CPU has it (uniform grids); 0: one ray at a time. The same images either way
 --early-termination  accumulated opacity that ends a ray (default 0.98)
 --tf      transfer function file (default: the colon preset)
 --frames  A:B renders frames A..B-1 of the path (either side may be left out; default all)
@@ -269,7 +271,7 @@ int cmdBench(const ArgList& argv) {
     OptionSpec spec;
     spec.valued = {"--path", "--size", "--modes", "--threads", "--step", "--tf", "--frames", "--json",
                    "--repeat", "--fov", "--early-termination", "--leap", "--sweep-out", "--sweep-steps",
-                   "--sweep-et", "--sweep-ref-step", "--save-frames", "--jerk"};
+                   "--sweep-et", "--sweep-ref-step", "--save-frames", "--jerk", "--simd"};
     spec.flags = {"--sweep"};
     const Args args(argv, spec);
     if (args.help()) {
@@ -300,6 +302,10 @@ int cmdBench(const ArgList& argv) {
     base.stepMm = step;
     base.earlyTermination = et;
     base.threads = threads;
+    if (auto v = args.value("--simd")) {
+        if (*v != "0" && *v != "1") throw UsageError("--simd must be 0 or 1");
+        base.simd = *v == "1";
+    }
     if (auto l = args.value("--leap")) base.leap = parseLeapOptions(*l, base.leap);
     const bool sweep = args.flag("--sweep");
     SweepOptions sweepOptions;
@@ -607,6 +613,7 @@ int cmdBench(const ArgList& argv) {
                                 .set("threads", threads)
                                 .set("hardware_threads", static_cast<int>(std::thread::hardware_concurrency()))
                                 .set("tile_size", base.tileSize)
+                                .set("simd", base.simd)
                                 .set("repeat", repeat)
                                 .set("leap", leapOptionsJson(base.leap)));
     context.set("date_utc", isoTimeNow());

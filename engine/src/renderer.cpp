@@ -84,7 +84,8 @@ Renderer::Impl::Impl(const Scene& scene) {
             throw InputError("renderer: the distance field is not on the volume's grid");
         dist = scene.renderDistance;
         const auto& dv = dist->values();
-        distQ.resize(dv.size());
+        // One element of padding: freeSpace4 gathers 32 bits at each 16-bit element.
+        distQ.resize(dv.size() + 1, 0);
         const long n = static_cast<long>(dv.size());
 #pragma omp parallel for schedule(static)
         for (long i = 0; i < n; ++i) {
@@ -103,6 +104,9 @@ Renderer::Impl::Impl(const Scene& scene) {
     oy = ny > 1 ? static_cast<std::size_t>(nx) : 0;
     oz = nz > 1 ? static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) : 0;
     extent = g.extent();
+    // freeSpace4's gather indexes the field with int32.
+    simdFree = dist && cpuHasAvx2() && nx >= 2 && ny >= 2 && nz >= 2 && ax[0].uniform && ax[1].uniform && ax[2].uniform &&
+               vol->size() < (std::size_t{1} << 31);
     // H: the largest cell half-diagonal (blockSkipBeaten), from the largest gap per
     // axis (for a rectilinear grid these may come from different cells: an upper bound).
     const double gx = nx > 1 ? g.maxGap(0) : 0.0, gy = ny > 1 ? g.maxGap(1) : 0.0, gz = nz > 1 ? g.maxGap(2) : 0.0;
@@ -292,6 +296,14 @@ void Renderer::Impl::writePixel(Frame& out, std::size_t idx, const Accum& acc) c
 void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Frame& out,
                                  const std::atomic<bool>* cancel, RenderMode mode) {
     const int threads = s.threads > 0 ? s.threads : omp_get_max_threads();
+    if (mode == RenderMode::DFB) {
+        detail::forEachTileRect(c.W, c.H, s.tileSize, threads, cancel, [&](int, int x0, int y0, int x1, int y1) {
+            return dfbTile(
+                c, out, x0, y0, x1, y1, [](std::size_t) { return false; },
+                [](const Ray&, std::size_t) { return std::int64_t{0}; }, simdFree && s.simd);
+        }).addTo(out.stats);
+        return;
+    }
     const detail::RayTotals totals = detail::forEachTile(
         c.W, c.H, s.tileSize, threads, cancel, [](int) {},
         [&](int tile, int x, int y, std::size_t idx) {
@@ -299,8 +311,6 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
             Accum acc;
             if (mode == RenderMode::PRC) {
                 march<false>(c, ray, 0, acc);
-            } else if (mode == RenderMode::DFB) {
-                march<true>(c, ray, 0, acc);
             } else { // ORACLE: exactly the visible samples PRC found
                 const auto& ks = oracleK[static_cast<std::size_t>(tile)];
                 const std::uint32_t b = oracleBegin[idx], e = b + oracleCount[idx];

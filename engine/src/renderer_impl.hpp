@@ -119,6 +119,12 @@ enum LutClass : std::uint8_t { kZero = 0, kPositive = 1, kMixed = 2 };
 struct RayTotals {
     std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
     bool cancelled = false;
+    void add(const Accum& acc) {
+        samples += acc.samples;
+        shaded += acc.shaded;
+        jumps += acc.jumps;
+        approach += acc.approach;
+    }
     void addTo(FrameStats& st) const {
         st.samples += samples;
         st.shadedSamples += shaded;
@@ -129,12 +135,11 @@ struct RayTotals {
 };
 
 // The screen-tile loop every pass shares (DESIGN.md sec. 7): tiles of tileSize pixels taken
-// dynamically by an OpenMP team of `threads`; per tile beginTile(tile), then per pixel
-// pixel(tile, x, y, idx), which returns the ray's Accum for the totals. A set cancel flag makes
-// the remaining tiles return at once (the frame is then marked cancelled).
-template <class BeginTile, class Pixel>
-RayTotals forEachTile(int W, int H, int tileSize, int threads, const std::atomic<bool>* cancel, BeginTile&& beginTile,
-                      Pixel&& pixel) {
+// dynamically by an OpenMP team of `threads`; per tile tileFn(tile, x0, y0, x1, y1) renders the
+// pixels [x0, x1) x [y0, y1) and returns their ray counters. A set cancel flag makes the
+// remaining tiles return at once (the frame is then marked cancelled).
+template <class TileFn>
+RayTotals forEachTileRect(int W, int H, int tileSize, int threads, const std::atomic<bool>* cancel, TileFn&& tileFn) {
     const int ts = std::max(1, tileSize);
     const int tilesX = (W + ts - 1) / ts, tilesY = (H + ts - 1) / ts;
     const int tiles = tilesX * tilesY;
@@ -147,18 +152,12 @@ RayTotals forEachTile(int W, int H, int tileSize, int threads, const std::atomic
             cancelled = true;
             continue;
         }
-        beginTile(tile);
         const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
-        const int x1 = std::min(W, x0 + ts), y1 = std::min(H, y0 + ts);
-        for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) {
-                const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(W) + static_cast<std::size_t>(x);
-                const Accum acc = pixel(tile, x, y, idx);
-                samples += acc.samples;
-                approach += acc.approach;
-                shaded += acc.shaded;
-                jumps += acc.jumps;
-            }
+        const RayTotals t = tileFn(tile, x0, y0, std::min(W, x0 + ts), std::min(H, y0 + ts));
+        samples += t.samples;
+        approach += t.approach;
+        shaded += t.shaded;
+        jumps += t.jumps;
     }
     RayTotals t;
     t.samples = samples;
@@ -169,6 +168,20 @@ RayTotals forEachTile(int W, int H, int tileSize, int threads, const std::atomic
     return t;
 }
 
+// forEachTileRect one ray at a time: per tile beginTile(tile), then per pixel
+// pixel(tile, x, y, idx), which returns the ray's Accum for the totals.
+template <class BeginTile, class Pixel>
+RayTotals forEachTile(int W, int H, int tileSize, int threads, const std::atomic<bool>* cancel, BeginTile&& beginTile,
+                      Pixel&& pixel) {
+    return forEachTileRect(W, H, tileSize, threads, cancel, [&](int tile, int x0, int y0, int x1, int y1) {
+        beginTile(tile);
+        RayTotals t;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x)
+                t.add(pixel(tile, x, y, static_cast<std::size_t>(y) * static_cast<std::size_t>(W) + static_cast<std::size_t>(x)));
+        return t;
+    });
+}
 
 } // namespace vcnav::detail
 
@@ -512,7 +525,7 @@ struct Renderer::Impl {
     // empty samples. record: ORACLE's list of visible k (nullptr otherwise).
     template <bool kJump>
     VCNAV_HOT inline void march(const FrameCtx& c, const Ray& ray, std::int64_t k, Accum& acc,
-                      std::vector<std::int32_t>* record = nullptr) const {
+                      std::vector<std::int32_t>* record = nullptr, bool fieldFirst = true) const {
         Sample s;
         // DFB's order of the two exact tests, adapted to where the ray is. In free space the
         // field comes first: free > 0 proves the sample empty (dfbFree), so the cell bits and
@@ -522,7 +535,6 @@ struct Renderer::Impl {
         // first: a visible cell is interpolated at once, without the field read it could not
         // use, and only an invisible one asks the field again. Either order gives the same
         // opacity for every sample, so the image is unchanged.
-        bool fieldFirst = true;
         while (k < ray.kEnd) {
             const double t = ray.t0 + static_cast<double>(k) * c.step;
             locate(ray.o + t * ray.d, s);
@@ -588,6 +600,45 @@ struct Renderer::Impl {
             ++k;
         }
         if (acc.cell < 0) acc.approach = acc.samples;
+    }
+
+    // DFB's free-space phase for 4 rays at once (AVX2, uniform grids): advances each k[r] by
+    // DFB jumps while the field proves the sample empty, counting samples and jumps in acc[r];
+    // stops each ray at its first sample with free <= 0 (the wall's shell) or at its end.
+    void freeSpace4(const FrameCtx& c, const Ray* rays, std::int64_t* k, Accum* acc) const;
+    static bool cpuHasAvx2();
+    bool simdFree = false; // freeSpace4 usable: AVX2, render field, uniform grid, every axis n >= 2
+
+    // DFB for the pixels [x0, x1) x [y0, y1): four rays of a row at a time through freeSpace4
+    // when simdFree, then each through march from where it stopped (cell bit first: the field
+    // has just said free <= 0 there).
+    template <class Skip, class StartK>
+    detail::RayTotals dfbTile(const FrameCtx& c, Frame& out, int x0, int y0, int x1, int y1, Skip&& skip,
+                              StartK&& startK, bool simd) const {
+        detail::RayTotals tot;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1;) {
+                Ray rays[4];
+                Accum acc[4];
+                std::int64_t k[4] = {0, 0, 0, 0};
+                std::size_t idx[4] = {0, 0, 0, 0};
+                int m = 0;
+                for (; m < 4 && x < x1; ++x) {
+                    const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
+                    if (skip(i)) continue;
+                    rays[m] = makeRay(c, x, y);
+                    k[m] = startK(rays[m], i);
+                    idx[m] = i;
+                    ++m;
+                }
+                if (simd && m > 0) freeSpace4(c, rays, k, acc);
+                for (int r = 0; r < m; ++r) {
+                    march<true>(c, rays[r], k[r], acc[r], nullptr, !simd);
+                    writePixel(out, idx[r], acc[r]);
+                    tot.add(acc[r]);
+                }
+            }
+        return tot;
     }
 
     // ORACLE: visit exactly sample k, known to be visible.

@@ -538,14 +538,13 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
 
     // (5) Cast every remaining pixel from its reprojected depth; DFB jumps through any empty
     // stretch (paper sec. 4), hole pixels by DFB from t0.
-    detail::RayTotals totals = detail::forEachTile(
-        c.W, c.H, s.tileSize, threads, cancel, [](int) {}, [&](int, int x, int y, std::size_t idx) {
-            Accum acc;
-            if (pixelDone[idx]) return acc; // rendered (and counted) by the detection
-            const Ray ray = makeRay(c, x, y);
-            march<true>(c, ray, kStartOf(ray, depthBuf[idx]), acc);
-            writePixel(out, idx, acc);
-            return acc;
+    detail::RayTotals totals = detail::forEachTileRect(
+        c.W, c.H, s.tileSize, threads, cancel, [&](int, int x0, int y0, int x1, int y1) {
+            return dfbTile(
+                c, out, x0, y0, x1, y1,
+                [&](std::size_t idx) { return pixelDone[idx] != 0; }, // rendered (and counted) by the detection
+                [&](const Ray& ray, std::size_t idx) { return kStartOf(ray, depthBuf[idx]); },
+                simdFree && s.simd);
         });
     totals.samples += samples;
     totals.shaded += shaded;

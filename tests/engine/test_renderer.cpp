@@ -133,11 +133,16 @@ TEST(Renderer, DfbAndOracleBitIdenticalToPrcOnRandomScenes) {
             RenderSettings ps = settingsFor(RenderMode::DFB, step);
             ps.cellSkip = false;
             dfb.render(v, ps, pure);
+            Frame scalar; // one ray at a time (no AVX2 free-space phase)
+            RenderSettings ss = settingsFor(RenderMode::DFB, step);
+            ss.simd = false;
+            dfb.render(v, ss, scalar);
             const std::string what = "trial " + std::to_string(trial) + " cam " + std::to_string(cam) + " kind " +
                                      toString(g.kind()) + " fov " + std::to_string(v.fovDeg);
             expectSameFrame(a, b, what + " DFB");
             expectSameFrame(a, o, what + " ORACLE");
             expectSameFrame(a, pure, what + " DFB without cell skip");
+            expectSameFrame(a, scalar, what + " DFB one ray at a time");
             EXPECT_GE(pure.stats.samples, b.stats.samples) << what;
             EXPECT_EQ(o.stats.samples, a.stats.shadedSamples) << what;
             EXPECT_EQ(o.stats.shadedSamples, a.stats.shadedSamples) << what;
@@ -290,6 +295,11 @@ void checkAllModes(const TestScene& ts, const ViewParams& v, double step, const 
     r.render(v, settingsFor(RenderMode::DFB, step, 2), b);
     r.render(v, settingsFor(RenderMode::ORACLE, step, 2), o);
     expectSameFrame(a, b, what + " DFB");
+    RenderSettings scalar = settingsFor(RenderMode::DFB, step, 2);
+    scalar.simd = false;
+    Frame sc;
+    r.render(v, scalar, sc);
+    expectSameFrame(a, sc, what + " DFB one ray at a time");
     expectSameFrame(a, o, what + " ORACLE");
     checkFrameSane(a, ts.volume->grid(), v, what);
     if (!exhaustive) return;

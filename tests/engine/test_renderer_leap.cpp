@@ -107,10 +107,12 @@ TEST(Leap, ConservativeEqualsPrcOnSmoothFlights) {
         TestScene ts = makeScene(kind == Kind::Rectilinear ? rectilinearTube(t) : tubeVolume(t),
                                  TransferFunction::colonDefault());
         const Grid& g = ts.volume->grid();
-        for (int variant = 0; variant < 4; ++variant) { // square, circle, exact cell depth, tight footprint
+        // square, circle, exact cell depth, tight footprint, square one ray at a time (no AVX2 phase)
+        for (int variant = 0; variant < 5; ++variant) {
             const bool square = variant != 1;
             Renderer leap(ts.scene()), prc(ts.scene());
             RenderSettings s = leapSettings(true);
+            s.simd = variant != 4;
             s.leap.square = square;
             s.leap.exactCellDepth = variant == 2;
             s.leap.tightFootprint = variant == 3;
