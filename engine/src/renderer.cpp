@@ -128,7 +128,9 @@ Renderer::Impl::Impl(const Scene& scene) {
     lutR.assign(range + 1, 0.0f);
     lutG.assign(range + 1, 0.0f);
     lutB.assign(range + 1, 0.0f);
-    lutClass.assign(range + 1, detail::kZero);
+    // Three entries of padding (kZero, never named by an HU): approach4 gathers 32 bits at
+    // each byte entry.
+    lutClass.assign(range + 4, detail::kZero);
     for (std::size_t h = 0; h <= range; ++h) {
         const double hu = static_cast<double>(minHU) + static_cast<double>(h);
         const glm::dvec3 col = tf.colorAt(hu);

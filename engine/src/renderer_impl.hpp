@@ -602,28 +602,30 @@ struct Renderer::Impl {
         if (acc.cell < 0) acc.approach = acc.samples;
     }
 
-    // DFB's free-space phase for 4 rays at once (AVX2, uniform grids): advances each k[r] by
-    // DFB jumps while the field proves the sample empty, counting samples and jumps in acc[r];
-    // stops each ray at its first sample with free <= 0 (the wall's shell) or at its end.
+    // The approach of up to kSimdRays rays in AVX2 (uniform grids; renderer_simd.cpp): advances
+    // each k[r] over samples proved empty (field jump, invisible cell, or a kZero LUT class),
+    // counting samples and jumps in acc[r]; stops each ray at its first sample that may have
+    // opacity > 0, or at its end.
+    static constexpr int kGroups = 2; // groups of 4 rays freeSpace4 steps in turn
+    static constexpr int kSimdRays = 4 * kGroups;
     void freeSpace4(const FrameCtx& c, const Ray* rays, std::int64_t* k, Accum* acc) const;
     static bool cpuHasAvx2();
     bool simdFree = false; // freeSpace4 usable: AVX2, render field, uniform grid, every axis n >= 2
 
-    // DFB for the pixels [x0, x1) x [y0, y1): four rays of a row at a time through freeSpace4
-    // when simdFree, then each through march from where it stopped (cell bit first: the field
-    // has just said free <= 0 there).
+    // DFB for the pixels [x0, x1) x [y0, y1): kSimdRays rays of a row at a time through
+    // freeSpace4 when simd, then each through march from where it stopped (cell bit first).
     template <class Skip, class StartK>
     detail::RayTotals dfbTile(const FrameCtx& c, Frame& out, int x0, int y0, int x1, int y1, Skip&& skip,
                               StartK&& startK, bool simd) const {
         detail::RayTotals tot;
         for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1;) {
-                Ray rays[4];
-                Accum acc[4];
-                std::int64_t k[4] = {0, 0, 0, 0};
-                std::size_t idx[4] = {0, 0, 0, 0};
+                Ray rays[kSimdRays];
+                Accum acc[kSimdRays];
+                std::int64_t k[kSimdRays] = {};
+                std::size_t idx[kSimdRays] = {};
                 int m = 0;
-                for (; m < 4 && x < x1; ++x) {
+                for (; m < kSimdRays && x < x1; ++x) {
                     const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
                     if (skip(i)) continue;
                     rays[m] = makeRay(c, x, y);

@@ -1,24 +1,31 @@
-// DFB's free-space phase for four rays at once (AVX2); the scalar march takes over at the
-// wall's shell (Renderer::Impl::dfbTile).
+// The approach of DFB's and LEAP's rays, four rays to an AVX2 register and two registers in
+// turn, up to each ray's first sample that may have opacity > 0; the scalar march takes over
+// there (Renderer::Impl::dfbTile).
 //
-// Why: in free space a DFB sample is a chain of dependent steps (position, nearest voxel,
-// field read, jump, next position), about 130 instructions on one ray; stepping 2-8 rays in
-// turn did not help (docs/bench/experiments.md), four rays in the lanes of one AVX2 register
-// do: colon phantom 256x256, 1 thread, DFB/ORACLE 2.45 -> 2.06 in one pair of runs (README).
+// Why: a sample of the approach is a chain of dependent steps (position, cell, field read,
+// jump, next position), about 130 instructions on one ray; stepping 2-8 rays in turn one at a
+// time did not help (docs/bench/experiments.md), the lanes of a register do.
 //
-// Exactness. This phase only decides where each ray's scalar march starts; every sample it
-// passes over must have opacity 0, and it evaluates nothing else. It uses dfbFree's bound
-// (renderer_impl.hpp, steps (1)-(5)) with its own position of the sample: P' = o/s + t*(d/s)
-// per axis in voxel units (s the axis spacing, t = t0 + k*step as in every mode), which differs
-// from the P that locate() computes from o + t*d by a few ulps of the coordinates (~1e-13 mm),
-// the same order as the rounding step (5) already charges to slackMm (>= 1e-3 mm). v is the
-// grid point nearest to P' (rounded, clamped into the volume), |P' - v| is computed in double
-// from P' itself, D(v) is the same quantised field value, so free = D(v) - |P' - v| - slack is
-// the same bound: no visible sample lies within free of the sample. A jump is floor(free/step)
-// samples (at least one, at most to the ray's end), as in jumpOf; the 3x3x3 block skip is left
-// to the scalar march. A ray stops at its first sample with free <= 0 (or at its end), and the
-// scalar march resumes there, so DFB's and LEAP's images are PRC's, bit for bit, with or without
-// this phase (tests/engine: DFB with simd on and off against PRC; LEAP with simd on and off).
+// Exactness. This phase only decides where each ray's scalar march starts: every sample it
+// passes over must have opacity exactly 0, and it composites nothing. A sample is passed over
+// when one of three exact tests says so:
+//  (a) The field: dfbFree's bound (renderer_impl.hpp, steps (1)-(5)) at the grid point v nearest
+//      to the sample's position P (rounded and clamped into the volume; |P - v| in double from
+//      P itself rather than from float fractions, a difference far inside slackMm). free > 0:
+//      no visible sample lies within free of P, so the ray jumps floor(free / step) samples (at
+//      least one, at most to its end), as jumpOf does; the 3x3x3 block skip is left to the
+//      scalar march.
+//  (b) The cell's visibility bit, and (c) the LUT class of the interpolated HU (kZero: the
+//      transfer function is 0 on the whole HU bucket, so alphaOf returns 0). For these the
+//      position, cell, fractions and HU are computed operation for operation as locate() and
+//      huAt() compute them (double p = o + t*d, xi = p * (1/s), cell min(trunc(xi), n-2),
+//      float fraction, the same clamps; float lerps in the same order, no fused multiply-add),
+//      so they are the very cell and HU that PRC evaluates, and an invisible cell or a kZero
+//      class means that PRC's opacity there is exactly 0.
+// A ray stops at its first sample that none of the three clears (or at its end), and the
+// scalar march resumes there with the cell bit first. So DFB's and LEAP's images are PRC's,
+// bit for bit, with or without this phase (tests/engine: DFB with simd on and off against PRC
+// on random scenes of all grid kinds; LEAP with it on and off).
 #include "renderer_impl.hpp"
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -39,68 +46,147 @@ bool Renderer::Impl::cpuHasAvx2() {
 #ifdef VCNAV_HAVE_AVX2_PATH
 __attribute__((target("avx2"))) void Renderer::Impl::freeSpace4(const FrameCtx& c, const Ray* rays, std::int64_t* k,
                                                                  Accum* acc) const {
-    alignas(32) double rox[4], roy[4], roz[4], dx[4], dy[4], dz[4], t0[4], kd[4], ke[4];
-    for (int r = 0; r < 4; ++r) {
-        // The ray in index units of the uniform grid: x_i(t) = o_i + t d_i.
-        rox[r] = rays[r].o.x * ax[0].inv;
-        roy[r] = rays[r].o.y * ax[1].inv;
-        roz[r] = rays[r].o.z * ax[2].inv;
-        dx[r] = rays[r].d.x * ax[0].inv;
-        dy[r] = rays[r].d.y * ax[1].inv;
-        dz[r] = rays[r].d.z * ax[2].inv;
-        t0[r] = rays[r].t0;
-        kd[r] = static_cast<double>(k[r]);
-        ke[r] = static_cast<double>(rays[r].kEnd);
+    // kGroups groups of four rays, stepped in turn: each group's loop is a chain of dependent
+    // steps (the next k needs this sample's field and cell), so two chains keep the core busy.
+    struct Group {
+        __m256d Ox, Oy, Oz, Dx, Dy, Dz, T0, KE, K, samples, jumps;
+        bool active;
+    };
+    Group grp[kGroups];
+    for (int gI = 0; gI < kGroups; ++gI) {
+        alignas(32) double rox[4], roy[4], roz[4], dx[4], dy[4], dz[4], t0[4], kd[4], ke[4];
+        for (int r = 0; r < 4; ++r) {
+            const Ray& ray = rays[4 * gI + r];
+            rox[r] = ray.o.x;
+            roy[r] = ray.o.y;
+            roz[r] = ray.o.z;
+            dx[r] = ray.d.x;
+            dy[r] = ray.d.y;
+            dz[r] = ray.d.z;
+            t0[r] = ray.t0;
+            kd[r] = static_cast<double>(k[4 * gI + r]);
+            ke[r] = static_cast<double>(ray.kEnd);
+        }
+        Group& G = grp[gI];
+        G.Ox = _mm256_load_pd(rox);
+        G.Oy = _mm256_load_pd(roy);
+        G.Oz = _mm256_load_pd(roz);
+        G.Dx = _mm256_load_pd(dx);
+        G.Dy = _mm256_load_pd(dy);
+        G.Dz = _mm256_load_pd(dz);
+        G.T0 = _mm256_load_pd(t0);
+        G.KE = _mm256_load_pd(ke);
+        G.K = _mm256_load_pd(kd);
+        G.samples = _mm256_setzero_pd();
+        G.jumps = _mm256_setzero_pd();
+        G.active = true;
     }
-    const __m256d Ox = _mm256_load_pd(rox), Oy = _mm256_load_pd(roy), Oz = _mm256_load_pd(roz);
-    const __m256d Dx = _mm256_load_pd(dx), Dy = _mm256_load_pd(dy), Dz = _mm256_load_pd(dz);
-    const __m256d T0 = _mm256_load_pd(t0), KE = _mm256_load_pd(ke);
-    __m256d K = _mm256_load_pd(kd);
-    const __m256d step = _mm256_set1_pd(c.step), inv = _mm256_set1_pd(invStep), slack = _mm256_set1_pd(slackMm);
-    const __m256d sx = _mm256_set1_pd(ax[0].gap[0]), sy = _mm256_set1_pd(ax[1].gap[0]), sz = _mm256_set1_pd(ax[2].gap[0]);
+    const __m256d step = _mm256_set1_pd(c.step), invS = _mm256_set1_pd(invStep), slack = _mm256_set1_pd(slackMm);
     const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0);
-    const __m256d mx = _mm256_set1_pd(nx - 1), my = _mm256_set1_pd(ny - 1), mz = _mm256_set1_pd(nz - 1);
     const __m256d NX = _mm256_set1_pd(nx), NY = _mm256_set1_pd(ny);
     const __m256d q32 = _mm256_set1_pd(1.0 / 32.0);
-    const __m128i low16 = _mm_set1_epi32(0xFFFF);
-    const int* field = reinterpret_cast<const int*>(distQ.data());
-    __m256d samples = zero, jumps = zero;
-    for (;;) {
-        const __m256d live = _mm256_cmp_pd(K, KE, _CMP_LT_OQ);
-        if (_mm256_movemask_pd(live) == 0) break;
-        const __m256d t = _mm256_add_pd(T0, _mm256_mul_pd(K, step));
-        const __m256d x = _mm256_add_pd(Ox, _mm256_mul_pd(t, Dx));
-        const __m256d y = _mm256_add_pd(Oy, _mm256_mul_pd(t, Dy));
-        const __m256d z = _mm256_add_pd(Oz, _mm256_mul_pd(t, Dz));
-        const int rn = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
-        const __m256d vx = _mm256_max_pd(zero, _mm256_min_pd(mx, _mm256_round_pd(x, rn)));
-        const __m256d vy = _mm256_max_pd(zero, _mm256_min_pd(my, _mm256_round_pd(y, rn)));
-        const __m256d vz = _mm256_max_pd(zero, _mm256_min_pd(mz, _mm256_round_pd(z, rn)));
-        const __m256d idx = _mm256_add_pd(vx, _mm256_mul_pd(NX, _mm256_add_pd(vy, _mm256_mul_pd(NY, vz))));
-        const __m128i q = _mm_and_si128(_mm_i32gather_epi32(field, _mm256_cvttpd_epi32(idx), 2), low16);
-        const __m256d ex = _mm256_mul_pd(_mm256_sub_pd(x, vx), sx);
-        const __m256d ey = _mm256_mul_pd(_mm256_sub_pd(y, vy), sy);
-        const __m256d ez = _mm256_mul_pd(_mm256_sub_pd(z, vz), sz);
-        const __m256d off = _mm256_sqrt_pd(
-            _mm256_add_pd(_mm256_mul_pd(ex, ex), _mm256_add_pd(_mm256_mul_pd(ey, ey), _mm256_mul_pd(ez, ez))));
-        const __m256d D = _mm256_mul_pd(_mm256_cvtepi32_pd(q), q32);
-        const __m256d free = _mm256_sub_pd(_mm256_sub_pd(D, off), slack);
-        const __m256d act = _mm256_and_pd(live, _mm256_cmp_pd(free, zero, _CMP_GT_OQ));
-        if (_mm256_movemask_pd(act) == 0) break;
-        __m256d dk = _mm256_floor_pd(_mm256_min_pd(_mm256_mul_pd(free, inv), _mm256_sub_pd(KE, K)));
-        dk = _mm256_max_pd(dk, one);
-        K = _mm256_add_pd(K, _mm256_and_pd(act, dk));
-        samples = _mm256_add_pd(samples, _mm256_and_pd(act, one));
-        jumps = _mm256_add_pd(jumps, _mm256_and_pd(act, _mm256_and_pd(_mm256_cmp_pd(dk, two, _CMP_GE_OQ), one)));
+    // Per axis: 1/spacing, spacing, the last voxel and the last cell (n-2), the extent.
+    __m256d inv[3], gap[3], lastV[3], lastC[3], ext[3];
+    for (int q = 0; q < 3; ++q) {
+        inv[q] = _mm256_set1_pd(ax[q].inv);
+        gap[q] = _mm256_set1_pd(ax[q].gap[0]);
+        lastV[q] = _mm256_set1_pd(ax[q].n - 1);
+        lastC[q] = _mm256_set1_pd(ax[q].n - 2);
+        ext[q] = _mm256_set1_pd(ax[q].extent);
     }
-    alignas(32) double ks[4], ss[4], js[4];
-    _mm256_store_pd(ks, K);
-    _mm256_store_pd(ss, samples);
-    _mm256_store_pd(js, jumps);
-    for (int r = 0; r < 4; ++r) {
-        k[r] = static_cast<std::int64_t>(ks[r]);
-        acc[r].samples += static_cast<std::uint64_t>(ss[r]);
-        acc[r].jumps += static_cast<std::uint64_t>(js[r]);
+    const __m128 oneF = _mm_set1_ps(1.0f);
+    const __m128i low16 = _mm_set1_epi32(0xFFFF), low8 = _mm_set1_epi32(0xFF), bit1 = _mm_set1_epi32(1);
+    const __m128i minH = _mm_set1_epi32(minHU), thirtyOne = _mm_set1_epi32(31);
+    const __m128i offY = _mm_set1_epi32(static_cast<int>(oy)), offZ = _mm_set1_epi32(static_cast<int>(oz));
+    const int* field = reinterpret_cast<const int*>(distQ.data());
+    const int* voxels = reinterpret_cast<const int*>(vol->data());
+    const int* visibleWords = reinterpret_cast<const int*>(cellVisible.data());
+    const int* classes = reinterpret_cast<const int*>(lutClass.data());
+    const int rn = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC, rz = _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC;
+    // One step of a group; false when none of its rays can go on.
+    auto stepGroup = [&](Group& G) __attribute__((target("avx2"), always_inline)) -> bool {
+        const __m256d K = G.K, KE = G.KE, T0 = G.T0, Ox = G.Ox, Oy = G.Oy, Oz = G.Oz, Dx = G.Dx, Dy = G.Dy, Dz = G.Dz;
+        const __m256d live = _mm256_cmp_pd(K, KE, _CMP_LT_OQ);
+        if (_mm256_movemask_pd(live) == 0) return false;
+        // The sample's position and locate(), operation for operation (bit-identical cell and
+        // fractions: p = o + t*d, xi = p/s, cell = min(trunc(xi), n-2), f = min(float(xi - cell), 1),
+        // p <= 0 (or NaN) -> cell 0, f 0; p >= extent -> cell n-2, f 1).
+        const __m256d t = _mm256_add_pd(T0, _mm256_mul_pd(K, step));
+        const __m256d p[3] = {_mm256_add_pd(Ox, _mm256_mul_pd(t, Dx)), _mm256_add_pd(Oy, _mm256_mul_pd(t, Dy)),
+                              _mm256_add_pd(Oz, _mm256_mul_pd(t, Dz))};
+        __m256d cell[3], xi[3];
+        __m128 f[3];
+        for (int q = 0; q < 3; ++q) {
+            xi[q] = _mm256_mul_pd(p[q], inv[q]);
+            __m256d cq = _mm256_min_pd(_mm256_round_pd(xi[q], rz), lastC[q]);
+            __m128 fq = _mm_min_ps(_mm256_cvtpd_ps(_mm256_sub_pd(xi[q], cq)), oneF);
+            const __m256d lo = _mm256_cmp_pd(p[q], zero, _CMP_NGT_UQ); // !(p > 0), NaN included
+            const __m256d hi = _mm256_andnot_pd(lo, _mm256_cmp_pd(p[q], ext[q], _CMP_GE_OQ));
+            cq = _mm256_blendv_pd(_mm256_blendv_pd(cq, zero, lo), lastC[q], hi);
+            fq = _mm_blendv_ps(_mm_blendv_ps(fq, _mm_setzero_ps(), _mm256_cvtpd_ps(lo)), oneF, _mm256_cvtpd_ps(hi));
+            cell[q] = cq;
+            f[q] = fq;
+        }
+        // (a) The field (freeSpace4's bound, see the head of this file) at the voxel nearest to p.
+        __m256d off2 = zero, vox[3];
+        for (int q = 0; q < 3; ++q) {
+            vox[q] = _mm256_max_pd(zero, _mm256_min_pd(lastV[q], _mm256_round_pd(xi[q], rn)));
+            const __m256d e = _mm256_mul_pd(_mm256_sub_pd(xi[q], vox[q]), gap[q]);
+            off2 = _mm256_add_pd(off2, _mm256_mul_pd(e, e));
+        }
+        const __m256d vidx = _mm256_add_pd(vox[0], _mm256_mul_pd(NX, _mm256_add_pd(vox[1], _mm256_mul_pd(NY, vox[2]))));
+        const __m128i dq = _mm_and_si128(_mm_i32gather_epi32(field, _mm256_cvttpd_epi32(vidx), 2), low16);
+        const __m256d free = _mm256_sub_pd(
+            _mm256_sub_pd(_mm256_mul_pd(_mm256_cvtepi32_pd(dq), q32), _mm256_sqrt_pd(off2)), slack);
+        const __m256d freeOk = _mm256_cmp_pd(free, zero, _CMP_GT_OQ);
+        // (b) The cell's visibility bit and (c) the LUT class of the interpolated HU, exactly as
+        // march computes them: opacity 0 when the cell is invisible or the class is kZero.
+        const __m128i base = _mm256_cvttpd_epi32(
+            _mm256_add_pd(cell[0], _mm256_mul_pd(NX, _mm256_add_pd(cell[1], _mm256_mul_pd(NY, cell[2])))));
+        const __m128i word = _mm_i32gather_epi32(visibleWords, _mm_srli_epi32(base, 5), 4);
+        const __m128i visible = _mm_and_si128(_mm_srlv_epi32(word, _mm_and_si128(base, thirtyOne)), bit1);
+        // Two x-neighbours per 32-bit read: corners (0,0,0)+(1,0,0), (0,1,0)+(1,1,0), ...
+        const __m128i g0 = _mm_i32gather_epi32(voxels, base, 2);
+        const __m128i g1 = _mm_i32gather_epi32(voxels, _mm_add_epi32(base, offY), 2);
+        const __m128i g2 = _mm_i32gather_epi32(voxels, _mm_add_epi32(base, offZ), 2);
+        const __m128i g3 = _mm_i32gather_epi32(voxels, _mm_add_epi32(base, _mm_add_epi32(offY, offZ)), 2);
+        auto lo16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(_mm_slli_epi32(g, 16), 16)); };
+        auto hi16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(g, 16)); };
+        auto lerp = [](__m128 a, __m128 b, __m128 w) __attribute__((target("avx2"), always_inline)) { return _mm_add_ps(a, _mm_mul_ps(w, _mm_sub_ps(b, a))); };
+        const __m128 x00 = lerp(lo16(g0), hi16(g0), f[0]), x10 = lerp(lo16(g1), hi16(g1), f[0]);
+        const __m128 x01 = lerp(lo16(g2), hi16(g2), f[0]), x11 = lerp(lo16(g3), hi16(g3), f[0]);
+        const __m128 hu = lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2]);
+        const __m128i h = _mm_sub_epi32(_mm_cvttps_epi32(_mm_floor_ps(hu)), minH);
+        const __m128i cls = _mm_and_si128(_mm_i32gather_epi32(classes, h, 1), low8);
+        const __m128i zeroOp32 = _mm_or_si128(_mm_cmpeq_epi32(visible, _mm_setzero_si128()),
+                                              _mm_cmpeq_epi32(cls, _mm_setzero_si128()));
+        const __m256d zeroOp = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(zeroOp32));
+        const __m256d adv = _mm256_and_pd(live, _mm256_or_pd(freeOk, zeroOp));
+        if (_mm256_movemask_pd(adv) == 0) return false;
+        // A field jump (floor(free / step), at least 1, at most to the end) where the field
+        // proves the sample empty, else one step past the empty sample.
+        const __m256d jump = _mm256_max_pd(_mm256_floor_pd(_mm256_min_pd(_mm256_mul_pd(free, invS), _mm256_sub_pd(KE, K))), one);
+        const __m256d dk = _mm256_blendv_pd(one, jump, freeOk);
+        G.K = _mm256_add_pd(K, _mm256_and_pd(adv, dk));
+        G.samples = _mm256_add_pd(G.samples, _mm256_and_pd(adv, one));
+        G.jumps = _mm256_add_pd(G.jumps, _mm256_and_pd(_mm256_and_pd(adv, freeOk), _mm256_and_pd(_mm256_cmp_pd(dk, two, _CMP_GE_OQ), one)));
+        return true;
+    };
+    for (bool any = true; any;) {
+        any = false;
+        for (Group& G : grp)
+            if (G.active) any |= (G.active = stepGroup(G));
+    }
+    for (int gI = 0; gI < kGroups; ++gI) {
+        alignas(32) double ks[4], ss[4], js[4];
+        _mm256_store_pd(ks, grp[gI].K);
+        _mm256_store_pd(ss, grp[gI].samples);
+        _mm256_store_pd(js, grp[gI].jumps);
+        for (int r = 0; r < 4; ++r) {
+            k[4 * gI + r] = static_cast<std::int64_t>(ks[r]);
+            acc[4 * gI + r].samples += static_cast<std::uint64_t>(ss[r]);
+            acc[4 * gI + r].jumps += static_cast<std::uint64_t>(js[r]);
+        }
     }
 }
 #else

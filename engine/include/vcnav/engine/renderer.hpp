@@ -82,9 +82,10 @@ struct RenderSettings {
     // around a sample when no cell in it is visible (exact; gains near the wall, where the DFB
     // margin eats the distance). false: the paper's DFB alone.
     bool cellSkip = true;
-    // DFB and LEAP: the free-space part of each ray's approach (field jumps until the wall's
-    // shell) four rays at a time with AVX2, where the CPU has it and the grid is uniform with
-    // at least two voxels per axis; the same images (tests/engine). false: one ray at a time.
+    // DFB and LEAP: each ray's approach to its first possibly visible sample (field jumps,
+    // invisible cells, zero-opacity samples) eight rays at a time with AVX2, where the CPU has
+    // it and the grid is uniform with at least two voxels per axis; the same images
+    // (tests/engine). false: one ray at a time.
     bool simd = true;
     LeapOptions leap;
 };
