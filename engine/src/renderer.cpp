@@ -84,7 +84,7 @@ Renderer::Impl::Impl(const Scene& scene) {
             throw InputError("renderer: the distance field is not on the volume's grid");
         dist = scene.renderDistance;
         const auto& dv = dist->values();
-        // One element of padding: freeSpace4 gathers 32 bits at each 16-bit element.
+        // One element of padding: approach8 gathers 32 bits at each 16-bit element.
         distQ.resize(dv.size() + 1, 0);
         const long n = static_cast<long>(dv.size());
 #pragma omp parallel for schedule(static)
@@ -104,7 +104,7 @@ Renderer::Impl::Impl(const Scene& scene) {
     oy = ny > 1 ? static_cast<std::size_t>(nx) : 0;
     oz = nz > 1 ? static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) : 0;
     extent = g.extent();
-    // freeSpace4's gather indexes the field with int32.
+    // approach8's gathers index the volume and the field with int32.
     simdFree = dist && cpuHasAvx2() && nx >= 2 && ny >= 2 && nz >= 2 && ax[0].uniform && ax[1].uniform && ax[2].uniform &&
                vol->size() < (std::size_t{1} << 31);
     // H: the largest cell half-diagonal (blockSkipBeaten), from the largest gap per
@@ -128,7 +128,7 @@ Renderer::Impl::Impl(const Scene& scene) {
     lutR.assign(range + 1, 0.0f);
     lutG.assign(range + 1, 0.0f);
     lutB.assign(range + 1, 0.0f);
-    // Three entries of padding (kZero, never named by an HU): approach4 gathers 32 bits at
+    // Three entries of padding (kZero, never named by an HU): approach8 gathers 32 bits at
     // each byte entry.
     lutClass.assign(range + 4, detail::kZero);
     for (std::size_t h = 0; h <= range; ++h) {

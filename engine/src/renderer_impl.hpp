@@ -606,14 +606,14 @@ struct Renderer::Impl {
     // each k[r] over samples proved empty (field jump, invisible cell, or a kZero LUT class),
     // counting samples and jumps in acc[r]; stops each ray at its first sample that may have
     // opacity > 0, or at its end.
-    static constexpr int kGroups = 2; // groups of 4 rays freeSpace4 steps in turn
+    static constexpr int kGroups = 2; // groups of 4 rays approach8 steps in turn
     static constexpr int kSimdRays = 4 * kGroups;
-    void freeSpace4(const FrameCtx& c, const Ray* rays, std::int64_t* k, Accum* acc) const;
+    void approach8(const FrameCtx& c, const Ray* rays, std::int64_t* k, Accum* acc) const;
     static bool cpuHasAvx2();
-    bool simdFree = false; // freeSpace4 usable: AVX2, render field, uniform grid, every axis n >= 2
+    bool simdFree = false; // approach8 usable: AVX2, render field, uniform grid, every axis n >= 2
 
     // DFB for the pixels [x0, x1) x [y0, y1): kSimdRays rays of a row at a time through
-    // freeSpace4 when simd, then each through march from where it stopped (cell bit first).
+    // approach8 when simd, then each through march from where it stopped (cell bit first).
     template <class Skip, class StartK>
     detail::RayTotals dfbTile(const FrameCtx& c, Frame& out, int x0, int y0, int x1, int y1, Skip&& skip,
                               StartK&& startK, bool simd) const {
@@ -633,7 +633,7 @@ struct Renderer::Impl {
                     idx[m] = i;
                     ++m;
                 }
-                if (simd && m > 0) freeSpace4(c, rays, k, acc);
+                if (simd && m > 0) approach8(c, rays, k, acc);
                 for (int r = 0; r < m; ++r) {
                     march<true>(c, rays[r], k[r], acc[r], nullptr, !simd);
                     writePixel(out, idx[r], acc[r]);

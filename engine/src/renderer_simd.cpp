@@ -44,7 +44,7 @@ bool Renderer::Impl::cpuHasAvx2() {
 }
 
 #ifdef VCNAV_HAVE_AVX2_PATH
-__attribute__((target("avx2"))) void Renderer::Impl::freeSpace4(const FrameCtx& c, const Ray* rays, std::int64_t* k,
+__attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c, const Ray* rays, std::int64_t* k,
                                                                  Accum* acc) const {
     // kGroups groups of four rays, stepped in turn: each group's loop is a chain of dependent
     // steps (the next k needs this sample's field and cell), so two chains keep the core busy.
@@ -127,7 +127,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::freeSpace4(const FrameCtx& 
             cell[q] = cq;
             f[q] = fq;
         }
-        // (a) The field (freeSpace4's bound, see the head of this file) at the voxel nearest to p.
+        // (a) The field (the bound at the head of this file) at the voxel nearest to p.
         __m256d off2 = zero, vox[3];
         for (int q = 0; q < 3; ++q) {
             vox[q] = _mm256_max_pd(zero, _mm256_min_pd(lastV[q], _mm256_round_pd(xi[q], rn)));
@@ -190,7 +190,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::freeSpace4(const FrameCtx& 
     }
 }
 #else
-void Renderer::Impl::freeSpace4(const FrameCtx&, const Ray*, std::int64_t*, Accum*) const {}
+void Renderer::Impl::approach8(const FrameCtx&, const Ray*, std::int64_t*, Accum*) const {}
 #endif
 
 } // namespace vcnav
