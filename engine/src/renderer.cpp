@@ -105,7 +105,7 @@ Renderer::Impl::Impl(const Scene& scene) {
     oz = nz > 1 ? static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) : 0;
     extent = g.extent();
     // approach8's gathers index the volume and the field with int32.
-    simdFree = dist && cpuHasAvx2() && nx >= 2 && ny >= 2 && nz >= 2 && ax[0].uniform && ax[1].uniform && ax[2].uniform &&
+    simdApproach = dist && cpuHasAvx2() && nx >= 2 && ny >= 2 && nz >= 2 && ax[0].uniform && ax[1].uniform && ax[2].uniform &&
                vol->size() < (std::size_t{1} << 31);
     // H: the largest cell half-diagonal (blockSkipBeaten), from the largest gap per
     // axis (for a rectilinear grid these may come from different cells: an upper bound).
@@ -302,7 +302,7 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
         detail::forEachTileRect(c.W, c.H, s.tileSize, threads, cancel, [&](int, int x0, int y0, int x1, int y1) {
             return dfbTile(
                 c, out, x0, y0, x1, y1, [](std::size_t) { return false; },
-                [](const Ray&, std::size_t) { return std::int64_t{0}; }, simdFree && s.simd);
+                [](const Ray&, std::size_t) { return std::int64_t{0}; }, simdApproach && s.simd);
         }).addTo(out.stats);
         return;
     }

@@ -522,7 +522,9 @@ struct Renderer::Impl {
     }
 
     // March from sample k to the end of the ray (or early termination). kJump: DFB jumping at
-    // empty samples. record: ORACLE's list of visible k (nullptr otherwise).
+    // empty samples. record: ORACLE's list of visible k (nullptr otherwise). fieldFirst: the
+    // test order to start with (below); dfbTile passes false after approach8, which leaves a
+    // ray where the field has just given nothing.
     template <bool kJump>
     VCNAV_HOT inline void march(const FrameCtx& c, const Ray& ray, std::int64_t k, Accum& acc,
                       std::vector<std::int32_t>* record = nullptr, bool fieldFirst = true) const {
@@ -610,7 +612,7 @@ struct Renderer::Impl {
     static constexpr int kSimdRays = 4 * kGroups;
     void approach8(const FrameCtx& c, const Ray* rays, std::int64_t* k, Accum* acc) const;
     static bool cpuHasAvx2();
-    bool simdFree = false; // approach8 usable: AVX2, render field, uniform grid, every axis n >= 2
+    bool simdApproach = false; // approach8 usable: AVX2, render field, uniform grid, every axis n >= 2
 
     // DFB for the pixels [x0, x1) x [y0, y1): kSimdRays rays of a row at a time through
     // approach8 when simd, then each through march from where it stopped (cell bit first).
