@@ -14,3 +14,13 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_BUILD_TYPE STREQUAL "RelWithDe
     ${CMAKE_CURRENT_SOURCE_DIR}/src/centerline.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/preprocess.cpp
     PROPERTIES COMPILE_OPTIONS "-O3")
 endif()
+
+# The ray caster's exactness (DFB and LEAP bit-identical to PRC) rests on every mode computing a
+# sample's position, cell and HU with the same operations, and the AVX2 approach
+# (renderer_simd.cpp) repeats them operation for operation. A build whose flags enable FMA
+# (e.g. CXXFLAGS=-march=native) could fuse a multiply and an add in one copy and not the other:
+# no contraction in these files. (The default x86-64 target has no FMA: same code either way.)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/renderer.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/renderer_leap.cpp
+               ${CMAKE_CURRENT_SOURCE_DIR}/src/renderer_simd.cpp APPEND PROPERTY COMPILE_OPTIONS "-ffp-contract=off")
+endif()

@@ -19,7 +19,8 @@
 //      transfer function is 0 on the whole HU bucket, so alphaOf returns 0). For these the
 //      position, cell, fractions and HU are computed operation for operation as locate() and
 //      huAt() compute them (double p = o + t*d, xi = p * (1/s), cell min(trunc(xi), n-2),
-//      float fraction, the same clamps; float lerps in the same order, no fused multiply-add),
+//      float fraction, the same clamps; float lerps in the same order, no fused multiply-add:
+//      engine/CMakeLists.txt turns contraction off for the renderer files),
 //      so they are the very cell and HU that PRC evaluates, and an invisible cell or a kZero
 //      class means that PRC's opacity there is exactly 0.
 // A ray stops at its first sample that none of the three clears (or at its end), and the
