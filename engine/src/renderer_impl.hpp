@@ -610,15 +610,24 @@ struct Renderer::Impl {
     // opacity > 0, or at its end.
     static constexpr int kGroups = 2; // groups of 4 rays approach8 steps in turn
     static constexpr int kSimdRays = 4 * kGroups;
-    void approach8(const FrameCtx& c, const Ray* rays, std::int64_t* k, Accum* acc) const;
+    // useField false: test (a) is left out (the shell, where it clears next to nothing).
+    void approach8(const FrameCtx& c, const Ray* rays, std::int64_t* k, Accum* acc, bool useField) const;
     static bool cpuHasAvx2();
     bool simdApproach = false; // approach8 usable: AVX2, render field, uniform grid, every axis n >= 2
 
     // DFB for the pixels [x0, x1) x [y0, y1): kSimdRays rays of a row at a time through
     // approach8 when simd, then each through march from where it stopped (cell bit first).
+    // reprojectedStarts (LEAP): a group whose rays all start past their first sample starts in
+    // the wall's shell, where the field has nothing to give (a visible cell's corners have
+    // D = 0), so approach8 leaves the field out for it (fewer gathers; exact either way, the
+    // tests decide only how far a ray gets before the scalar march). Measured, 256x256, 1
+    // thread, 40 frames, alternating with the field kept: LEAP 1.02x -> 1.08-1.09x as fast as
+    // DFB on the pipe, 1.02x -> 1.02-1.04x on the colon (approach samples per ray 6.3 -> 6.7
+    // and 8.8 -> 9.9).
+    // A group holding a ray that starts at k = 0 (hole pixels) keeps the field.
     template <class Skip, class StartK>
     detail::RayTotals dfbTile(const FrameCtx& c, Frame& out, int x0, int y0, int x1, int y1, Skip&& skip,
-                              StartK&& startK, bool simd) const {
+                              StartK&& startK, bool simd, bool reprojectedStarts = false) const {
         detail::RayTotals tot;
         for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1;) {
@@ -635,7 +644,11 @@ struct Renderer::Impl {
                     idx[m] = i;
                     ++m;
                 }
-                if (simd && m > 0) approach8(c, rays, k, acc);
+                if (simd && m > 0) {
+                    bool fromStart = false;
+                    for (int r = 0; r < m; ++r) fromStart |= k[r] == 0;
+                    approach8(c, rays, k, acc, !reprojectedStarts || fromStart);
+                }
                 for (int r = 0; r < m; ++r) {
                     march<true>(c, rays[r], k[r], acc[r], nullptr, !simd);
                     writePixel(out, idx[r], acc[r]);

@@ -14,7 +14,8 @@
 //      P itself rather than from float fractions, a difference far inside slackMm). free > 0:
 //      no visible sample lies within free of P, so the ray jumps floor(free / step) samples (at
 //      least one, at most to its end), as jumpOf does; the 3x3x3 block skip is left to the
-//      scalar march.
+//      scalar march. LEAP's groups of rays that start in the wall's shell leave (a) out
+//      (useField false, see dfbTile): it clears next to nothing there.
 //  (b) The cell's visibility bit, and (c) the LUT class of the interpolated HU (kZero: the
 //      transfer function is 0 on the whole HU bucket, so alphaOf returns 0). For these the
 //      position, cell, fractions and HU are computed operation for operation as locate() and
@@ -46,7 +47,7 @@ bool Renderer::Impl::cpuHasAvx2() {
 
 #ifdef VCNAV_HAVE_AVX2_PATH
 __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c, const Ray* rays, std::int64_t* k,
-                                                                 Accum* acc) const {
+                                                                 Accum* acc, bool useField) const {
     // kGroups groups of four rays, stepped in turn: each group's loop is a chain of dependent
     // steps (the next k needs this sample's field and cell), so two chains keep the core busy.
     struct Group {
@@ -105,7 +106,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
     const int* classes = reinterpret_cast<const int*>(lutClass.data());
     const int rn = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC, rz = _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC;
     // One step of a group; false when none of its rays can go on.
-    auto stepGroup = [&](Group& G) __attribute__((target("avx2"), always_inline)) -> bool {
+    auto stepGroup = [&]<bool kField>(Group& G) __attribute__((target("avx2"), always_inline)) -> bool {
         const __m256d K = G.K, KE = G.KE, T0 = G.T0, Ox = G.Ox, Oy = G.Oy, Oz = G.Oz, Dx = G.Dx, Dy = G.Dy, Dz = G.Dz;
         const __m256d live = _mm256_cmp_pd(K, KE, _CMP_LT_OQ);
         if (_mm256_movemask_pd(live) == 0) return false;
@@ -129,17 +130,19 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
             f[q] = fq;
         }
         // (a) The field (the bound at the head of this file) at the voxel nearest to p.
-        __m256d off2 = zero, vox[3];
-        for (int q = 0; q < 3; ++q) {
-            vox[q] = _mm256_max_pd(zero, _mm256_min_pd(lastV[q], _mm256_round_pd(xi[q], rn)));
-            const __m256d e = _mm256_mul_pd(_mm256_sub_pd(xi[q], vox[q]), gap[q]);
-            off2 = _mm256_add_pd(off2, _mm256_mul_pd(e, e));
+        __m256d free = zero, freeOk = zero;
+        if constexpr (kField) {
+            __m256d off2 = zero, vox[3];
+            for (int q = 0; q < 3; ++q) {
+                vox[q] = _mm256_max_pd(zero, _mm256_min_pd(lastV[q], _mm256_round_pd(xi[q], rn)));
+                const __m256d e = _mm256_mul_pd(_mm256_sub_pd(xi[q], vox[q]), gap[q]);
+                off2 = _mm256_add_pd(off2, _mm256_mul_pd(e, e));
+            }
+            const __m256d vidx = _mm256_add_pd(vox[0], _mm256_mul_pd(NX, _mm256_add_pd(vox[1], _mm256_mul_pd(NY, vox[2]))));
+            const __m128i dq = _mm_and_si128(_mm_i32gather_epi32(field, _mm256_cvttpd_epi32(vidx), 2), low16);
+            free = _mm256_sub_pd(_mm256_sub_pd(_mm256_mul_pd(_mm256_cvtepi32_pd(dq), q32), _mm256_sqrt_pd(off2)), slack);
+            freeOk = _mm256_cmp_pd(free, zero, _CMP_GT_OQ);
         }
-        const __m256d vidx = _mm256_add_pd(vox[0], _mm256_mul_pd(NX, _mm256_add_pd(vox[1], _mm256_mul_pd(NY, vox[2]))));
-        const __m128i dq = _mm_and_si128(_mm_i32gather_epi32(field, _mm256_cvttpd_epi32(vidx), 2), low16);
-        const __m256d free = _mm256_sub_pd(
-            _mm256_sub_pd(_mm256_mul_pd(_mm256_cvtepi32_pd(dq), q32), _mm256_sqrt_pd(off2)), slack);
-        const __m256d freeOk = _mm256_cmp_pd(free, zero, _CMP_GT_OQ);
         // (b) The cell's visibility bit and (c) the LUT class of the interpolated HU, exactly as
         // march computes them: opacity 0 when the cell is invisible or the class is kZero.
         const __m128i base = _mm256_cvttpd_epi32(
@@ -173,11 +176,15 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         G.jumps = _mm256_add_pd(G.jumps, _mm256_and_pd(_mm256_and_pd(adv, freeOk), _mm256_and_pd(_mm256_cmp_pd(dk, two, _CMP_GE_OQ), one)));
         return true;
     };
-    for (bool any = true; any;) {
-        any = false;
-        for (Group& G : grp)
-            if (G.active) any |= (G.active = stepGroup(G));
-    }
+    auto run = [&]<bool kField>() __attribute__((target("avx2"), always_inline)) {
+        for (bool any = true; any;) {
+            any = false;
+            for (Group& G : grp)
+                if (G.active) any |= (G.active = stepGroup.template operator()<kField>(G));
+        }
+    };
+    if (useField) run.template operator()<true>();
+    else run.template operator()<false>();
     for (int gI = 0; gI < kGroups; ++gI) {
         alignas(32) double ks[4], ss[4], js[4];
         _mm256_store_pd(ks, grp[gI].K);
@@ -191,7 +198,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
     }
 }
 #else
-void Renderer::Impl::approach8(const FrameCtx&, const Ray*, std::int64_t*, Accum*) const {}
+void Renderer::Impl::approach8(const FrameCtx&, const Ray*, std::int64_t*, Accum*, bool) const {}
 #endif
 
 } // namespace vcnav
