@@ -220,8 +220,14 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
 
     // (2) Artificial holes (paper sec. 3.3, after Yagel and Shi): two cells hit by
     // neighbouring rays of the previous frame whose centres change their left/right (or
-    // up/down) order after reprojection let a hidden surface show through between them; the
-    // farther one's reprojection is dropped (its pixels then rely on nearer cells or are holes).
+    // up/down) order after reprojection let a hidden surface show through between them. The
+    // paper drops the farther one's reprojection so that its pixels become holes. With
+    // footprints that overlap (the 4*s2 square and its margin) they rarely do: other, farther
+    // cells still cover them, and their rays then start behind the surface the dropped cell
+    // stood for (measured: 37 and 55 missed first hits on one frame of the chest CT's flight with
+    // 15 and 20 degree turns, tests/cli/leap_real_ct.sh). So the farther cell's footprint is
+    // instead cast from the volume entry (depth 0): its pixels are the holes the paper meant,
+    // and every start is no later than without the check.
     if (opt.holeCheck) {
         const int pw = prevCtx.W, ph = prevCtx.H;
         auto check = [&](std::int32_t a, std::int32_t b, bool horizontal) {
@@ -264,7 +270,6 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         const double W = c.W, H = c.H;
         for (std::size_t q = static_cast<std::size_t>(tid); q < unique.size(); q += static_cast<std::size_t>(rThreads)) {
             const CellProj& cp = unique[q];
-            if (cp.discard) continue;
             const double d = cp.d, r = cp.r;
             // The eye inside (or on) the bounding sphere: every ray may start inside the cell,
             // so the cell covers the whole image with depth 0 (the frame is then cast by DFB
@@ -365,9 +370,9 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             // else: the cone reaches the horizon of the image plane (eye close to the cell at the
             // side of a wide view): its image is unbounded, so it may cover any pixel.
             ++reprojected;
-            const float lf = static_cast<float>(l);
+            const float lf = cp.discard ? 0.0f : static_cast<float>(l); // (2): cast from the volume entry
             const bool circle = !opt.tightFootprint && !opt.square && std::isfinite(R2);
-            if (opt.exactCellDepth) {
+            if (opt.exactCellDepth && !cp.discard) {
                 // Per pixel, where its own ray enters the cell's box (ray-box slabs in local
                 // space): exact, so never beyond the cell, and pixels whose ray misses the cell
                 // are not covered (within the footprint margin they get the uniform

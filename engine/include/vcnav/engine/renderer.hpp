@@ -35,7 +35,13 @@ struct LeapOptions {
     bool paperDepth = false;        // l = d - r/2 (paper eq. 3); false: conservative l = |box - E| - step (>= d - r - step)
     bool useEpsilon = true;         // eq. 2 with epsilon where d >= (r^2 + eps^2) / (2 eps)
     double epsilonVoxels = 1.0;     // epsilon in voxel widths
-    bool holeCheck = true;          // artificial-hole order check (sec. 3.3)
+    // Artificial-hole order check (sec. 3.3); a cell it rejects has its footprint cast from the
+    // volume entry (renderer_leap.cpp). Off by default, measured: with or without it no flight
+    // missed a first hit (phantoms smooth and jerky, floating objects, the chest CT's flights
+    // both ways with 0-20 degree turns, 256x256 and 512x512), and with it LEAP took 3-8% longer
+    // on the phantoms (DFB/LEAP 1.10-1.12 -> 1.02-1.06 pipe, 1.04-1.05 -> 0.97 colon). The paper's version (the rejected cell simply dropped) missed
+    // first hits on the chest CT's jerky flights (README).
+    bool holeCheck = false;
     bool newObjectDetection = true; // sec. 5
     bool square = true;             // 4*s2 square (true) or the 2*s2 circle (false)
     // Widen every footprint by this many pixels (0: the paper). Far away a cell is smaller than

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# LEAP on a real CT with jerky flights: the chest CT in ../shared/data (an air-filled tube, the
+# trachea and bronchi, 0.76 x 0.76 mm pixels, anisotropic slices) flown by the autopilot, then
+# benchmarked with the view turned by 15 and 20 degrees between frames (below the coherence
+# fallback's 20: LEAP renders these frames). With the default options and with the hole check
+# on, LEAP must equal PRC: no missed first hit, no wrong pixel. The hole check as the paper has
+# it (the rejected cell dropped, its pixels left to farther cells) missed 37 and 55 first hits
+# on frame 2 of these runs; renderer_leap.cpp casts a rejected cell's pixels from the volume
+# entry instead. Skips (exit 0, saying why) when the data is absent.
+set -euo pipefail
+CLI=${VCNAV_CLI:?VCNAV_CLI must point to vcnav-cli}
+command -v jq >/dev/null || { echo "leap_real_ct.sh: jq is required (scripts/install-deps.sh installs it)"; exit 1; }
+CHEST=${VCNAV_SHARED_DATA:-}/chest-ct-lungfcp
+if [ -z "${VCNAV_SHARED_DATA:-}" ] || [ ! -d "$CHEST" ]; then
+    echo "skip: $CHEST absent (the real CT lives beside the project, in ../shared/data)"
+    exit 0
+fi
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+"$CLI" fly "$CHEST" -o "$TMP/path.json" --speed 40 --fps 15 >"$TMP/fly.txt" || fail "fly: $(tail -1 "$TMP/fly.txt")"
+frames=$(jq '.frames | length' "$TMP/path.json")
+[ "$frames" -ge 8 ] || fail "the flight has only $frames frames"
+
+run() { # jerk, leap options
+    local json="$TMP/bench-$1-$2.json"
+    "$CLI" bench "$CHEST" --path "$TMP/path.json" --size 256x256 --threads 2 --modes prc,leap --frames 0:8 \
+        --jerk "$1" --leap "$2" --json "$json" >"$TMP/bench.txt" || fail "bench --jerk $1 --leap $2: $(tail -1 "$TMP/bench.txt")"
+    local missed wrong fell
+    missed=$(jq '.modes.leap.missed_first_hits' "$json")
+    wrong=$(jq '.modes.leap.wrong_pixel_fraction' "$json")
+    fell=$(jq '.modes.leap.fallback_frames' "$json")
+    echo "jerk $1, --leap $2: missed first hits $missed, wrong-pixel fraction $wrong, fallback frames $fell"
+    # The first frame and turns beyond the fallback's 20 degrees (the autopilot's own turn adds
+    # to the jerk) go to DFB; LEAP must render most of the others.
+    [ "$fell" -le 4 ] || fail "jerk $1: $fell of 8 frames fell back to DFB (LEAP must render the turns)"
+    [ "$missed" -eq 0 ] || fail "jerk $1, --leap $2: $missed missed first hits"
+    [ "$(jq '.modes.leap.wrong_pixel_fraction == 0' "$json")" = true ] || fail "jerk $1, --leap $2: wrong-pixel fraction $wrong"
+}
+run 15 hole-check=0
+run 20 hole-check=0
+run 15 hole-check=1
+run 20 hole-check=1
+echo "leap_real_ct: ok"
