@@ -35,7 +35,7 @@ struct Job {
 [[nodiscard]] double loadAverage1m();
 
 [[nodiscard]] Json leapOptionsJson(const LeapOptions& o);
-// "paper-depth=0,epsilon=1,eps-voxels=1,hole-check=1,new-objects=1,square=1" style.
+// "paper-depth=0,epsilon=1,eps-voxels=1,hole-check=0,new-objects=1,square=1" style.
 [[nodiscard]] LeapOptions parseLeapOptions(const std::string& text, LeapOptions base);
 [[nodiscard]] std::string describeLeapOptions(const LeapOptions& o);
 

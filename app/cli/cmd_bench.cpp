@@ -153,7 +153,7 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
 --fov     vertical field of view, overriding the path's
 --jerk    DEG: a jerky flight: every frame's view is turned about its up vector by -DEG/2 and
           +DEG/2 alternately, so consecutive frames differ by a turn of DEG (eyes unchanged)
---leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=1,new-objects=1,square=1,
+--leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=0,new-objects=1,square=1,
           tight=0,exact-depth=0,margin-px=1,fallback-deg=20,fallback-mm=10 (the defaults; renderer.hpp)
 --repeat  fly the path R times (LEAP's history restarts each time); a frame's time is the
           median of its R times (default 1). Errors come from the first pass.

@@ -69,9 +69,9 @@ struct LeapOptions {
     // whose eye moved by more than this distance, since the previous frame is rendered by DFB
     // alone (leapFellBack), as are the first frame and the frame after resetHistory(). The
     // angle is measured (scripts/fallback-rule.sh, README; 256x256, 1 thread, idle machine,
-    // commit 0d15e80): with the fallback off, LEAP is 0.98x-1.11x DFB's speed at turns of up to
-    // 20 degrees between frames, much slower at 30 on the colon (0.75x) and at 45 on the pipe
-    // (0.60x), and misses first hits from 45 degrees on (none up to 30). So frames that turned
+    // commit b92e975): with the fallback off, LEAP is 1.00x-1.08x DFB's speed at turns of up to
+    // 20 degrees between frames, much slower at 30 on the colon (0.74x) and at 45 on the pipe
+    // (0.56x), and misses first hits from 45 degrees on (none up to 30). So frames that turned
     // by more than 20 degrees go to DFB: it is faster there, and exact.
     double fallbackAngleDeg = 20.0;
     double fallbackTranslationMm = 10.0;
