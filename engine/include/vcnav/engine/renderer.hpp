@@ -39,8 +39,9 @@ struct LeapOptions {
     // volume entry (renderer_leap.cpp). Off by default, measured: with or without it no flight
     // missed a first hit (phantoms smooth and jerky, floating objects, the chest CT's flights
     // both ways with 0-20 degree turns, 256x256 and 512x512), and with it LEAP took 3-8% longer
-    // on the phantoms (DFB/LEAP 1.10-1.12 -> 1.02-1.06 pipe, 1.04-1.05 -> 0.97 colon). The paper's version (the rejected cell simply dropped) missed
-    // first hits on the chest CT's jerky flights (README).
+    // on the phantoms (DFB/LEAP 1.10-1.12 -> 1.02-1.06 pipe, 1.04-1.05 -> 0.97 colon). The
+    // paper's version (the rejected cell simply dropped) missed first hits on the chest CT's
+    // jerky flights (README).
     bool holeCheck = false;
     bool newObjectDetection = true; // sec. 5
     bool square = true;             // 4*s2 square (true) or the 2*s2 circle (false)
