@@ -2,8 +2,9 @@
 // DFB-accelerated casting (paper sec. 3, 4, 5; DESIGN.md sec. 4).
 //
 // Per frame: (1) the unique cells of the previous cell buffer are reprojected by their centre
-// into a depth buffer (min per pixel); (2) the order check between neighbouring cells drops
-// artificial holes; (3) periphery pixels of the reprojected region are re-cast by DFB and,
+// into a depth buffer (min per pixel); (2) optionally (LeapOptions::holeCheck, off by default)
+// the order check between neighbouring cells, whose rejected cells are cast from the volume
+// entry; (3) periphery pixels of the reprojected region are re-cast by DFB and,
 // where a nearer surface turns up, the 8-neighbourhood is flooded; (4) every other pixel is
 // cast from its reprojected depth (snapped down to the t_k grid) with DFB jumping through any
 // empty stretch, hole pixels by DFB from t0. Every ray records its first non-empty cell.

@@ -107,8 +107,11 @@ TEST(Leap, ConservativeEqualsPrcOnSmoothFlights) {
         TestScene ts = makeScene(kind == Kind::Rectilinear ? rectilinearTube(t) : tubeVolume(t),
                                  TransferFunction::colonDefault());
         const Grid& g = ts.volume->grid();
-        // square, circle, exact cell depth, tight footprint, square one ray at a time (no AVX2 phase)
-        for (int variant = 0; variant < 5; ++variant) {
+        // square, circle, exact cell depth, tight footprint, square one ray at a time (no AVX2
+        // phase), the hole check on (its rejected cells cast from the volume entry: about 60 on
+        // these flights; the case where dropping them misses first hits is the chest CT's,
+        // tests/cli/leap_real_ct.sh)
+        for (int variant = 0; variant < 6; ++variant) {
             const bool square = variant != 1;
             Renderer leap(ts.scene()), prc(ts.scene());
             RenderSettings s = leapSettings(true);
@@ -116,6 +119,7 @@ TEST(Leap, ConservativeEqualsPrcOnSmoothFlights) {
             s.leap.square = square;
             s.leap.exactCellDepth = variant == 2;
             s.leap.tightFootprint = variant == 3;
+            s.leap.holeCheck = variant == 5;
             std::uint64_t leapSamples = 0, prcSamples = 0, reprojected = 0;
             for (int f = 0; f < 10; ++f) {
                 const ViewParams v = viewAt(tubePose(t, g, 10.0 + 0.8 * f));
