@@ -20,8 +20,10 @@ cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DVCNAV_BUILD_TES
 cmake --build "$BUILD_DIR" -j "$JOBS"
 CTEST=(ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS" "$@")
 if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null 2>&1; then
-  # One virtual display for the whole suite (GUI tests need it; others ignore it).
-  xvfb-run -a -s "-screen 0 1600x1000x24" "${CTEST[@]}"
+  # One virtual display for the whole suite (GUI tests need it; others ignore it). The search
+  # for a free display starts at a random number, not xvfb-run's 99, which other jobs on a
+  # shared machine also start from (-n must come before -a, which searches from it).
+  xvfb-run -n $((100 + RANDOM % 800)) -a -s "-screen 0 1600x1000x24" "${CTEST[@]}"
 else
   "${CTEST[@]}"
 fi

@@ -20,15 +20,29 @@ if [ -z "${DISPLAY:-}" ]; then
   exit 77
 fi
 
+# Runs the application; "$1" is the timeout in seconds. Once, CI's shared Xvfb refused one
+# client ("could not connect to display", Qt aborts with 134) while the GUI test beside it kept
+# its connection; that is the display, not vcnav, so such a start is retried once, saying so.
+# Any other outcome, a second refusal included, is reported as it is.
+run_app() {
+  local limit=$1; shift
+  timeout "$limit" "$exe" "$@" >"$tmp/out" 2>"$tmp/err"; rc=$?
+  if [ $rc -eq 134 ] && grep -q "could not connect to display" "$tmp/err"; then
+    echo "note: the X display refused the connection; retrying once in 2 s"
+    sleep 2
+    timeout "$limit" "$exe" "$@" >"$tmp/out" 2>"$tmp/err"; rc=$?
+  fi
+}
+
 echo "not a volume" >"$tmp/bad.mha"
-timeout 30 "$exe" "$tmp/bad.mha" --quit >"$tmp/out" 2>"$tmp/err"; rc=$?
+run_app 30 "$tmp/bad.mha" --quit
 [ $rc -eq 2 ] || fail "bad file gave exit $rc: $(cat "$tmp/err")"
 grep -q "^vcnav: " "$tmp/err" || fail "bad file: no message: $(cat "$tmp/err")"
 
 # The colon phantom at a coarse scale (small and quick), through the real pipeline.
 "$cli" phantom colon --scale 0.3 -o "$tmp/tube.mha" >/dev/null || fail "writing the test volume"
-timeout 50 "$exe" "$tmp/tube.mha" --autopilot antegrade --frames 10 --size 160x120 \
-  --screenshot "$tmp/shot.png" --quit >"$tmp/out" 2>"$tmp/err"; rc=$?
+run_app 50 "$tmp/tube.mha" --autopilot antegrade --frames 10 --size 160x120 \
+  --screenshot "$tmp/shot.png" --quit
 [ $rc -eq 0 ] || fail "flight gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
 grep -q "10 frames" "$tmp/out" || fail "no frame report: $(cat "$tmp/out")"
 [ "$(head -c 8 "$tmp/shot.png" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] || fail "no PNG written"
@@ -36,8 +50,7 @@ grep -q "10 frames" "$tmp/out" || fail "no frame report: $(cat "$tmp/out")"
 [ "$(od -An -tu1 -j16 -N8 "$tmp/shot.png" | tr -s ' ' | sed 's/^ //')" = "0 0 0 160 0 0 0 120" ] || fail "PNG is not 160x120"
 
 before=$(md5sum <"$tmp/shot.png")
-timeout 50 "$exe" "$tmp/tube.mha" --frames 2 --size 160x120 --screenshot "$tmp/shot.png" --quit \
-  >"$tmp/out" 2>"$tmp/err"; rc=$?
+run_app 50 "$tmp/tube.mha" --frames 2 --size 160x120 --screenshot "$tmp/shot.png" --quit
 [ $rc -eq 2 ] || fail "replacing a screenshot without --overwrite gave exit $rc"
 grep -q "exists" "$tmp/err" || fail "no 'exists' message: $(cat "$tmp/err")"
 [ "$(md5sum <"$tmp/shot.png")" = "$before" ] || fail "the existing screenshot was changed"
