@@ -116,7 +116,8 @@ std::vector<Config> buildConfigs(const Job& job, const SweepOptions& options, st
                                   {"new-objects", &LeapOptions::newObjectDetection},
                                   {"square", &LeapOptions::square},
                                   {"tight", &LeapOptions::tightFootprint},
-                                  {"exact-depth", &LeapOptions::exactCellDepth}};
+                                  {"exact-depth", &LeapOptions::exactCellDepth},
+                                  {"sub-depth", &LeapOptions::subCellDepth}};
         for (const auto& t : toggles) {
             LeapOptions o = d;
             o.*t.field = !(d.*t.field);

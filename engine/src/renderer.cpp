@@ -2,6 +2,7 @@
 // LEAP lives in renderer_leap.cpp; the per-sample functions in renderer_impl.hpp.
 #include "renderer_impl.hpp"
 
+#include "vcnav/engine/cell_parts.hpp"
 #include "vcnav/engine/errors.hpp"
 
 #include <chrono>
@@ -157,7 +158,8 @@ void Renderer::Impl::buildCellVisibility() {
     // visible(lo, hi) for integer corner HU: the point lo itself when lo == hi, else some HU
     // bucket [h, h+1] in [lo, hi] with opacity > 0 (prefix counts over lutClass).
     const std::size_t range = static_cast<std::size_t>(maxHU - minHU + 1);
-    std::vector<std::uint32_t> prefix(range + 1, 0);
+    visPrefix.assign(range + 1, 0);
+    std::vector<std::uint32_t>& prefix = visPrefix;
     for (std::size_t h = 0; h < range; ++h) prefix[h + 1] = prefix[h] + (lutClass[h] != detail::kZero ? 1u : 0u);
     std::vector<std::uint8_t> pointVisible(range);
     for (std::size_t h = 0; h < range; ++h)
@@ -237,6 +239,27 @@ void Renderer::Impl::buildCellVisibility() {
         }
     cellDeepEmpty.assign(static_cast<std::size_t>(words), 0);
     pack(cellDeepEmpty, 2);
+}
+
+void Renderer::Impl::visibleSubBox(std::size_t base, int i, int j, int k, const int parts[3], glm::dvec3& lo,
+                                   glm::dvec3& hi) const {
+    const std::int16_t* v = vol->data() + base;
+    const double c[8] = {double(v[0]),  double(v[ox]),      double(v[oy]),      double(v[oy + ox]),
+                         double(v[oz]), double(v[oz + ox]), double(v[oz + oy]), double(v[oz + oy + ox])};
+    // Visible range of integer HU: some bucket [h, h+1] in [lo, hi] with opacity (visPrefix), or
+    // the point lo itself when lo == hi.
+    const detail::PartBox box = detail::visibleParts(c, parts, minHU, maxHU, [&](int l, int h) {
+        const auto li = static_cast<std::size_t>(l - minHU), hi2 = static_cast<std::size_t>(h - minHU);
+        return visPrefix[hi2] > visPrefix[li] || (li == hi2 && tf.opacityAt(double(l)) > 0.0);
+    });
+    if (!box.any) return; // nothing visible found (not expected for a recorded cell): keep the whole box
+    const int cell[3] = {i, j, k};
+    for (int q = 0; q < 3; ++q) {
+        if (parts[q] <= 1) continue;
+        const double gap = ax[q].gap[static_cast<std::size_t>(cell[q])], c0 = ax[q].coord[static_cast<std::size_t>(cell[q])];
+        if (box.lo[q] > 0) lo[q] = c0 + gap * double(box.lo[q]) / parts[q];
+        if (box.hi[q] + 1 < parts[q]) hi[q] = c0 + gap * double(box.hi[q] + 1) / parts[q];
+    }
 }
 
 float Renderer::Impl::correctedAlpha(double a) const {

@@ -227,6 +227,15 @@ struct Renderer::Impl {
     double invStep = 2.0; // this frame's 1 / step
     std::int64_t blockSkipBeaten = 0; // ceil(6 H / step) + 1: no block skip is this long (march)
     void buildCellVisibility();
+    // visPrefix[h]: the number of HU buckets [minHU + q, minHU + q + 1], q < h, with opacity
+    // > 0 somewhere (lutClass != kZero); a range [lo, hi] of integer HU can be visible only if
+    // visPrefix[hi - minHU] > visPrefix[lo - minHU] (or the point lo itself is, when lo == hi).
+    std::vector<std::uint32_t> visPrefix;
+    // LEAP's sub-cell depth (LeapOptions::subCellDepth): narrows [lo, hi] (the cell's box in
+    // local mm, lowest corner at grid index (i, j, k)) to the box of the cell's parts that may
+    // hold a sample with opacity > 0, with parts[a] parts per axis.
+    void visibleSubBox(std::size_t base, int i, int j, int k, const int parts[3], glm::dvec3& lo,
+                       glm::dvec3& hi) const;
     inline bool cellIsDeepEmpty(std::size_t base) const { return (cellDeepEmpty[base >> 6] >> (base & 63)) & 1u; }
     inline bool cellMayBeVisible(std::size_t base) const {
         return (cellVisible[base >> 6] >> (base & 63)) & 1u;

@@ -187,6 +187,11 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         v = ctx.H * 0.5 - ctx.f * q.y / q.z;
     };
     const long nUnique = static_cast<long>(unique.size());
+    const int maxParts = std::clamp(opt.subCellsMax, 1, 4);
+    auto subParts = [&](double gap) {
+        const double want = std::floor(gap / c.step + 1e-9);
+        return want >= maxParts ? maxParts : std::max(1, static_cast<int>(want));
+    };
     // Independent per cell; parallel once there are enough cells to pay for the team.
 #pragma omp parallel for schedule(static) num_threads(threads) if (nUnique >= 4096)
     for (long q = 0; q < nUnique; ++q) {
@@ -213,10 +218,17 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         cp.y = qc.y;
         cp.z = qc.z;
         cp.maxGap = std::max({gx, gy, gz});
-        const glm::dvec3 lo(ax[0].coord[static_cast<std::size_t>(i)], ax[1].coord[static_cast<std::size_t>(j)],
-                            ax[2].coord[static_cast<std::size_t>(k)]);
+        glm::dvec3 lo(ax[0].coord[static_cast<std::size_t>(i)], ax[1].coord[static_cast<std::size_t>(j)],
+                      ax[2].coord[static_cast<std::size_t>(k)]);
+        glm::dvec3 hi = lo + glm::dvec3(gx, gy, gz);
+        // The conservative depth only needs the part of the cell a visible sample can lie in
+        // (LeapOptions::subCellDepth); the footprint stays the whole cell's (its sphere).
+        if (opt.subCellDepth && !opt.paperDepth) {
+            const int parts[3] = {subParts(gx), subParts(gy), subParts(gz)};
+            if (parts[0] * parts[1] * parts[2] > 1) visibleSubBox(lin, i, j, k, parts, lo, hi);
+        }
         cp.lo = lo - c.eye;
-        cp.hi = lo + glm::dvec3(gx, gy, gz) - c.eye;
+        cp.hi = hi - c.eye;
     }
 
     // (2) Artificial holes (paper sec. 3.3, after Yagel and Shi): two cells hit by

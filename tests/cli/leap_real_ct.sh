@@ -6,7 +6,8 @@
 # on, LEAP must equal PRC: no missed first hit, no wrong pixel. The hole check as the paper has
 # it (the rejected cell dropped, its pixels left to farther cells) missed 37 and 55 first hits
 # on frame 2 of these runs; renderer_leap.cpp casts a rejected cell's pixels from the volume
-# entry instead. Skips (exit 0, saying why) when the data is absent.
+# entry instead. Then the abdomen CT (3 mm voxels) flown retrograde, 30 frames at 15 degrees.
+# Skips (exit 0, saying why) when the data is absent.
 set -euo pipefail
 CLI=${VCNAV_CLI:?VCNAV_CLI must point to vcnav-cli}
 command -v jq >/dev/null || { echo "leap_real_ct.sh: jq is required (scripts/install-deps.sh installs it)"; exit 1; }
@@ -23,9 +24,10 @@ fail() { echo "FAIL: $*"; exit 1; }
 frames=$(jq '.frames | length' "$TMP/path.json")
 [ "$frames" -ge 8 ] || fail "the flight has only $frames frames"
 
+VOL=$CHEST PATHFILE=$TMP/path.json FRAMES=0:8
 run() { # jerk, leap options
     local json="$TMP/bench-$1-$2.json"
-    "$CLI" bench "$CHEST" --path "$TMP/path.json" --size 256x256 --threads 2 --modes prc,leap --frames 0:8 \
+    "$CLI" bench "$VOL" --path "$PATHFILE" --size 256x256 --threads 2 --modes prc,leap --frames "$FRAMES" \
         --jerk "$1" --leap "$2" --json "$json" >"$TMP/bench.txt" || fail "bench --jerk $1 --leap $2: $(tail -1 "$TMP/bench.txt")"
     local missed wrong fell
     missed=$(jq '.modes.leap.missed_first_hits' "$json")
@@ -34,7 +36,7 @@ run() { # jerk, leap options
     echo "jerk $1, --leap $2: missed first hits $missed, wrong-pixel fraction $wrong, fallback frames $fell"
     # The first frame and turns beyond the fallback's 20 degrees (the autopilot's own turn adds
     # to the jerk) go to DFB; LEAP must render most of the others.
-    [ "$fell" -le 4 ] || fail "jerk $1: $fell of 8 frames fell back to DFB (LEAP must render the turns)"
+    [ "$fell" -le 4 ] || fail "jerk $1: $fell frames of $FRAMES fell back to DFB (LEAP must render the turns)"
     [ "$missed" -eq 0 ] || fail "jerk $1, --leap $2: $missed missed first hits"
     [ "$(jq '.modes.leap.wrong_pixel_fraction == 0' "$json")" = true ] || fail "jerk $1, --leap $2: wrong-pixel fraction $wrong"
 }
@@ -42,4 +44,19 @@ run 15 hole-check=0
 run 20 hole-check=0
 run 15 hole-check=1
 run 20 hole-check=1
+
+# Other anatomy and spacing: the abdomen CT (3 mm voxels, six steps each, bowel gas), flown
+# retrograde, 30 frames with 15 degree turns; also with the sub-cell depth on, which only
+# acts on voxels of two steps or more.
+ABDOMEN=$VCNAV_SHARED_DATA/abdomen-ct-totalseg/example_ct.nii.gz
+if [ -f "$ABDOMEN" ]; then
+    "$CLI" fly "$ABDOMEN" -o "$TMP/abdomen.json" --direction retrograde --speed 40 --fps 15 --continue-segments \
+        >"$TMP/fly.txt" || fail "fly (abdomen): $(tail -1 "$TMP/fly.txt")"
+    VOL=$ABDOMEN PATHFILE=$TMP/abdomen.json FRAMES=0:30
+    run 15 hole-check=0
+    run 15 hole-check=1
+    run 15 sub-depth=1
+else
+    echo "note: $ABDOMEN absent, the abdomen runs skipped"
+fi
 echo "leap_real_ct: ok"

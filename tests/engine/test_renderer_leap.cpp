@@ -69,6 +69,13 @@ ViewParams viewAt(const CameraPose& p, int w = 48, int h = 48, double fov = 90.0
     return v;
 }
 
+// The pose turned about its up vector by `a` radians (a jerky flight's swing).
+CameraPose turned(CameraPose p, double a) {
+    const glm::dvec3 side = glm::normalize(glm::cross(p.forward, p.up));
+    p.forward = std::cos(a) * glm::normalize(p.forward) + std::sin(a) * side;
+    return p;
+}
+
 TubeSpec tubeOf(Kind kind) {
     TubeSpec t;
     if (kind == Kind::Regular) {
@@ -363,11 +370,8 @@ TEST(Leap, JerkyFlightsWithDefaultOptions) {
         Diff total;
         std::uint64_t fellBack = 0;
         for (int f = 0; f < 14; ++f) {
-            CameraPose p = tubePose(t, g, 10.0 + 1.5 * f);
-            const double a = ((f % 2) ? 22.0 : -3.0) * M_PI / 180.0; // alternate: a 25 degree swing
-            const glm::dvec3 side = glm::normalize(glm::cross(p.forward, p.up));
-            p.forward = std::cos(a) * glm::normalize(p.forward) + std::sin(a) * side;
-            const ViewParams v = viewAt(p, 64, 64);
+            // alternate: a 25 degree swing
+            const ViewParams v = viewAt(turned(tubePose(t, g, 10.0 + 1.5 * f), ((f % 2) ? 22.0 : -3.0) * M_PI / 180.0), 64, 64);
             Frame ra, rb;
             prc.render(v, prcSettings(), ra);
             leap.render(v, s, rb);
@@ -398,5 +402,46 @@ TEST(Leap, JerkyFlightsWithDefaultOptions) {
             EXPECT_LE(total.missedFirstHits, 30u);
             EXPECT_LT(wrong, 1e-3);
         }
+    }
+}
+
+// The sub-cell depth (LeapOptions::subCellDepth, an option, off by default): on voxels of 2-3 steps (here
+// 1 x 1 x 1.5 mm at a 0.5 mm step: 2 x 2 x 3 parts per cell) the depth is taken to the box of
+// the cell's visible parts. It must stay exact (LEAP equal to PRC, bit for bit, on a smooth
+// flight and on 15 degree turns, below the fallback) and start rays nearer their hits than the
+// whole cell's box does. A box that left out a visible part would start some ray behind its
+// first hit, which the equality catches.
+TEST(Leap, SubCellDepthIsExactAndStartsNearer) {
+    TubeSpec t;
+    t.dims = {40, 40, 70};
+    t.spacing = {1.0, 1.0, 1.5};
+    TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
+    const Grid& g = ts.volume->grid();
+    for (double swing : {0.0, 15.0}) {
+        std::uint64_t approach[2] = {0, 0};
+        for (int on = 0; on < 2; ++on) {
+            Renderer leap(ts.scene()), prc(ts.scene());
+            RenderSettings s = leapSettings(true);
+            s.leap.subCellDepth = on == 1;
+            std::uint64_t rendered = 0;
+            for (int f = 0; f < 10; ++f) {
+                const ViewParams v =
+                    viewAt(turned(tubePose(t, g, 12.0 + 1.2 * f), ((f % 2) ? 0.5 : -0.5) * swing * M_PI / 180.0), 64, 64);
+                Frame a0, b;
+                prc.render(v, prcSettings(), a0);
+                leap.render(v, s, b);
+                EXPECT_TRUE(sameFrame(a0, b)) << "swing " << swing << " sub-cell depth " << on << " frame " << f
+                                              << " wrong " << compare(a0, b, 0.5).wrongPixels << " missed "
+                                              << compare(a0, b, 0.5).missedFirstHits;
+                if (f > 0) {
+                    approach[on] += b.stats.approachSamples;
+                    rendered += !b.stats.leapFellBack;
+                }
+            }
+            EXPECT_EQ(rendered, 9u) << "LEAP must render every frame after the first";
+        }
+        std::printf("[ measured ] sub-cell depth, %.0f degree swings: approach samples %llu (whole cell) -> %llu\n",
+                    swing, static_cast<unsigned long long>(approach[0]), static_cast<unsigned long long>(approach[1]));
+        EXPECT_LT(approach[1], approach[0]);
     }
 }

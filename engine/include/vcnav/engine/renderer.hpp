@@ -55,6 +55,19 @@ struct LeapOptions {
     // cell are not covered. Exact, so never beyond the cell, and much tighter than one depth for
     // the whole footprint where the wall is seen at a grazing angle.
     bool exactCellDepth = false;
+    // Beyond the paper: the conservative depth of a cell is taken to the box of its *visible
+    // part* instead of the whole cell. Each axis of the cell is split into
+    // min(subCellsMax, floor(gap / step)) parts; a part whose trilinear HU range (that of its
+    // corners: trilinear interpolation is multilinear) has no opacity is left out of the box
+    // (detail::visibleParts). Exact: every sample of the cell with opacity > 0 lies in the box.
+    // It can only matter where a voxel spans two steps or more (thick slices, coarse volumes);
+    // on voxels under two steps it does nothing and costs nothing. Off by default, measured
+    // (256x256, 1 thread, 40 frames, alternating runs; docs/bench/experiments.md sec. 9): 1.0
+    // sample per ray fewer before the first hit on the abdomen CT (3 mm voxels), 0.2 on the
+    // colon phantom, none on the chest CT's first 40 frames, and no time saved anywhere: the
+    // parts cost as much as the samples they remove (the colon's reprojection 1.1 -> 2.2 ms).
+    bool subCellDepth = false;
+    int subCellsMax = 4;
     // Beyond the paper: the footprint is the exact bounding box of the bounding sphere's image
     // (an ellipse; the tangent planes through the eye give its extent in closed form), widened
     // by footprintMarginPx. It holds every pixel whose ray meets the sphere, at any angle and
