@@ -6,7 +6,9 @@
 # on, LEAP must equal PRC: no missed first hit, no wrong pixel. The hole check as the paper has
 # it (the rejected cell dropped, its pixels left to farther cells) missed 37 and 55 first hits
 # on frame 2 of these runs; renderer_leap.cpp casts a rejected cell's pixels from the volume
-# entry instead. Then the abdomen CT (3 mm voxels) flown retrograde, 30 frames at 15 degrees.
+# entry instead. Then the chest flight played backwards (objects entering the view: the
+# new-object detection), and the abdomen CT (3 mm voxels) flown retrograde, 30 frames at 15
+# degrees.
 # Skips (exit 0, saying why) when the data is absent.
 set -euo pipefail
 CLI=${VCNAV_CLI:?VCNAV_CLI must point to vcnav-cli}
@@ -44,6 +46,22 @@ run 15 hole-check=0
 run 20 hole-check=0
 run 15 hole-check=1
 run 20 hole-check=1
+
+# The paper's sec. 6 case on real data: the same flight played backwards (the camera backs
+# down the airway looking forward, so walls and branches enter the view from behind and from
+# the sides). Frames 30-49 are where they do: with the detection off LEAP misses first hits
+# there (measured: 148 to 2694 per frame on frames 34-57), with the defaults it must miss none.
+jq '.frames as $f | .frames = [range(0; $f | length) as $i | ($f[($f | length) - 1 - $i] | .t = $f[$i].t)]' \
+    "$TMP/path.json" >"$TMP/backwards.json"
+PATHFILE=$TMP/backwards.json FRAMES=30:50
+run 0 new-objects=1
+json="$TMP/bench-0-new-objects=0.json"
+"$CLI" bench "$CHEST" --path "$PATHFILE" --size 256x256 --threads 2 --modes prc,leap --frames "$FRAMES" \
+    --leap new-objects=0 --json "$json" >"$TMP/bench.txt" || fail "bench --leap new-objects=0: $(tail -1 "$TMP/bench.txt")"
+missed=$(jq '.modes.leap.missed_first_hits' "$json")
+echo "backwards, --leap new-objects=0: missed first hits $missed (the detection is what keeps them at 0)"
+[ "$missed" -gt 0 ] || fail "backwards without new-object detection missed nothing: the case no longer tests the detection"
+PATHFILE=$TMP/path.json FRAMES=0:8
 
 # Other anatomy and spacing: the abdomen CT (3 mm voxels, six steps each, bowel gas), flown
 # retrograde, 30 frames with 15 degree turns; also with the sub-cell depth on, which only
