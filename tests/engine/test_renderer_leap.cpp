@@ -116,8 +116,8 @@ TEST(Leap, ConservativeEqualsPrcOnSmoothFlights) {
         const Grid& g = ts.volume->grid();
         // square, circle, exact cell depth, tight footprint, square one ray at a time (no AVX2
         // phase), the hole check on (its rejected cells cast from the volume entry: about 60 on
-        // these flights; the case where dropping them misses first hits is the chest CT's,
-        // tests/cli/leap_real_ct.sh)
+        // these flights; the cases where dropping them misses first hits are the chest CT's,
+        // tests/cli/leap_real_ct.sh, and the floating phantom's, tests/cli/leap_hole_check.sh)
         for (int variant = 0; variant < 6; ++variant) {
             const bool square = variant != 1;
             Renderer leap(ts.scene()), prc(ts.scene());
