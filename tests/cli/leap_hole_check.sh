@@ -12,15 +12,9 @@ command -v jq >/dev/null || { echo "leap_hole_check.sh: jq is required (scripts/
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-for hc in 1 0; do
-    "$CLI" bench phantom:floating --size 256x256 --threads 2 --modes prc,leap --frames 58:60 --jerk 10 \
-        --leap hole-check=$hc --json "$TMP/b.json" >"$TMP/out.txt" || fail "bench: $(tail -1 "$TMP/out.txt")"
-    missed=$(jq '.modes.leap.missed_first_hits' "$TMP/b.json")
-    wrong=$(jq '.modes.leap.wrong_pixel_fraction' "$TMP/b.json")
-    fell=$(jq '.modes.leap.fallback_frames' "$TMP/b.json")
-    echo "hole-check=$hc: missed first hits $missed, wrong-pixel fraction $wrong, fallback frames $fell"
-    [ "$fell" -eq 1 ] || fail "frame 59 must be rendered by LEAP (fallback frames $fell)"
-    [ "$missed" -eq 0 ] || fail "hole-check=$hc: $missed missed first hits"
-    [ "$(jq '.modes.leap.wrong_pixel_fraction == 0' "$TMP/b.json")" = true ] || fail "hole-check=$hc: wrong-pixel fraction $wrong"
-done
+# Frame 58 is the first (DFB), frame 59 must be rendered by LEAP.
+VOL=phantom:floating PATHFILE= FRAMES=58:60 MAXFELL=1
+source "$(dirname "$0")/lib/leap_check.sh"
+leap_check 10 hole-check=1
+leap_check 10 hole-check=0
 echo "leap_hole_check: ok"

@@ -27,25 +27,13 @@ frames=$(jq '.frames | length' "$TMP/path.json")
 [ "$frames" -ge 8 ] || fail "the flight has only $frames frames"
 
 VOL=$CHEST PATHFILE=$TMP/path.json FRAMES=0:8
-run() { # jerk, leap options
-    local json="$TMP/bench-$1-$2.json"
-    "$CLI" bench "$VOL" --path "$PATHFILE" --size 256x256 --threads 2 --modes prc,leap --frames "$FRAMES" \
-        --jerk "$1" --leap "$2" --json "$json" >"$TMP/bench.txt" || fail "bench --jerk $1 --leap $2: $(tail -1 "$TMP/bench.txt")"
-    local missed wrong fell
-    missed=$(jq '.modes.leap.missed_first_hits' "$json")
-    wrong=$(jq '.modes.leap.wrong_pixel_fraction' "$json")
-    fell=$(jq '.modes.leap.fallback_frames' "$json")
-    echo "jerk $1, --leap $2: missed first hits $missed, wrong-pixel fraction $wrong, fallback frames $fell"
-    # The first frame and turns beyond the fallback's 20 degrees (the autopilot's own turn adds
-    # to the jerk) go to DFB; LEAP must render most of the others.
-    [ "$fell" -le 4 ] || fail "jerk $1: $fell frames of $FRAMES fell back to DFB (LEAP must render the turns)"
-    [ "$missed" -eq 0 ] || fail "jerk $1, --leap $2: $missed missed first hits"
-    [ "$(jq '.modes.leap.wrong_pixel_fraction == 0' "$json")" = true ] || fail "jerk $1, --leap $2: wrong-pixel fraction $wrong"
-}
-run 15 hole-check=0
-run 20 hole-check=0
-run 15 hole-check=1
-run 20 hole-check=1
+# The first frame and turns beyond the fallback's 20 degrees (the autopilot's own turn adds to
+# the jerk) go to DFB; LEAP must render most of the others (MAXFELL, 4 by default).
+source "$(dirname "$0")/lib/leap_check.sh"
+leap_check 15 hole-check=0
+leap_check 20 hole-check=0
+leap_check 15 hole-check=1
+leap_check 20 hole-check=1
 
 # The paper's sec. 6 case on real data: the same flight played backwards (the camera backs
 # down the airway looking forward, so walls and branches enter the view from behind and from
@@ -54,7 +42,7 @@ run 20 hole-check=1
 jq '.frames as $f | .frames = [range(0; $f | length) as $i | ($f[($f | length) - 1 - $i] | .t = $f[$i].t)]' \
     "$TMP/path.json" >"$TMP/backwards.json"
 PATHFILE=$TMP/backwards.json FRAMES=30:50
-run 0 new-objects=1
+leap_check 0 new-objects=1
 json="$TMP/bench-0-new-objects=0.json"
 "$CLI" bench "$CHEST" --path "$PATHFILE" --size 256x256 --threads 2 --modes prc,leap --frames "$FRAMES" \
     --leap new-objects=0 --json "$json" >"$TMP/bench.txt" || fail "bench --leap new-objects=0: $(tail -1 "$TMP/bench.txt")"
@@ -71,9 +59,9 @@ if [ -f "$ABDOMEN" ]; then
     "$CLI" fly "$ABDOMEN" -o "$TMP/abdomen.json" --direction retrograde --speed 40 --fps 15 --continue-segments \
         >"$TMP/fly.txt" || fail "fly (abdomen): $(tail -1 "$TMP/fly.txt")"
     VOL=$ABDOMEN PATHFILE=$TMP/abdomen.json FRAMES=0:30
-    run 15 hole-check=0
-    run 15 hole-check=1
-    run 15 sub-depth=1
+    leap_check 15 hole-check=0
+    leap_check 15 hole-check=1
+    leap_check 15 sub-depth=1
 else
     echo "note: $ABDOMEN absent, the abdomen runs skipped"
 fi
