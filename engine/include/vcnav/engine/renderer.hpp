@@ -65,7 +65,7 @@ struct LeapOptions {
     // (256x256, 1 thread, 40 frames, alternating runs; docs/bench/experiments.md sec. 9): 1.0
     // sample per ray fewer before the first hit on the abdomen CT (3 mm voxels), 0.2 on the
     // colon phantom, none on the chest CT's first 40 frames, and no time saved anywhere: the
-    // parts cost as much as the samples they remove (the colon's reprojection 1.1 -> 2.2 ms).
+    // parts cost as much as the samples they remove (the colon's reprojection 1.1-1.4 -> 2.2-2.9 ms).
     bool subCellDepth = false;
     int subCellsMax = 4;
     // Beyond the paper: the footprint is the exact bounding box of the bounding sphere's image
