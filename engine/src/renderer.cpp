@@ -155,15 +155,13 @@ Renderer::Impl::Impl(const Scene& scene) {
 }
 
 void Renderer::Impl::buildCellVisibility() {
-    // visible(lo, hi) for integer corner HU: the point lo itself when lo == hi, else some HU
-    // bucket [h, h+1] in [lo, hi] with opacity > 0 (prefix counts over lutClass).
+    // The tables of huRangeMayBeVisible (prefix counts over lutClass, and the points).
     const std::size_t range = static_cast<std::size_t>(maxHU - minHU + 1);
     visPrefix.assign(range + 1, 0);
-    std::vector<std::uint32_t>& prefix = visPrefix;
-    for (std::size_t h = 0; h < range; ++h) prefix[h + 1] = prefix[h] + (lutClass[h] != detail::kZero ? 1u : 0u);
-    std::vector<std::uint8_t> pointVisible(range);
+    for (std::size_t h = 0; h < range; ++h) visPrefix[h + 1] = visPrefix[h] + (lutClass[h] != detail::kZero ? 1u : 0u);
+    visPoint.resize(range);
     for (std::size_t h = 0; h < range; ++h)
-        pointVisible[h] = tf.opacityAt(static_cast<double>(minHU) + static_cast<double>(h)) > 0.0 ? 1 : 0;
+        visPoint[h] = tf.opacityAt(static_cast<double>(minHU) + static_cast<double>(h)) > 0.0 ? 1 : 0;
     // Per cell a byte first (rows in parallel, no index arithmetic per cell: this runs for
     // every renderer, i.e. at every change of transfer function in the GUI), packed to bits
     // after. Only cells locate() can name get a 1: i <= nx-2 (or 0 on a one-voxel axis).
@@ -185,7 +183,7 @@ void Renderer::Impl::buildCellVisibility() {
                 const std::int16_t hi = std::max(std::max(std::max(r00[x0], r00[x1]), std::max(r10[x0], r10[x1])),
                                                  std::max(std::max(r01[x0], r01[x1]), std::max(r11[x0], r11[x1])));
                 const std::size_t l = static_cast<std::size_t>(lo - minHU), h = static_cast<std::size_t>(hi - minHU);
-                out[i] = (l == h ? pointVisible[l] != 0 : prefix[h] > prefix[l]) ? 1 : 0;
+                out[i] = huRangeMayBeVisible(l, h) ? 1 : 0;
             }
         }
     const long words = static_cast<long>((n + 63) / 64);
@@ -246,11 +244,8 @@ void Renderer::Impl::visibleSubBox(std::size_t base, int i, int j, int k, const 
     const std::int16_t* v = vol->data() + base;
     const double c[8] = {double(v[0]),  double(v[ox]),      double(v[oy]),      double(v[oy + ox]),
                          double(v[oz]), double(v[oz + ox]), double(v[oz + oy]), double(v[oz + oy + ox])};
-    // Visible range of integer HU: some bucket [h, h+1] in [lo, hi] with opacity (visPrefix), or
-    // the point lo itself when lo == hi.
     const detail::PartBox box = detail::visibleParts(c, parts, minHU, maxHU, [&](int l, int h) {
-        const auto li = static_cast<std::size_t>(l - minHU), hi2 = static_cast<std::size_t>(h - minHU);
-        return visPrefix[hi2] > visPrefix[li] || (li == hi2 && tf.opacityAt(double(l)) > 0.0);
+        return huRangeMayBeVisible(static_cast<std::size_t>(l - minHU), static_cast<std::size_t>(h - minHU));
     });
     if (!box.any) return; // nothing visible found (not expected for a recorded cell): keep the whole box
     const int cell[3] = {i, j, k};

@@ -227,10 +227,15 @@ struct Renderer::Impl {
     double invStep = 2.0; // this frame's 1 / step
     std::int64_t blockSkipBeaten = 0; // ceil(6 H / step) + 1: no block skip is this long (march)
     void buildCellVisibility();
-    // visPrefix[h]: the number of HU buckets [minHU + q, minHU + q + 1], q < h, with opacity
-    // > 0 somewhere (lutClass != kZero); a range [lo, hi] of integer HU can be visible only if
-    // visPrefix[hi - minHU] > visPrefix[lo - minHU] (or the point lo itself is, when lo == hi).
+    // The visibility rule for a range [lo, hi] of integer HU (offsets from minHU): the point lo
+    // itself when lo == hi, else some HU bucket [h, h+1] in the range with opacity > 0. Shared
+    // by the cell bits (buildCellVisibility) and LEAP's sub-cell depth (visibleSubBox).
+    // visPrefix[h]: the buckets q < h with lutClass != kZero; visPoint[h]: opacity at minHU + h.
     std::vector<std::uint32_t> visPrefix;
+    std::vector<std::uint8_t> visPoint;
+    inline bool huRangeMayBeVisible(std::size_t lo, std::size_t hi) const {
+        return lo == hi ? visPoint[lo] != 0 : visPrefix[hi] > visPrefix[lo];
+    }
     // LEAP's sub-cell depth (LeapOptions::subCellDepth): narrows [lo, hi] (the cell's box in
     // local mm, lowest corner at grid index (i, j, k)) to the box of the cell's parts that may
     // hold a sample with opacity > 0, with parts[a] parts per axis.
