@@ -30,9 +30,32 @@
 // on random scenes of all grid kinds; LEAP with it on and off).
 #include "renderer_impl.hpp"
 
+#include <cstring>
+
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 #define VCNAV_HAVE_AVX2_PATH 1
+#endif
+
+#ifdef VCNAV_HAVE_AVX2_PATH
+namespace {
+// Four 32-bit reads at base + S * idx[r], as _mm_i32gather_epi32(base, idx, S) reads them, but
+// by four scalar loads. Measured on this project's machine (AMD EPYC with AVX-512; pipe and
+// colon 256x256, 1 thread, frames 0:30, three alternating rounds each against the hardware
+// gather): DFB 2.04-2.07 -> 1.96-1.98 and LEAP 1.88-1.92 -> 1.81-1.84 times ORACLE's time on
+// the pipe, no change beyond noise on the colon (docs/bench/experiments.md sec. 13). The
+// same bytes are read either way, so the images are unchanged.
+template <int S>
+__attribute__((target("avx2"), always_inline)) inline __m128i gather4(const int* base, __m128i idx) {
+    const char* b = reinterpret_cast<const char*>(base);
+    int v0, v1, v2, v3;
+    std::memcpy(&v0, b + static_cast<std::ptrdiff_t>(_mm_cvtsi128_si32(idx)) * S, 4);
+    std::memcpy(&v1, b + static_cast<std::ptrdiff_t>(_mm_extract_epi32(idx, 1)) * S, 4);
+    std::memcpy(&v2, b + static_cast<std::ptrdiff_t>(_mm_extract_epi32(idx, 2)) * S, 4);
+    std::memcpy(&v3, b + static_cast<std::ptrdiff_t>(_mm_extract_epi32(idx, 3)) * S, 4);
+    return _mm_setr_epi32(v0, v1, v2, v3);
+}
+} // namespace
 #endif
 
 namespace vcnav {
@@ -139,7 +162,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
                 off2 = _mm256_add_pd(off2, _mm256_mul_pd(e, e));
             }
             const __m256d vidx = _mm256_add_pd(vox[0], _mm256_mul_pd(NX, _mm256_add_pd(vox[1], _mm256_mul_pd(NY, vox[2]))));
-            const __m128i dq = _mm_and_si128(_mm_i32gather_epi32(field, _mm256_cvttpd_epi32(vidx), 2), low16);
+            const __m128i dq = _mm_and_si128(gather4<2>(field, _mm256_cvttpd_epi32(vidx)), low16);
             free = _mm256_sub_pd(_mm256_sub_pd(_mm256_mul_pd(_mm256_cvtepi32_pd(dq), q32), _mm256_sqrt_pd(off2)), slack);
             freeOk = _mm256_cmp_pd(free, zero, _CMP_GT_OQ);
         }
@@ -147,13 +170,13 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         // march computes them: opacity 0 when the cell is invisible or the class is kZero.
         const __m128i base = _mm256_cvttpd_epi32(
             _mm256_add_pd(cell[0], _mm256_mul_pd(NX, _mm256_add_pd(cell[1], _mm256_mul_pd(NY, cell[2])))));
-        const __m128i word = _mm_i32gather_epi32(visibleWords, _mm_srli_epi32(base, 5), 4);
+        const __m128i word = gather4<4>(visibleWords, _mm_srli_epi32(base, 5));
         const __m128i visible = _mm_and_si128(_mm_srlv_epi32(word, _mm_and_si128(base, thirtyOne)), bit1);
         // Two x-neighbours per 32-bit read: corners (0,0,0)+(1,0,0), (0,1,0)+(1,1,0), ...
-        const __m128i g0 = _mm_i32gather_epi32(voxels, base, 2);
-        const __m128i g1 = _mm_i32gather_epi32(voxels, _mm_add_epi32(base, offY), 2);
-        const __m128i g2 = _mm_i32gather_epi32(voxels, _mm_add_epi32(base, offZ), 2);
-        const __m128i g3 = _mm_i32gather_epi32(voxels, _mm_add_epi32(base, _mm_add_epi32(offY, offZ)), 2);
+        const __m128i g0 = gather4<2>(voxels, base);
+        const __m128i g1 = gather4<2>(voxels, _mm_add_epi32(base, offY));
+        const __m128i g2 = gather4<2>(voxels, _mm_add_epi32(base, offZ));
+        const __m128i g3 = gather4<2>(voxels, _mm_add_epi32(base, _mm_add_epi32(offY, offZ)));
         auto lo16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(_mm_slli_epi32(g, 16), 16)); };
         auto hi16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(g, 16)); };
         auto lerp = [](__m128 a, __m128 b, __m128 w) __attribute__((target("avx2"), always_inline)) { return _mm_add_ps(a, _mm_mul_ps(w, _mm_sub_ps(b, a))); };
@@ -161,7 +184,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         const __m128 x01 = lerp(lo16(g2), hi16(g2), f[0]), x11 = lerp(lo16(g3), hi16(g3), f[0]);
         const __m128 hu = lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2]);
         const __m128i h = _mm_sub_epi32(_mm_cvttps_epi32(_mm_floor_ps(hu)), minH);
-        const __m128i cls = _mm_and_si128(_mm_i32gather_epi32(classes, h, 1), low8);
+        const __m128i cls = _mm_and_si128(gather4<1>(classes, h), low8);
         const __m128i zeroOp32 = _mm_or_si128(_mm_cmpeq_epi32(visible, _mm_setzero_si128()),
                                               _mm_cmpeq_epi32(cls, _mm_setzero_si128()));
         const __m256d zeroOp = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(zeroOp32));
