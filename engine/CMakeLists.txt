@@ -23,4 +23,8 @@ endif()
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/renderer.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/renderer_leap.cpp
                ${CMAKE_CURRENT_SOURCE_DIR}/src/renderer_simd.cpp APPEND PROPERTY COMPILE_OPTIONS "-ffp-contract=off")
+  # LEAP's reprojection never takes the square root of a negative number, and no code reads
+  # errno after it: without errno the compiler can vectorise the hit mesh's row loops (the
+  # results are the same, only the errno side effect goes).
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/renderer_leap.cpp APPEND PROPERTY COMPILE_OPTIONS "-fno-math-errno")
 endif()

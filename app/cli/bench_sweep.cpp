@@ -117,7 +117,8 @@ std::vector<Config> buildConfigs(const Job& job, const SweepOptions& options, st
                                   {"square", &LeapOptions::square},
                                   {"tight", &LeapOptions::tightFootprint},
                                   {"exact-depth", &LeapOptions::exactCellDepth},
-                                  {"sub-depth", &LeapOptions::subCellDepth}};
+                                  {"sub-depth", &LeapOptions::subCellDepth},
+                                  {"mesh", &LeapOptions::hitMesh}};
         for (const auto& t : toggles) {
             LeapOptions o = d;
             o.*t.field = !(d.*t.field);

@@ -412,6 +412,7 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
     }
     // This frame's cell buffer is the next LEAP frame's history (paper sec. 2).
     prevCells.assign(out.cells.begin(), out.cells.end());
+    prevDepth.assign(out.depth.begin(), out.depth.end());
     prevCtx = c;
     hasHistory = true;
 }

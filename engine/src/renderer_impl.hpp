@@ -255,6 +255,15 @@ struct Renderer::Impl {
     // LEAP history: the previous frame's cell buffer and camera.
     bool hasHistory = false;
     std::vector<std::int64_t> prevCells;
+    std::vector<float> prevDepth; // the previous frame's depth map (LeapOptions::hitMesh)
+    struct MeshPoints { // the previous first-hit points in the current camera's frame (hitMesh)
+        std::vector<float> x, y, z, u, v; // camera coordinates from the eye; image (state 1)
+        std::vector<std::uint8_t> state;  // 0: no hit, 1: in front of the eye plane, 2: on or behind it
+        void resize(std::size_t n) {
+            for (auto* a : {&x, &y, &z, &u, &v}) a->resize(n);
+            state.resize(n);
+        }
+    } mesh;
     FrameCtx prevCtx;
     // LEAP scratch (sized once per image size).
     std::vector<float> depthBuf;            // reprojected depth, +inf = hole
@@ -291,6 +300,13 @@ struct Renderer::Impl {
                      RenderMode mode);
     void oracleRecord(const FrameCtx& c, const RenderSettings& s, Frame& out, const std::atomic<bool>* cancel);
     void renderLeap(const FrameCtx& c, const RenderSettings& s, Frame& out, const std::atomic<bool>* cancel);
+    // LeapOptions::hitMesh: start depths into depthBuf from prevDepth (renderer_leap.cpp).
+    // The depth buffer that thread tid of rThreads writes its footprints into: depthBuf itself
+    // for one thread, else its own threadDepth entry (sized beforehand), reset to holes.
+    float* threadDepthBuffer(int rThreads, int tid);
+    // Min-merges threadDepth[0 .. rThreads) into depthBuf (nothing to do for one thread).
+    void mergeThreadDepth(int rThreads, int threads);
+    void reprojectHitMesh(const FrameCtx& c, const LeapOptions& opt, int threads, std::uint64_t& patches);
     void writePixel(Frame& out, std::size_t idx, const Accum& acc) const;
 
     // --- per-sample functions (inline: the hot loop) ---

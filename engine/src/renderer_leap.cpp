@@ -53,408 +53,399 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     }
 
     const auto tStart = std::chrono::steady_clock::now();
-    // (1) Unique cells of the previous cell buffer (paper sec. 6: many pixels share a cell;
-    // each is reprojected once). Open-addressing hashes: each thread dedupes its own band of
-    // the buffer, then the bands are merged in order. A cell's first occurrence in scan order
-    // lies in the first band that holds it, at its first place there, so the merged list is
-    // ordered exactly as a single scan would order it, for any thread count.
-    const std::size_t prevPixels = prevCells.size();
-    const int hThreads = prevPixels >= 65536 ? std::max(1, threads) : 1;
-    if (bands.size() < static_cast<std::size_t>(hThreads)) bands.resize(static_cast<std::size_t>(hThreads));
-    pixelUnique.resize(prevPixels);
-    // Open addressing: the slot that holds `cell`, or the empty slot where it would go.
-    auto probe = [](const std::vector<std::int64_t>& table, std::int64_t cell) -> std::size_t {
-        const std::size_t mask = table.size() - 1;
-        std::size_t h = ((static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> 20) & mask;
-        while (table[h] != cell && table[h] >= 0) h = (h + 1) & mask;
-        return h;
-    };
-    auto insert = [&](std::vector<std::int64_t>& table, std::vector<std::int32_t>& slot, std::int64_t cell,
-                      std::int32_t next, bool& added) -> std::int32_t {
-        const std::size_t h = probe(table, cell);
-        added = table[h] != cell;
-        if (added) {
-            table[h] = cell;
-            slot[h] = next;
-        }
-        return slot[h];
-    };
-    auto bandStart = [&](int t) {
-        return prevPixels * static_cast<std::size_t>(t) / static_cast<std::size_t>(hThreads);
-    };
-    // A loop over the bands (not one band per team member): the team may be smaller than
-    // asked for (a render called from inside another parallel region gets one thread).
-#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
-    for (int t = 0; t < hThreads; ++t) {
-        BandUnique& band = bands[static_cast<std::size_t>(t)];
-        const std::size_t p0 = bandStart(t), p1 = bandStart(t + 1);
-        // A band holds at most as many distinct cells as it has runs of equal cells (rows of
-        // the buffer repeat a cell over neighbouring pixels): the table is sized by the runs,
-        // at most half full, rather than by the pixels.
-        std::size_t runs = 0;
-        for (std::size_t p = p0; p < p1; ++p) runs += (prevCells[p] >= 0 && (p == p0 || prevCells[p - 1] != prevCells[p])) ? 1 : 0;
-        std::size_t cap = 1;
-        while (cap < 2 * runs + 2) cap <<= 1;
-        band.table.assign(cap, -1);
-        band.slot.resize(cap);
-        band.cells.clear();
-        for (std::size_t p = p0; p < p1; ++p) {
-            const std::int64_t cell = prevCells[p];
-            if (cell < 0) {
-                pixelUnique[p] = -1;
-                continue;
-            }
-            if (p > p0 && prevCells[p - 1] == cell) {
-                pixelUnique[p] = pixelUnique[p - 1];
-                continue;
-            }
-            bool added = false;
-            pixelUnique[p] = insert(band.table, band.slot, cell, static_cast<std::int32_t>(band.cells.size()), added);
-            if (added) band.cells.push_back(cell);
-        }
-    }
-    // Merge: a cell's global index is its rank among first occurrences in scan order. A cell
-    // of band t occurs first in band t unless an earlier band holds it (looked up in their
-    // read-only tables, in parallel); the first occurrences are then numbered band by band
-    // (a prefix over the bands' counts), and every later occurrence takes the number of its
-    // first. The whole merge is parallel over the bands; only the prefix is serial.
-    std::vector<std::int64_t>& order = uniqueOrder;
-    if (hThreads == 1) {
-        order.assign(bands[0].cells.begin(), bands[0].cells.end());
-    } else {
-        auto find = [&](const BandUnique& band, std::int64_t cell) -> std::int32_t {
-            const std::size_t h = probe(band.table, cell);
-            return band.table[h] == cell ? band.slot[h] : -1;
-        };
-#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
-        for (int t = 0; t < hThreads; ++t) {
-            BandUnique& band = bands[static_cast<std::size_t>(t)];
-            const std::size_t n = band.cells.size();
-            band.ownerBand.assign(n, -1);
-            band.toGlobal.resize(n);
-            std::size_t fresh = 0;
-            for (std::size_t q = 0; q < n; ++q) {
-                for (int e = 0; e < t; ++e) {
-                    const std::int32_t idx = find(bands[static_cast<std::size_t>(e)], band.cells[q]);
-                    if (idx >= 0) {
-                        band.ownerBand[q] = e;
-                        band.toGlobal[q] = idx;
-                        break;
-                    }
-                }
-                fresh += band.ownerBand[q] < 0 ? 1 : 0;
-            }
-            band.fresh = fresh;
-        }
-        std::size_t total = 0;
-        for (int t = 0; t < hThreads; ++t) {
-            bands[static_cast<std::size_t>(t)].offset = total;
-            total += bands[static_cast<std::size_t>(t)].fresh;
-        }
-        order.resize(total);
-#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
-        for (int t = 0; t < hThreads; ++t) {
-            BandUnique& band = bands[static_cast<std::size_t>(t)];
-            std::size_t r = band.offset;
-            for (std::size_t q = 0; q < band.cells.size(); ++q)
-                if (band.ownerBand[q] < 0) {
-                    band.toGlobal[q] = static_cast<std::int32_t>(r);
-                    order[r++] = band.cells[q];
-                }
-        }
-        // Later occurrences read their first occurrence's number (always a first occurrence
-        // in its band, numbered above, and never rewritten here).
-#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
-        for (int t = 0; t < hThreads; ++t) {
-            BandUnique& band = bands[static_cast<std::size_t>(t)];
-            for (std::size_t q = 0; q < band.cells.size(); ++q)
-                if (band.ownerBand[q] >= 0)
-                    band.toGlobal[q] =
-                        bands[static_cast<std::size_t>(band.ownerBand[q])].toGlobal[static_cast<std::size_t>(band.toGlobal[q])];
-            for (std::size_t p = bandStart(t); p < bandStart(t + 1); ++p)
-                if (pixelUnique[p] >= 0) pixelUnique[p] = band.toGlobal[static_cast<std::size_t>(pixelUnique[p])];
-        }
-    }
-    // Every field of a CellProj is written by the projection below (the previous frame's
-    // entries are reused, not cleared).
-    unique.resize(order.size());
-
-    // Cell centre V and bounding-sphere radius r (half the cell's own diagonal, so each cell of
-    // a rectilinear grid has its own sphere: paper sec. 3), projected in both frames.
-    const std::size_t snx = static_cast<std::size_t>(nx), sxy = snx * static_cast<std::size_t>(ny);
-    auto project = [](const FrameCtx& ctx, const CamPoint& q, double& u, double& v) {
-        u = ctx.W * 0.5 + ctx.f * q.x / q.z;
-        v = ctx.H * 0.5 - ctx.f * q.y / q.z;
-    };
-    const long nUnique = static_cast<long>(unique.size());
-    const int maxParts = std::clamp(opt.subCellsMax, 1, 4);
-    auto subParts = [&](double gap) {
-        const double want = std::floor(gap / c.step + 1e-9);
-        return want >= maxParts ? maxParts : std::max(1, static_cast<int>(want));
-    };
-    // Independent per cell; parallel once there are enough cells to pay for the team.
-#pragma omp parallel for schedule(static) num_threads(threads) if (nUnique >= 4096)
-    for (long q = 0; q < nUnique; ++q) {
-        CellProj& cp = unique[static_cast<std::size_t>(q)];
-        cp.cell = order[static_cast<std::size_t>(q)];
-        const auto lin = static_cast<std::size_t>(cp.cell);
-        const int i = static_cast<int>(lin % snx), j = static_cast<int>((lin / snx) % static_cast<std::size_t>(ny)),
-                  k = static_cast<int>(lin / sxy);
-        const double gx = ax[0].gap[static_cast<std::size_t>(i)], gy = ax[1].gap[static_cast<std::size_t>(j)],
-                     gz = ax[2].gap[static_cast<std::size_t>(k)];
-        const glm::dvec3 V(ax[0].coord[static_cast<std::size_t>(i)] + 0.5 * gx,
-                           ax[1].coord[static_cast<std::size_t>(j)] + 0.5 * gy,
-                           ax[2].coord[static_cast<std::size_t>(k)] + 0.5 * gz);
-        cp.r = 0.5 * std::sqrt(gx * gx + gy * gy + gz * gz);
-        const CamPoint qp = toCamera(prevCtx, V), qc = toCamera(c, V);
-        cp.d = qc.d;
-        cp.zPos = qp.z > 0.0 && qc.z > 0.0;
-        cp.discard = false;
-        if (cp.zPos) {
-            project(prevCtx, qp, cp.uPrev, cp.vPrev);
-            project(c, qc, cp.uCur, cp.vCur);
-        }
-        cp.x = qc.x;
-        cp.y = qc.y;
-        cp.z = qc.z;
-        cp.maxGap = std::max({gx, gy, gz});
-        glm::dvec3 lo(ax[0].coord[static_cast<std::size_t>(i)], ax[1].coord[static_cast<std::size_t>(j)],
-                      ax[2].coord[static_cast<std::size_t>(k)]);
-        glm::dvec3 hi = lo + glm::dvec3(gx, gy, gz);
-        // The conservative depth only needs the part of the cell a visible sample can lie in
-        // (LeapOptions::subCellDepth); the footprint stays the whole cell's (its sphere).
-        if (opt.subCellDepth && !opt.paperDepth) {
-            const int parts[3] = {subParts(gx), subParts(gy), subParts(gz)};
-            if (parts[0] * parts[1] * parts[2] > 1) visibleSubBox(lin, i, j, k, parts, lo, hi);
-        }
-        cp.lo = lo - c.eye;
-        cp.hi = hi - c.eye;
-    }
-
-    // (2) Artificial holes (paper sec. 3.3, after Yagel and Shi): two cells hit by
-    // neighbouring rays of the previous frame whose centres change their left/right (or
-    // up/down) order after reprojection let a hidden surface show through between them. The
-    // paper drops the farther one's reprojection so that its pixels become holes. With
-    // footprints that overlap (the 4*s2 square and its margin) they rarely do: other, farther
-    // cells still cover them, and their rays then start behind the surface the dropped cell
-    // stood for (measured: 37 and 55 missed first hits on one frame of the chest CT's flight with
-    // 15 and 20 degree turns, tests/cli/leap_real_ct.sh). So the farther cell's footprint is
-    // instead cast from the volume entry (depth 0): its pixels are the holes the paper meant,
-    // and every start is no later than without the check.
-    if (opt.holeCheck) {
-        const int pw = prevCtx.W, ph = prevCtx.H;
-        auto check = [&](std::int32_t a, std::int32_t b, bool horizontal) {
-            if (a < 0 || b < 0 || a == b) return;
-            CellProj& A = unique[static_cast<std::size_t>(a)];
-            CellProj& B = unique[static_cast<std::size_t>(b)];
-            if (!A.zPos || !B.zPos) return;
-            const double before = horizontal ? B.uPrev - A.uPrev : B.vPrev - A.vPrev;
-            const double after = horizontal ? B.uCur - A.uCur : B.vCur - A.vCur;
-            // Threads may mark the same cell: an atomic store of the same value, so the result
-            // does not depend on the order (nor on the thread count).
-            if (before * after < 0.0) std::atomic_ref<bool>((A.d > B.d ? A : B).discard).store(true, std::memory_order_relaxed);
-        };
-#pragma omp parallel for schedule(static) num_threads(threads) if (static_cast<long>(pw) * ph >= 16384)
-        for (int y = 0; y < ph; ++y)
-            for (int x = 0; x < pw; ++x) {
-                const std::size_t p = static_cast<std::size_t>(y) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(x);
-                if (x + 1 < pw) check(pixelUnique[p], pixelUnique[p + 1], true);
-                if (y + 1 < ph) check(pixelUnique[p], pixelUnique[p + static_cast<std::size_t>(pw)], false);
-            }
-    }
-
-    // (3) Footprints into the depth buffer, minimum per pixel. Threads take interleaved cells
-    // into their own buffers, min-merged afterwards (order-independent, so thread-count
-    // independent); one thread writes the frame's buffer directly.
-    depthBuf.assign(pixels, kHole);
-    const int rThreads = std::max(1, std::min(threads, static_cast<int>(unique.size() / 2048)));
-    if (threadDepth.size() < static_cast<std::size_t>(rThreads)) threadDepth.resize(static_cast<std::size_t>(rThreads));
-    std::uint64_t reprojected = 0;
+    std::uint64_t reprojected = 0; // unique cells reprojected (hitMesh: patches)
     bool allZero = false;
-#pragma omp parallel num_threads(rThreads) reduction(+ : reprojected) reduction(|| : allZero)
-    {
-        const int tid = omp_get_thread_num();
-        float* buf = depthBuf.data();
-        if (rThreads > 1) {
-            auto& mine = threadDepth[static_cast<std::size_t>(tid)];
-            mine.assign(pixels, kHole);
-            buf = mine.data();
-        }
-        const double W = c.W, H = c.H;
-        for (std::size_t q = static_cast<std::size_t>(tid); q < unique.size(); q += static_cast<std::size_t>(rThreads)) {
-            const CellProj& cp = unique[q];
-            const double d = cp.d, r = cp.r;
-            // The eye inside (or on) the bounding sphere: every ray may start inside the cell,
-            // so the cell covers the whole image with depth 0 (the frame is then cast by DFB
-            // from t0 everywhere, which is exact).
-            if (d <= r * (1.0 + 1e-9)) {
-                allZero = true;
-                ++reprojected;
-                continue;
+    if (opt.hitMesh) {
+        reprojectHitMesh(c, opt, threads, reprojected);
+    } else {
+        // (1) Unique cells of the previous cell buffer (paper sec. 6: many pixels share a cell;
+        // each is reprojected once). Open-addressing hashes: each thread dedupes its own band of
+        // the buffer, then the bands are merged in order. A cell's first occurrence in scan order
+        // lies in the first band that holds it, at its first place there, so the merged list is
+        // ordered exactly as a single scan would order it, for any thread count.
+        const std::size_t prevPixels = prevCells.size();
+        const int hThreads = prevPixels >= 65536 ? std::max(1, threads) : 1;
+        if (bands.size() < static_cast<std::size_t>(hThreads)) bands.resize(static_cast<std::size_t>(hThreads));
+        pixelUnique.resize(prevPixels);
+        // Open addressing: the slot that holds `cell`, or the empty slot where it would go.
+        auto probe = [](const std::vector<std::int64_t>& table, std::int64_t cell) -> std::size_t {
+            const std::size_t mask = table.size() - 1;
+            std::size_t h = ((static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+            while (table[h] != cell && table[h] >= 0) h = (h + 1) & mask;
+            return h;
+        };
+        auto insert = [&](std::vector<std::int64_t>& table, std::vector<std::int32_t>& slot, std::int64_t cell,
+                          std::int32_t next, bool& added) -> std::int32_t {
+            const std::size_t h = probe(table, cell);
+            added = table[h] != cell;
+            if (added) {
+                table[h] = cell;
+                slot[h] = next;
             }
-            // Depth of the covered pixels. Paper eq. 3: l = d - r/2. Conservative: no point of
-            // the sphere is nearer than d - r, and one step less again, because the recorded
-            // cell holds its ray's first visible *sample*, which lies up to one step beyond
-            // where that ray entered the visible region; a neighbouring ray can enter it up to
-            // that much earlier (measured: without the step, turns give one-step-late hits).
-            // The conservative depth uses the cell's box rather than its bounding sphere: every
-            // point of the box lies at least |clamp(E, box) - E| from the eye (the nearest point
-            // of a box clamps each coordinate), and along a unit ray t is that distance, so no
-            // ray meets the box before it. It is never below d - r (the sphere holds the box)
-            // and up to r - g/2 above it for a cell seen face-on (g its smallest gap).
-            const double boxDist = glm::length(glm::clamp(glm::dvec3(0.0), cp.lo, cp.hi));
-            const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : boxDist - c.step);
-            // beta: half-angle of the sphere's cone from E; theta: the centre's angle off the
-            // view axis. Their sines and cosines come from the camera coordinates without a
-            // libm call (this runs for every unique cell of every frame): sin beta = r/d,
-            // cos theta = z/d, sin theta = |(x, y)|/d (no cancellation near the axis), and
-            // cos(theta -+ beta) by the addition theorem.
-            const double sinB = r / d, cosB = std::sqrt(std::max(0.0, 1.0 - sinB * sinB));
-            const double cosT = std::clamp(cp.z / d, -1.0, 1.0);
-            const double sinT = std::min(1.0, std::sqrt(cp.x * cp.x + cp.y * cp.y) / d);
-            // Behind the eye (theta - beta >= 90 deg): no direction of the cone reaches the
-            // half-space in front of E.
-            if (cosT * cosB + sinT * sinB <= 0.0) continue;
-            // cos(theta + beta) > sin(1e-9) ~ 1e-9, i.e. theta + beta < 90 deg - 1e-9.
-            const double ctb = cosT * cosB - sinT * sinB;
-            // beta <= tan(beta) = r / sqrt(d^2 - r^2): the angle bound below uses tan(beta),
-            // larger by a factor of about 1 + beta^2/3 for small beta (conservative).
-            const double tanB = sinB / std::max(cosB, 1e-300);
-            int x0 = 0, x1 = c.W - 1, y0 = 0, y1 = c.H - 1;
-            double u = 0.0, v = 0.0, R2 = std::numeric_limits<double>::infinity();
-            if (opt.tightFootprint && cp.z > r * (1.0 + 1e-9)) {
-                // The sphere lies wholly in front of the eye plane (z > r, i.e. theta + beta <
-                // 90 deg), so its image is a bounded ellipse. Its extreme columns are where a
-                // plane through the eye that contains the up axis touches the sphere: the plane
-                // of image column u' = u - W/2 has normal (f, 0, -u') in (R, U, F) coordinates,
-                // and it is tangent when (f x - u' z)^2 = r^2 (f^2 + u'^2), a quadratic in u'
-                // with the roots f (x z -+ r sqrt(x^2 + z^2 - r^2)) / (z^2 - r^2) (its
-                // discriminant reduces to f^2 r^2 (x^2 + z^2 - r^2) > 0). Rows likewise with y,
-                // and v = H/2 - v'. Every pixel whose centre ray meets the sphere has its centre
-                // inside this box; the tolerance covers the rounding of these few operations.
-                const double z2r2 = cp.z * cp.z - r * r;
-                const double sx = r * std::sqrt(cp.x * cp.x + z2r2), sy = r * std::sqrt(cp.y * cp.y + z2r2);
-                const double uLo = c.f * (cp.x * cp.z - sx) / z2r2, uHi = c.f * (cp.x * cp.z + sx) / z2r2;
-                const double vLo = c.f * (cp.y * cp.z - sy) / z2r2, vHi = c.f * (cp.y * cp.z + sy) / z2r2;
-                const double tol = 1e-9 * (std::abs(uLo) + std::abs(uHi) + std::abs(vLo) + std::abs(vHi) + c.f) + 1e-6 +
-                                   std::max(0.0, opt.footprintMarginPx);
-                const double fx0 = std::ceil(W * 0.5 + uLo - tol - 0.5), fx1 = std::floor(W * 0.5 + uHi + tol - 0.5);
-                const double fy0 = std::ceil(H * 0.5 - vHi - tol - 0.5), fy1 = std::floor(H * 0.5 - vLo + tol - 0.5);
-                if (fx1 < 0.0 || fy1 < 0.0 || fx0 > W - 1 || fy0 > H - 1 || fx0 > fx1 || fy0 > fy1)
-                    continue; // the sphere misses the view
-                x0 = static_cast<int>(std::max(0.0, fx0));
-                x1 = static_cast<int>(std::min(W - 1, fx1));
-                y0 = static_cast<int>(std::max(0.0, fy0));
-                y1 = static_cast<int>(std::min(H - 1, fy1));
-                u = W * 0.5 + c.f * cp.x / cp.z; // (only the circle test and exactCellDepth read these)
-                v = H * 0.5 - c.f * cp.y / cp.z;
-                R2 = std::numeric_limits<double>::max(); // finite: bounded; the box is the footprint
-            } else if (!opt.tightFootprint && ctb > 1e-9) {
-                u = W * 0.5 + c.f * cp.x / cp.z;
-                v = H * 0.5 - c.f * cp.y / cp.z;
-                // Paper: s2 = r f' / sqrt(d^2 - r^2) (eq. 1 with f' = |EP| = f / cos(theta)), or
-                // eq. 2, r f' / (d - eps), where d >= (r^2 + eps^2) / (2 eps) makes it >= eq. 1;
-                // the bounding circle has radius 2 s2 (appendix).
-                const double fp = c.f / cosT;
-                double s2 = r * fp / std::sqrt(d * d - r * r);
-                if (opt.useEpsilon) {
-                    const double eps = opt.epsilonVoxels * cp.maxGap;
-                    if (eps > 0.0 && eps < d && d >= (r * r + eps * eps) / (2.0 * eps)) s2 = r * fp / (d - eps);
+            return slot[h];
+        };
+        auto bandStart = [&](int t) {
+            return prevPixels * static_cast<std::size_t>(t) / static_cast<std::size_t>(hThreads);
+        };
+        // A loop over the bands (not one band per team member): the team may be smaller than
+        // asked for (a render called from inside another parallel region gets one thread).
+#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
+        for (int t = 0; t < hThreads; ++t) {
+            BandUnique& band = bands[static_cast<std::size_t>(t)];
+            const std::size_t p0 = bandStart(t), p1 = bandStart(t + 1);
+            // A band holds at most as many distinct cells as it has runs of equal cells (rows of
+            // the buffer repeat a cell over neighbouring pixels): the table is sized by the runs,
+            // at most half full, rather than by the pixels.
+            std::size_t runs = 0;
+            for (std::size_t p = p0; p < p1; ++p) runs += (prevCells[p] >= 0 && (p == p0 || prevCells[p - 1] != prevCells[p])) ? 1 : 0;
+            std::size_t cap = 1;
+            while (cap < 2 * runs + 2) cap <<= 1;
+            band.table.assign(cap, -1);
+            band.slot.resize(cap);
+            band.cells.clear();
+            for (std::size_t p = p0; p < p1; ++p) {
+                const std::int64_t cell = prevCells[p];
+                if (cell < 0) {
+                    pixelUnique[p] = -1;
+                    continue;
                 }
-                // The appendix's 2 s2 argument needs theta1 <= 45 deg (fov <= 90); for small
-                // spheres 2 s2 covers the ellipse only while cos(theta) >= 1/2. A bound that holds
-                // at any angle: the image of a direction within beta of the centre's direction
-                // lies within beta * max|d(image)/d(angle)| of P, and the gnomonic projection
-                // stretches by at most f / cos^2(phi) at angle phi <= theta + beta from the axis.
-                // The radius is the larger of the two, so it is the paper's where the paper holds.
-                double rad = std::max(2.0 * s2, c.f * tanB / (ctb * ctb));
-                rad = rad * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx); // rounding of u, v
-                R2 = rad * rad;
-                // Pixel centres (x + 0.5, y + 0.5) inside the square [u +- rad] x [v +- rad].
-                const double fx0 = std::ceil(u - rad - 0.5), fx1 = std::floor(u + rad - 0.5);
-                const double fy0 = std::ceil(v - rad - 0.5), fy1 = std::floor(v + rad - 0.5);
-                if (fx1 < 0.0 || fy1 < 0.0 || fx0 > W - 1 || fy0 > H - 1 || fx0 > fx1 || fy0 > fy1)
-                    continue; // the sphere misses the view (this replaces the paper's alpha <= omega/2)
-                x0 = static_cast<int>(std::max(0.0, fx0));
-                x1 = static_cast<int>(std::min(W - 1, fx1));
-                y0 = static_cast<int>(std::max(0.0, fy0));
-                y1 = static_cast<int>(std::min(H - 1, fy1));
+                if (p > p0 && prevCells[p - 1] == cell) {
+                    pixelUnique[p] = pixelUnique[p - 1];
+                    continue;
+                }
+                bool added = false;
+                pixelUnique[p] = insert(band.table, band.slot, cell, static_cast<std::int32_t>(band.cells.size()), added);
+                if (added) band.cells.push_back(cell);
             }
-            // else: the cone reaches the horizon of the image plane (eye close to the cell at the
-            // side of a wide view): its image is unbounded, so it may cover any pixel.
-            ++reprojected;
-            const float lf = cp.discard ? 0.0f : static_cast<float>(l); // (2): cast from the volume entry
-            const bool circle = !opt.tightFootprint && !opt.square && std::isfinite(R2);
-            if (opt.exactCellDepth && !cp.discard) {
-                // Per pixel, where its own ray enters the cell's box (ray-box slabs in local
-                // space): exact, so never beyond the cell, and pixels whose ray misses the cell
-                // are not covered (within the footprint margin they get the uniform
-                // conservative depth). The loop runs over the tight footprint bound only.
-                const double back = opt.paperDepth ? 0.0 : c.step;
-                const double lMiss = std::max(0.0, d - r - c.step);
-                const bool margin = opt.footprintMarginPx > 0.0;
-                if (std::isfinite(R2) && !opt.tightFootprint) {
-                    const double rad = c.f * tanB / (ctb * ctb) * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx);
-                    x0 = std::max(x0, static_cast<int>(std::max(0.0, std::ceil(u - rad - 0.5))));
-                    x1 = std::min(x1, static_cast<int>(std::min(W - 1, std::floor(u + rad - 0.5))));
-                    y0 = std::max(y0, static_cast<int>(std::max(0.0, std::ceil(v - rad - 0.5))));
-                    y1 = std::min(y1, static_cast<int>(std::min(H - 1, std::floor(v + rad - 0.5))));
+        }
+        // Merge: a cell's global index is its rank among first occurrences in scan order. A cell
+        // of band t occurs first in band t unless an earlier band holds it (looked up in their
+        // read-only tables, in parallel); the first occurrences are then numbered band by band
+        // (a prefix over the bands' counts), and every later occurrence takes the number of its
+        // first. The whole merge is parallel over the bands; only the prefix is serial.
+        std::vector<std::int64_t>& order = uniqueOrder;
+        if (hThreads == 1) {
+            order.assign(bands[0].cells.begin(), bands[0].cells.end());
+        } else {
+            auto find = [&](const BandUnique& band, std::int64_t cell) -> std::int32_t {
+                const std::size_t h = probe(band.table, cell);
+                return band.table[h] == cell ? band.slot[h] : -1;
+            };
+#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
+            for (int t = 0; t < hThreads; ++t) {
+                BandUnique& band = bands[static_cast<std::size_t>(t)];
+                const std::size_t n = band.cells.size();
+                band.ownerBand.assign(n, -1);
+                band.toGlobal.resize(n);
+                std::size_t fresh = 0;
+                for (std::size_t q = 0; q < n; ++q) {
+                    for (int e = 0; e < t; ++e) {
+                        const std::int32_t idx = find(bands[static_cast<std::size_t>(e)], band.cells[q]);
+                        if (idx >= 0) {
+                            band.ownerBand[q] = e;
+                            band.toGlobal[q] = idx;
+                            break;
+                        }
+                    }
+                    fresh += band.ownerBand[q] < 0 ? 1 : 0;
+                }
+                band.fresh = fresh;
+            }
+            std::size_t total = 0;
+            for (int t = 0; t < hThreads; ++t) {
+                bands[static_cast<std::size_t>(t)].offset = total;
+                total += bands[static_cast<std::size_t>(t)].fresh;
+            }
+            order.resize(total);
+#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
+            for (int t = 0; t < hThreads; ++t) {
+                BandUnique& band = bands[static_cast<std::size_t>(t)];
+                std::size_t r = band.offset;
+                for (std::size_t q = 0; q < band.cells.size(); ++q)
+                    if (band.ownerBand[q] < 0) {
+                        band.toGlobal[q] = static_cast<std::int32_t>(r);
+                        order[r++] = band.cells[q];
+                    }
+            }
+            // Later occurrences read their first occurrence's number (always a first occurrence
+            // in its band, numbered above, and never rewritten here).
+#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
+            for (int t = 0; t < hThreads; ++t) {
+                BandUnique& band = bands[static_cast<std::size_t>(t)];
+                for (std::size_t q = 0; q < band.cells.size(); ++q)
+                    if (band.ownerBand[q] >= 0)
+                        band.toGlobal[q] =
+                            bands[static_cast<std::size_t>(band.ownerBand[q])].toGlobal[static_cast<std::size_t>(band.toGlobal[q])];
+                for (std::size_t p = bandStart(t); p < bandStart(t + 1); ++p)
+                    if (pixelUnique[p] >= 0) pixelUnique[p] = band.toGlobal[static_cast<std::size_t>(pixelUnique[p])];
+            }
+        }
+        // Every field of a CellProj is written by the projection below (the previous frame's
+        // entries are reused, not cleared).
+        unique.resize(order.size());
+
+        // Cell centre V and bounding-sphere radius r (half the cell's own diagonal, so each cell of
+        // a rectilinear grid has its own sphere: paper sec. 3), projected in both frames.
+        const std::size_t snx = static_cast<std::size_t>(nx), sxy = snx * static_cast<std::size_t>(ny);
+        auto project = [](const FrameCtx& ctx, const CamPoint& q, double& u, double& v) {
+            u = ctx.W * 0.5 + ctx.f * q.x / q.z;
+            v = ctx.H * 0.5 - ctx.f * q.y / q.z;
+        };
+        const long nUnique = static_cast<long>(unique.size());
+        const int maxParts = std::clamp(opt.subCellsMax, 1, 4);
+        auto subParts = [&](double gap) {
+            const double want = std::floor(gap / c.step + 1e-9);
+            return want >= maxParts ? maxParts : std::max(1, static_cast<int>(want));
+        };
+        // Independent per cell; parallel once there are enough cells to pay for the team.
+#pragma omp parallel for schedule(static) num_threads(threads) if (nUnique >= 4096)
+        for (long q = 0; q < nUnique; ++q) {
+            CellProj& cp = unique[static_cast<std::size_t>(q)];
+            cp.cell = order[static_cast<std::size_t>(q)];
+            const auto lin = static_cast<std::size_t>(cp.cell);
+            const int i = static_cast<int>(lin % snx), j = static_cast<int>((lin / snx) % static_cast<std::size_t>(ny)),
+                      k = static_cast<int>(lin / sxy);
+            const double gx = ax[0].gap[static_cast<std::size_t>(i)], gy = ax[1].gap[static_cast<std::size_t>(j)],
+                         gz = ax[2].gap[static_cast<std::size_t>(k)];
+            const glm::dvec3 V(ax[0].coord[static_cast<std::size_t>(i)] + 0.5 * gx,
+                               ax[1].coord[static_cast<std::size_t>(j)] + 0.5 * gy,
+                               ax[2].coord[static_cast<std::size_t>(k)] + 0.5 * gz);
+            cp.r = 0.5 * std::sqrt(gx * gx + gy * gy + gz * gz);
+            const CamPoint qp = toCamera(prevCtx, V), qc = toCamera(c, V);
+            cp.d = qc.d;
+            cp.zPos = qp.z > 0.0 && qc.z > 0.0;
+            cp.discard = false;
+            if (cp.zPos) {
+                project(prevCtx, qp, cp.uPrev, cp.vPrev);
+                project(c, qc, cp.uCur, cp.vCur);
+            }
+            cp.x = qc.x;
+            cp.y = qc.y;
+            cp.z = qc.z;
+            cp.maxGap = std::max({gx, gy, gz});
+            glm::dvec3 lo(ax[0].coord[static_cast<std::size_t>(i)], ax[1].coord[static_cast<std::size_t>(j)],
+                          ax[2].coord[static_cast<std::size_t>(k)]);
+            glm::dvec3 hi = lo + glm::dvec3(gx, gy, gz);
+            // The conservative depth only needs the part of the cell a visible sample can lie in
+            // (LeapOptions::subCellDepth); the footprint stays the whole cell's (its sphere).
+            if (opt.subCellDepth && !opt.paperDepth) {
+                const int parts[3] = {subParts(gx), subParts(gy), subParts(gz)};
+                if (parts[0] * parts[1] * parts[2] > 1) visibleSubBox(lin, i, j, k, parts, lo, hi);
+            }
+            cp.lo = lo - c.eye;
+            cp.hi = hi - c.eye;
+        }
+
+        // (2) Artificial holes (paper sec. 3.3, after Yagel and Shi): two cells hit by
+        // neighbouring rays of the previous frame whose centres change their left/right (or
+        // up/down) order after reprojection let a hidden surface show through between them. The
+        // paper drops the farther one's reprojection so that its pixels become holes. With
+        // footprints that overlap (the 4*s2 square and its margin) they rarely do: other, farther
+        // cells still cover them, and their rays then start behind the surface the dropped cell
+        // stood for (measured: 37 and 55 missed first hits on one frame of the chest CT's flight with
+        // 15 and 20 degree turns, tests/cli/leap_real_ct.sh). So the farther cell's footprint is
+        // instead cast from the volume entry (depth 0): its pixels are the holes the paper meant,
+        // and every start is no later than without the check.
+        if (opt.holeCheck) {
+            const int pw = prevCtx.W, ph = prevCtx.H;
+            auto check = [&](std::int32_t a, std::int32_t b, bool horizontal) {
+                if (a < 0 || b < 0 || a == b) return;
+                CellProj& A = unique[static_cast<std::size_t>(a)];
+                CellProj& B = unique[static_cast<std::size_t>(b)];
+                if (!A.zPos || !B.zPos) return;
+                const double before = horizontal ? B.uPrev - A.uPrev : B.vPrev - A.vPrev;
+                const double after = horizontal ? B.uCur - A.uCur : B.vCur - A.vCur;
+                // Threads may mark the same cell: an atomic store of the same value, so the result
+                // does not depend on the order (nor on the thread count).
+                if (before * after < 0.0) std::atomic_ref<bool>((A.d > B.d ? A : B).discard).store(true, std::memory_order_relaxed);
+            };
+#pragma omp parallel for schedule(static) num_threads(threads) if (static_cast<long>(pw) * ph >= 16384)
+            for (int y = 0; y < ph; ++y)
+                for (int x = 0; x < pw; ++x) {
+                    const std::size_t p = static_cast<std::size_t>(y) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(x);
+                    if (x + 1 < pw) check(pixelUnique[p], pixelUnique[p + 1], true);
+                    if (y + 1 < ph) check(pixelUnique[p], pixelUnique[p + static_cast<std::size_t>(pw)], false);
+                }
+        }
+
+        // (3) Footprints into the depth buffer, minimum per pixel. Threads take interleaved cells
+        // into their own buffers, min-merged afterwards (order-independent, so thread-count
+        // independent); one thread writes the frame's buffer directly.
+        depthBuf.assign(pixels, kHole);
+        const int rThreads = std::max(1, std::min(threads, static_cast<int>(unique.size() / 2048)));
+        if (threadDepth.size() < static_cast<std::size_t>(rThreads)) threadDepth.resize(static_cast<std::size_t>(rThreads));
+#pragma omp parallel num_threads(rThreads) reduction(+ : reprojected) reduction(|| : allZero)
+        {
+            const int tid = omp_get_thread_num();
+            float* buf = threadDepthBuffer(rThreads, tid);
+            const double W = c.W, H = c.H;
+            for (std::size_t q = static_cast<std::size_t>(tid); q < unique.size(); q += static_cast<std::size_t>(rThreads)) {
+                const CellProj& cp = unique[q];
+                const double d = cp.d, r = cp.r;
+                // The eye inside (or on) the bounding sphere: every ray may start inside the cell,
+                // so the cell covers the whole image with depth 0 (the frame is then cast by DFB
+                // from t0 everywhere, which is exact).
+                if (d <= r * (1.0 + 1e-9)) {
+                    allZero = true;
+                    ++reprojected;
+                    continue;
+                }
+                // Depth of the covered pixels. Paper eq. 3: l = d - r/2. Conservative: no point of
+                // the sphere is nearer than d - r, and one step less again, because the recorded
+                // cell holds its ray's first visible *sample*, which lies up to one step beyond
+                // where that ray entered the visible region; a neighbouring ray can enter it up to
+                // that much earlier (measured: without the step, turns give one-step-late hits).
+                // The conservative depth uses the cell's box rather than its bounding sphere: every
+                // point of the box lies at least |clamp(E, box) - E| from the eye (the nearest point
+                // of a box clamps each coordinate), and along a unit ray t is that distance, so no
+                // ray meets the box before it. It is never below d - r (the sphere holds the box)
+                // and up to r - g/2 above it for a cell seen face-on (g its smallest gap).
+                const double boxDist = glm::length(glm::clamp(glm::dvec3(0.0), cp.lo, cp.hi));
+                const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : boxDist - c.step);
+                // beta: half-angle of the sphere's cone from E; theta: the centre's angle off the
+                // view axis. Their sines and cosines come from the camera coordinates without a
+                // libm call (this runs for every unique cell of every frame): sin beta = r/d,
+                // cos theta = z/d, sin theta = |(x, y)|/d (no cancellation near the axis), and
+                // cos(theta -+ beta) by the addition theorem.
+                const double sinB = r / d, cosB = std::sqrt(std::max(0.0, 1.0 - sinB * sinB));
+                const double cosT = std::clamp(cp.z / d, -1.0, 1.0);
+                const double sinT = std::min(1.0, std::sqrt(cp.x * cp.x + cp.y * cp.y) / d);
+                // Behind the eye (theta - beta >= 90 deg): no direction of the cone reaches the
+                // half-space in front of E.
+                if (cosT * cosB + sinT * sinB <= 0.0) continue;
+                // cos(theta + beta) > sin(1e-9) ~ 1e-9, i.e. theta + beta < 90 deg - 1e-9.
+                const double ctb = cosT * cosB - sinT * sinB;
+                // beta <= tan(beta) = r / sqrt(d^2 - r^2): the angle bound below uses tan(beta),
+                // larger by a factor of about 1 + beta^2/3 for small beta (conservative).
+                const double tanB = sinB / std::max(cosB, 1e-300);
+                int x0 = 0, x1 = c.W - 1, y0 = 0, y1 = c.H - 1;
+                double u = 0.0, v = 0.0, R2 = std::numeric_limits<double>::infinity();
+                if (opt.tightFootprint && cp.z > r * (1.0 + 1e-9)) {
+                    // The sphere lies wholly in front of the eye plane (z > r, i.e. theta + beta <
+                    // 90 deg), so its image is a bounded ellipse. Its extreme columns are where a
+                    // plane through the eye that contains the up axis touches the sphere: the plane
+                    // of image column u' = u - W/2 has normal (f, 0, -u') in (R, U, F) coordinates,
+                    // and it is tangent when (f x - u' z)^2 = r^2 (f^2 + u'^2), a quadratic in u'
+                    // with the roots f (x z -+ r sqrt(x^2 + z^2 - r^2)) / (z^2 - r^2) (its
+                    // discriminant reduces to f^2 r^2 (x^2 + z^2 - r^2) > 0). Rows likewise with y,
+                    // and v = H/2 - v'. Every pixel whose centre ray meets the sphere has its centre
+                    // inside this box; the tolerance covers the rounding of these few operations.
+                    const double z2r2 = cp.z * cp.z - r * r;
+                    const double sx = r * std::sqrt(cp.x * cp.x + z2r2), sy = r * std::sqrt(cp.y * cp.y + z2r2);
+                    const double uLo = c.f * (cp.x * cp.z - sx) / z2r2, uHi = c.f * (cp.x * cp.z + sx) / z2r2;
+                    const double vLo = c.f * (cp.y * cp.z - sy) / z2r2, vHi = c.f * (cp.y * cp.z + sy) / z2r2;
+                    const double tol = 1e-9 * (std::abs(uLo) + std::abs(uHi) + std::abs(vLo) + std::abs(vHi) + c.f) + 1e-6 +
+                                       std::max(0.0, opt.footprintMarginPx);
+                    const double fx0 = std::ceil(W * 0.5 + uLo - tol - 0.5), fx1 = std::floor(W * 0.5 + uHi + tol - 0.5);
+                    const double fy0 = std::ceil(H * 0.5 - vHi - tol - 0.5), fy1 = std::floor(H * 0.5 - vLo + tol - 0.5);
+                    if (fx1 < 0.0 || fy1 < 0.0 || fx0 > W - 1 || fy0 > H - 1 || fx0 > fx1 || fy0 > fy1)
+                        continue; // the sphere misses the view
+                    x0 = static_cast<int>(std::max(0.0, fx0));
+                    x1 = static_cast<int>(std::min(W - 1, fx1));
+                    y0 = static_cast<int>(std::max(0.0, fy0));
+                    y1 = static_cast<int>(std::min(H - 1, fy1));
+                    u = W * 0.5 + c.f * cp.x / cp.z; // (only the circle test and exactCellDepth read these)
+                    v = H * 0.5 - c.f * cp.y / cp.z;
+                    R2 = std::numeric_limits<double>::max(); // finite: bounded; the box is the footprint
+                } else if (!opt.tightFootprint && ctb > 1e-9) {
+                    u = W * 0.5 + c.f * cp.x / cp.z;
+                    v = H * 0.5 - c.f * cp.y / cp.z;
+                    // Paper: s2 = r f' / sqrt(d^2 - r^2) (eq. 1 with f' = |EP| = f / cos(theta)), or
+                    // eq. 2, r f' / (d - eps), where d >= (r^2 + eps^2) / (2 eps) makes it >= eq. 1;
+                    // the bounding circle has radius 2 s2 (appendix).
+                    const double fp = c.f / cosT;
+                    double s2 = r * fp / std::sqrt(d * d - r * r);
+                    if (opt.useEpsilon) {
+                        const double eps = opt.epsilonVoxels * cp.maxGap;
+                        if (eps > 0.0 && eps < d && d >= (r * r + eps * eps) / (2.0 * eps)) s2 = r * fp / (d - eps);
+                    }
+                    // The appendix's 2 s2 argument needs theta1 <= 45 deg (fov <= 90); for small
+                    // spheres 2 s2 covers the ellipse only while cos(theta) >= 1/2. A bound that holds
+                    // at any angle: the image of a direction within beta of the centre's direction
+                    // lies within beta * max|d(image)/d(angle)| of P, and the gnomonic projection
+                    // stretches by at most f / cos^2(phi) at angle phi <= theta + beta from the axis.
+                    // The radius is the larger of the two, so it is the paper's where the paper holds.
+                    double rad = std::max(2.0 * s2, c.f * tanB / (ctb * ctb));
+                    rad = rad * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx); // rounding of u, v
+                    R2 = rad * rad;
+                    // Pixel centres (x + 0.5, y + 0.5) inside the square [u +- rad] x [v +- rad].
+                    const double fx0 = std::ceil(u - rad - 0.5), fx1 = std::floor(u + rad - 0.5);
+                    const double fy0 = std::ceil(v - rad - 0.5), fy1 = std::floor(v + rad - 0.5);
+                    if (fx1 < 0.0 || fy1 < 0.0 || fx0 > W - 1 || fy0 > H - 1 || fx0 > fx1 || fy0 > fy1)
+                        continue; // the sphere misses the view (this replaces the paper's alpha <= omega/2)
+                    x0 = static_cast<int>(std::max(0.0, fx0));
+                    x1 = static_cast<int>(std::min(W - 1, fx1));
+                    y0 = static_cast<int>(std::max(0.0, fy0));
+                    y1 = static_cast<int>(std::min(H - 1, fy1));
+                }
+                // else: the cone reaches the horizon of the image plane (eye close to the cell at the
+                // side of a wide view): its image is unbounded, so it may cover any pixel.
+                ++reprojected;
+                const float lf = cp.discard ? 0.0f : static_cast<float>(l); // (2): cast from the volume entry
+                const bool circle = !opt.tightFootprint && !opt.square && std::isfinite(R2);
+                if (opt.exactCellDepth && !cp.discard) {
+                    // Per pixel, where its own ray enters the cell's box (ray-box slabs in local
+                    // space): exact, so never beyond the cell, and pixels whose ray misses the cell
+                    // are not covered (within the footprint margin they get the uniform
+                    // conservative depth). The loop runs over the tight footprint bound only.
+                    const double back = opt.paperDepth ? 0.0 : c.step;
+                    const double lMiss = std::max(0.0, d - r - c.step);
+                    const bool margin = opt.footprintMarginPx > 0.0;
+                    if (std::isfinite(R2) && !opt.tightFootprint) {
+                        const double rad = c.f * tanB / (ctb * ctb) * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx);
+                        x0 = std::max(x0, static_cast<int>(std::max(0.0, std::ceil(u - rad - 0.5))));
+                        x1 = std::min(x1, static_cast<int>(std::min(W - 1, std::floor(u + rad - 0.5))));
+                        y0 = std::max(y0, static_cast<int>(std::max(0.0, std::ceil(v - rad - 0.5))));
+                        y1 = std::min(y1, static_cast<int>(std::min(H - 1, std::floor(v + rad - 0.5))));
+                    }
+                    for (int y = y0; y <= y1; ++y) {
+                        float* row = buf + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
+                        const double b = ((y + 0.5) - H * 0.5) / c.f;
+                        for (int x = x0; x <= x1; ++x) {
+                            const double a = ((x + 0.5) - W * 0.5) / c.f;
+                            const glm::dvec3 w = c.F + a * c.R - b * c.U;
+                            double tmin = -std::numeric_limits<double>::infinity(), tmax = std::numeric_limits<double>::infinity();
+                            bool miss = false;
+                            for (int ax3 = 0; ax3 < 3; ++ax3) {
+                                if (w[ax3] == 0.0) {
+                                    if (cp.lo[ax3] > 0.0 || cp.hi[ax3] < 0.0) miss = true;
+                                    continue;
+                                }
+                                const double inv = 1.0 / w[ax3];
+                                double t1 = cp.lo[ax3] * inv, t2 = cp.hi[ax3] * inv;
+                                if (t1 > t2) std::swap(t1, t2);
+                                tmin = std::max(tmin, t1);
+                                tmax = std::min(tmax, t2);
+                            }
+                            double depth;
+                            if (!miss && tmin <= tmax && tmax >= 0.0)
+                                depth = std::max(0.0, std::max(0.0, tmin) * glm::length(w) * (1.0 - 1e-12) - back);
+                            else if (margin) depth = lMiss;
+                            else continue;
+                            const float df = static_cast<float>(depth);
+                            if (df < row[x]) row[x] = df;
+                        }
+                    }
+                    continue;
                 }
                 for (int y = y0; y <= y1; ++y) {
                     float* row = buf + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
-                    const double b = ((y + 0.5) - H * 0.5) / c.f;
+                    if (!circle) {
+                        // The square: an unconditional min per pixel, which the compiler vectorises
+                        // (the footprints are most of the reprojection's time).
+                        for (int x = x0; x <= x1; ++x) row[x] = std::min(row[x], lf);
+                        continue;
+                    }
+                    const double dy = (y + 0.5) - v;
                     for (int x = x0; x <= x1; ++x) {
-                        const double a = ((x + 0.5) - W * 0.5) / c.f;
-                        const glm::dvec3 w = c.F + a * c.R - b * c.U;
-                        double tmin = -std::numeric_limits<double>::infinity(), tmax = std::numeric_limits<double>::infinity();
-                        bool miss = false;
-                        for (int ax3 = 0; ax3 < 3; ++ax3) {
-                            if (w[ax3] == 0.0) {
-                                if (cp.lo[ax3] > 0.0 || cp.hi[ax3] < 0.0) miss = true;
-                                continue;
-                            }
-                            const double inv = 1.0 / w[ax3];
-                            double t1 = cp.lo[ax3] * inv, t2 = cp.hi[ax3] * inv;
-                            if (t1 > t2) std::swap(t1, t2);
-                            tmin = std::max(tmin, t1);
-                            tmax = std::min(tmax, t2);
-                        }
-                        double depth;
-                        if (!miss && tmin <= tmax && tmax >= 0.0)
-                            depth = std::max(0.0, std::max(0.0, tmin) * glm::length(w) * (1.0 - 1e-12) - back);
-                        else if (margin) depth = lMiss;
-                        else continue;
-                        const float df = static_cast<float>(depth);
-                        if (df < row[x]) row[x] = df;
+                        const double dx = (x + 0.5) - u;
+                        if (dx * dx + dy * dy > R2) continue;
+                        if (lf < row[x]) row[x] = lf;
                     }
                 }
-                continue;
-            }
-            for (int y = y0; y <= y1; ++y) {
-                float* row = buf + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
-                if (!circle) {
-                    // The square: an unconditional min per pixel, which the compiler vectorises
-                    // (the footprints are most of the reprojection's time).
-                    for (int x = x0; x <= x1; ++x) row[x] = std::min(row[x], lf);
-                    continue;
-                }
-                const double dy = (y + 0.5) - v;
-                for (int x = x0; x <= x1; ++x) {
-                    const double dx = (x + 0.5) - u;
-                    if (dx * dx + dy * dy > R2) continue;
-                    if (lf < row[x]) row[x] = lf;
-                }
             }
         }
-    }
-    if (rThreads > 1) {
-        float* dst = depthBuf.data();
-#pragma omp parallel for schedule(static) num_threads(threads)
-        for (std::size_t p = 0; p < pixels; ++p) {
-            float m = dst[p];
-            for (int t = 0; t < rThreads; ++t) m = std::min(m, threadDepth[static_cast<std::size_t>(t)][p]);
-            dst[p] = m;
-        }
+        mergeThreadDepth(rThreads, threads);
     }
     if (allZero) std::fill(depthBuf.begin(), depthBuf.end(), 0.0f);
     std::uint64_t holes = 0;
@@ -569,6 +560,230 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     totals.jumps += jumps;
     totals.approach += approach;
     totals.addTo(out.stats);
+}
+
+float* Renderer::Impl::threadDepthBuffer(int rThreads, int tid) {
+    if (rThreads <= 1) return depthBuf.data();
+    auto& mine = threadDepth[static_cast<std::size_t>(tid)];
+    mine.assign(depthBuf.size(), kHole);
+    return mine.data();
+}
+
+void Renderer::Impl::mergeThreadDepth(int rThreads, int threads) {
+    if (rThreads <= 1) return;
+    float* dst = depthBuf.data();
+    const std::size_t pixels = depthBuf.size();
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (std::size_t p = 0; p < pixels; ++p) {
+        float m = dst[p];
+        for (int t = 0; t < rThreads; ++t) m = std::min(m, threadDepth[static_cast<std::size_t>(t)][p]);
+        dst[p] = m;
+    }
+}
+
+// LeapOptions::hitMesh, beyond the paper: start depths from the previous frame's first-hit
+// points (after Yagel and Shi's reprojection of first-hit coordinates, which the paper replaces
+// by cells), made conservative in the same sense as the cells.
+//
+// The previous depth map samples the visible surface at the previous pixels' rays: X_q, the
+// first visible sample of pixel q's ray. Each 2x2 block of neighbouring previous pixels is a
+// patch of that surface. The argument the cell scheme rests on (a surface seen in this frame
+// was seen in the previous one, near where the previous rays sampled it) puts the first visible
+// sample Y of a new ray, in the patch it lies in, within a small distance of the convex hull of
+// the patch's four hit points (the same holds for the cells: Y within a recorded cell, or
+// within the footprint slack of one). It is an assumption, as it is for the cells, and it fails
+// more often here: a surface no previous ray sampled near a pixel is covered only by farther
+// patches (measured on the abdomen CT: a few missed first hits where the cells miss none,
+// README "The hit mesh"; hence off by default). Given it:
+//  - the hull lies in the corners' box B (aligned with the camera's axes), and no point of B is
+//    nearer to the eye E
+//    than |clamp(E, B) - E| (the nearest point of a box clamps each coordinate), so a ray meets
+//    the hull no earlier than that distance;
+//  - the hull's image lies in the bounding box of the corners' images when every corner is in
+//    front of the eye plane (the projection is then a projective map that keeps segments, so
+//    the image of the hull is the hull of the images); pixels whose centre lies in that box,
+//    widened by footprintMarginPx for the surface between the samples, are the patch's
+//    footprint;
+//  - Y may lie up to one step before X_q's sample along the previous ray (X_q is the first
+//    visible *sample*, the visible region may begin up to a step earlier), and off the hull by
+//    the surface's own relief between samples: the depth is the box distance less one step and
+//    less meshMarginVoxels times the largest voxel gap (the cell scheme's slack is the cell
+//    itself: its box, one step less).
+// A patch with a corner on or behind the eye plane has an unbounded image: it may cover any
+// pixel, so every covered pixel takes at most its box distance (the cells' rule for a cone
+// that reaches the horizon). A corner without a hit (the ray left the volume) is left out of
+// its patches; a patch without any hit covers nothing. Pixels that no patch covers are holes
+// (DFB from t0), and new-object detection runs on the result as on the cells' depths.
+void Renderer::Impl::reprojectHitMesh(const FrameCtx& c, const LeapOptions& opt, int threads, std::uint64_t& patches) {
+    const int pw = prevCtx.W, ph = prevCtx.H;
+    const std::size_t prevPixels = static_cast<std::size_t>(pw) * static_cast<std::size_t>(ph);
+    const std::size_t pixels = static_cast<std::size_t>(c.W) * static_cast<std::size_t>(c.H);
+    depthBuf.assign(pixels, kHole);
+    patches = 0;
+    if (prevDepth.size() != prevPixels || pw < 2 || ph < 2) return; // no usable history: all holes
+    MeshPoints& m = mesh;
+    m.resize(prevPixels);
+    // (a) Each previous pixel's hit point in the current camera's coordinates (R, U, F from the
+    // eye; any box about the four corners holds their hull, so one aligned with the camera is
+    // as good as one aligned with the grid) and its image. The previous ray's direction is
+    // makeRay's, F' + a R' - b U' over its length sqrt(1 + a^2 + b^2) (the basis is
+    // orthonormal), with F', R', U' and the eye's move written in the current camera's axes.
+    // float: 1e-7 relative of a distance, far inside the step the depth is lowered by.
+    auto inCam = [&](const glm::dvec3& v) { return glm::dvec3(glm::dot(v, c.R), glm::dot(v, c.U), glm::dot(v, c.F)); };
+    const glm::dvec3 Fp = inCam(prevCtx.F), Rp = inCam(prevCtx.R), Up = inCam(prevCtx.U), dE = inCam(prevCtx.eye - c.eye);
+#pragma omp parallel for schedule(static) num_threads(threads) if (prevPixels >= 16384)
+    for (int y = 0; y < ph; ++y) {
+        const double b = ((y + 0.5) - ph * 0.5) / prevCtx.f;
+        const glm::dvec3 rowDir = Fp - b * Up;
+        const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(pw);
+        for (int x = 0; x < pw; ++x) {
+            const std::size_t p = row + static_cast<std::size_t>(x);
+            const double a = ((x + 0.5) - pw * 0.5) / prevCtx.f;
+            const double t = prevDepth[p];
+            const double sc = t / std::sqrt(1.0 + a * a + b * b);
+            const double cx = dE.x + sc * (rowDir.x + a * Rp.x), cy = dE.y + sc * (rowDir.y + a * Rp.y),
+                         cz = dE.z + sc * (rowDir.z + a * Rp.z);
+            const bool front = cz > 1e-6;
+            const double iz = front ? 1.0 / cz : 0.0;
+            m.x[p] = static_cast<float>(cx);
+            m.y[p] = static_cast<float>(cy);
+            m.z[p] = static_cast<float>(cz);
+            m.u[p] = static_cast<float>(c.W * 0.5 + c.f * cx * iz);
+            m.v[p] = static_cast<float>(c.H * 0.5 - c.f * cy * iz);
+            m.state[p] = static_cast<std::uint8_t>(!(t >= 0.0) ? 0 : front ? 1 : 2);
+        }
+    }
+    double gapMax = 0.0;
+    for (const auto& axis : ax)
+        for (double g : axis.gap) gapMax = std::max(gapMax, g);
+    // The float coordinates' rounding (1e-7 relative) is covered by 1e-6 of the distance more.
+    const float back = static_cast<float>(c.step + std::max(0.0, opt.meshMarginVoxels) * gapMax);
+    const float mpx = static_cast<float>(std::max(0.0, opt.footprintMarginPx) + 1e-4);
+    // (b) The patches, rows of them in contiguous bands per thread, each into its own buffer
+    // (min-merged: order-independent, so thread-count independent).
+    const int rows = ph - 1;
+    const int rThreads = std::max(1, std::min(threads, rows / 16));
+    if (threadDepth.size() < static_cast<std::size_t>(rThreads)) threadDepth.resize(static_cast<std::size_t>(rThreads));
+    float whole = kHole;
+    std::uint64_t count = 0;
+    const int W = c.W, H = c.H;
+#pragma omp parallel num_threads(rThreads) reduction(+ : count) reduction(min : whole)
+    {
+        const int tid = omp_get_thread_num();
+        float* buf = threadDepthBuffer(rThreads, tid);
+        auto fillBox = [&](int x0, int x1, int y0, int y1, float l) {
+            for (int yy = y0; yy <= y1; ++yy) {
+                float* row = buf + static_cast<std::size_t>(yy) * static_cast<std::size_t>(W);
+                for (int xx = x0; xx <= x1; ++xx) row[xx] = std::min(row[xx], l);
+            }
+        };
+        // Pixel centres (x + 0.5, y + 0.5) inside [u0 - mpx, u1 + mpx] x [v0 - mpx, v1 + mpx]:
+        // columns ceil(u0 - mpx - 0.5) .. floor(u1 + mpx - 0.5), clamped to [-1, W] first (so the
+        // conversion to int is defined; NaN goes to -1) and empty when x0 > x1 after clamping
+        // to the image.
+        const float Wf = static_cast<float>(W), Hf = static_cast<float>(H);
+        auto ceilIn = [](float a, float hi) {
+            a = std::max(-1.0f, std::min(a, hi));
+            const int i = static_cast<int>(a);
+            return i + (static_cast<float>(i) < a ? 1 : 0);
+        };
+        auto floorIn = [](float a, float hi) {
+            a = std::max(-1.0f, std::min(a, hi));
+            const int i = static_cast<int>(a);
+            return i - (static_cast<float>(i) > a ? 1 : 0);
+        };
+        // The eye's distance to the box [lo, hi] (the nearest point clamps each coordinate),
+        // lowered as above.
+        auto boxDepth = [&](float lx, float hx, float ly, float hy, float lz, float hz) {
+            const float dx = std::max(std::max(lx, -hx), 0.0f), dy = std::max(std::max(ly, -hy), 0.0f),
+                        dz = std::max(std::max(lz, -hz), 0.0f);
+            return std::max(0.0f, std::sqrt(dx * dx + dy * dy + dz * dz) * (1.0f - 1e-6f) - back);
+        };
+        // Per row of patches: the columns' (two rows') minima and maxima first, then each
+        // patch's box, depth and pixel range in branch-free loops over the row (the compiler
+        // vectorises them), then the fills. Patches with a corner that is not in front of the
+        // eye (or has no hit) take the general path below.
+        const std::size_t n = static_cast<std::size_t>(pw);
+        std::vector<float> col(10 * n), pd(n);
+        std::vector<int> rx0(n), rx1(n), ry0(n), ry1(n);
+        std::vector<std::uint8_t> sAll(n), sAny(n);
+        float* const cmin[5] = {&col[0], &col[n], &col[2 * n], &col[3 * n], &col[4 * n]};
+        float* const cmax[5] = {&col[5 * n], &col[6 * n], &col[7 * n], &col[8 * n], &col[9 * n]};
+        const float* const comp[5] = {m.x.data(), m.y.data(), m.z.data(), m.u.data(), m.v.data()};
+        const int yBegin = rows * tid / rThreads, yEnd = rows * (tid + 1) / rThreads;
+        for (int y = yBegin; y < yEnd; ++y) {
+            const std::size_t r0 = static_cast<std::size_t>(y) * n, r1 = r0 + n;
+            for (int k = 0; k < 5; ++k) {
+                const float* top = comp[k] + r0;
+                const float* bot = comp[k] + r1;
+                float* lo = cmin[k];
+                float* hi = cmax[k];
+                for (std::size_t x = 0; x < n; ++x) {
+                    lo[x] = std::min(top[x], bot[x]);
+                    hi[x] = std::max(top[x], bot[x]);
+                }
+            }
+            const std::uint8_t* st = m.state.data() + r0;
+            const std::uint8_t* sb = m.state.data() + r1;
+            const std::size_t np = n - 1;
+            for (std::size_t x = 0; x < np; ++x) {
+                sAll[x] = static_cast<std::uint8_t>(st[x] & st[x + 1] & sb[x] & sb[x + 1]);
+                sAny[x] = static_cast<std::uint8_t>(st[x] | st[x + 1] | sb[x] | sb[x + 1]);
+                pd[x] = boxDepth(std::min(cmin[0][x], cmin[0][x + 1]), std::max(cmax[0][x], cmax[0][x + 1]),
+                                 std::min(cmin[1][x], cmin[1][x + 1]), std::max(cmax[1][x], cmax[1][x + 1]),
+                                 std::min(cmin[2][x], cmin[2][x + 1]), std::max(cmax[2][x], cmax[2][x + 1]));
+                rx0[x] = ceilIn(std::min(cmin[3][x], cmin[3][x + 1]) - mpx - 0.5f, Wf);
+                rx1[x] = floorIn(std::max(cmax[3][x], cmax[3][x + 1]) + mpx - 0.5f, Wf);
+                ry0[x] = ceilIn(std::min(cmin[4][x], cmin[4][x + 1]) - mpx - 0.5f, Hf);
+                ry1[x] = floorIn(std::max(cmax[4][x], cmax[4][x + 1]) + mpx - 0.5f, Hf);
+            }
+            for (std::size_t x = 0; x < np; ++x) {
+                if (sAny[x] == 0) continue; // no hit: covers nothing
+                ++count;
+                if (sAll[x] == 1) { // all four in front (the common case)
+                    const int x0 = std::max(0, rx0[x]), x1 = std::min(W - 1, rx1[x]);
+                    const int y0 = std::max(0, ry0[x]), y1 = std::min(H - 1, ry1[x]);
+                    if (x0 <= x1 && y0 <= y1) fillBox(x0, x1, y0, y1, pd[x]);
+                    continue;
+                }
+                // General: only the corners with a hit; one on or behind the eye plane makes the
+                // image unbounded.
+                const std::size_t q[4] = {r0 + x, r0 + x + 1, r1 + x, r1 + x + 1};
+                float b6[6] = {kHole, -kHole, kHole, -kHole, kHole, -kHole}, uv[4] = {kHole, -kHole, kHole, -kHole};
+                bool unbounded = false;
+                for (const std::size_t i : q) {
+                    if (m.state[i] == 0) continue;
+                    b6[0] = std::min(b6[0], m.x[i]);
+                    b6[1] = std::max(b6[1], m.x[i]);
+                    b6[2] = std::min(b6[2], m.y[i]);
+                    b6[3] = std::max(b6[3], m.y[i]);
+                    b6[4] = std::min(b6[4], m.z[i]);
+                    b6[5] = std::max(b6[5], m.z[i]);
+                    if (m.state[i] == 2) {
+                        unbounded = true;
+                        continue;
+                    }
+                    uv[0] = std::min(uv[0], m.u[i]);
+                    uv[1] = std::max(uv[1], m.u[i]);
+                    uv[2] = std::min(uv[2], m.v[i]);
+                    uv[3] = std::max(uv[3], m.v[i]);
+                }
+                const float l = boxDepth(b6[0], b6[1], b6[2], b6[3], b6[4], b6[5]);
+                if (unbounded) {
+                    whole = std::min(whole, l);
+                    continue;
+                }
+                const int x0 = std::max(0, ceilIn(uv[0] - mpx - 0.5f, Wf)), x1 = std::min(W - 1, floorIn(uv[1] + mpx - 0.5f, Wf));
+                const int y0 = std::max(0, ceilIn(uv[2] - mpx - 0.5f, Hf)), y1 = std::min(H - 1, floorIn(uv[3] + mpx - 0.5f, Hf));
+                if (x0 <= x1 && y0 <= y1) fillBox(x0, x1, y0, y1, l);
+            }
+        }
+    }
+    mergeThreadDepth(rThreads, threads);
+    if (whole < kHole)
+        for (float& d : depthBuf)
+            if (d < kHole) d = std::min(d, whole);
+    patches = count;
 }
 
 } // namespace vcnav

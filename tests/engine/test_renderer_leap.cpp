@@ -117,8 +117,9 @@ TEST(Leap, ConservativeEqualsPrcOnSmoothFlights) {
         // square, circle, exact cell depth, tight footprint, square one ray at a time (no AVX2
         // phase), the hole check on (its rejected cells cast from the volume entry: about 60 on
         // these flights; the cases where dropping them misses first hits are the chest CT's,
-        // tests/cli/leap_real_ct.sh, and the floating phantom's, tests/cli/leap_hole_check.sh)
-        for (int variant = 0; variant < 6; ++variant) {
+        // tests/cli/leap_real_ct.sh, and the floating phantom's, tests/cli/leap_hole_check.sh),
+        // the start depths from the previous frame's hit points (hitMesh)
+        for (int variant = 0; variant < 7; ++variant) {
             const bool square = variant != 1;
             Renderer leap(ts.scene()), prc(ts.scene());
             RenderSettings s = leapSettings(true);
@@ -127,6 +128,7 @@ TEST(Leap, ConservativeEqualsPrcOnSmoothFlights) {
             s.leap.exactCellDepth = variant == 2;
             s.leap.tightFootprint = variant == 3;
             s.leap.holeCheck = variant == 5;
+            s.leap.hitMesh = variant == 6;
             std::uint64_t leapSamples = 0, prcSamples = 0, reprojected = 0;
             for (int f = 0; f < 10; ++f) {
                 const ViewParams v = viewAt(tubePose(t, g, 10.0 + 0.8 * f));
@@ -227,11 +229,11 @@ TEST(Leap, BorderAndBehindTheEyeCells) {
     TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
     const Grid& g = ts.volume->grid();
     for (double fov : {60.0, 90.0, 150.0})
-      for (bool exact : {false}) {
+      for (bool mesh : {false, true}) {
         Renderer r(ts.scene()), prc(ts.scene());
         RenderSettings s = leapSettings(true);
         s.leap.fallbackAngleDeg = 180.0;
-        s.leap.exactCellDepth = exact;
+        s.leap.hitMesh = mesh;
         const CameraPose base = tubePose(t, g, 40.0);
         const glm::dvec3 side = glm::normalize(glm::cross(base.forward, base.up));
         for (double deg : {0.0, 8.0, 20.0, 45.0, 100.0, 170.0}) {
@@ -242,7 +244,7 @@ TEST(Leap, BorderAndBehindTheEyeCells) {
             Frame ref, f;
             prc.render(v, prcSettings(), ref);
             r.render(v, s, f);
-            EXPECT_TRUE(sameFrame(ref, f)) << "fov " << fov << " exact " << exact << " turn " << deg << " wrong "
+            EXPECT_TRUE(sameFrame(ref, f)) << "fov " << fov << " mesh " << mesh << " turn " << deg << " wrong "
                                            << compare(ref, f, 0.5).wrongPixels;
             if (getenv("LEAPDBG") && !sameFrame(ref, f))
                 for (std::size_t i = 0; i < f.depth.size(); ++i)
@@ -261,20 +263,23 @@ TEST(Leap, EyeInsideACellsBoundingSphere) {
         for (int j = 0; j < 24; ++j)
             for (int i = 14; i < 24; ++i) vol->at(i, j, k) = 40; // a wall at x >= 14
     TestScene ts = makeScene(std::move(vol), TransferFunction::colonDefault());
-    Renderer r(ts.scene()), prc(ts.scene());
-    RenderSettings s = leapSettings(true);
-    CameraPose p;
-    p.forward = {1.0, 0.1, 0.05};
-    p.up = {0, 0, 1};
-    for (double x : {9.0, 11.0, 12.6, 13.2}) { // the last eye is 0.3 mm from the visible cell (13,..)
-        p.eye = g.localToWorld(glm::dvec3(x, 11.6, 11.4));
-        const ViewParams v = viewAt(p, 32, 32, 90.0);
-        Frame ref, f;
-        prc.render(v, prcSettings(), ref);
-        r.render(v, s, f);
-        EXPECT_TRUE(sameFrame(ref, f)) << x;
-        if (x == 13.2) {
-            EXPECT_EQ(f.stats.holePixels, 0u); // covered everywhere, at depth 0
+    for (bool mesh : {false, true}) {
+        Renderer r(ts.scene()), prc(ts.scene());
+        RenderSettings s = leapSettings(true);
+        s.leap.hitMesh = mesh; // the hit points then lie within a voxel of the eye
+        CameraPose p;
+        p.forward = {1.0, 0.1, 0.05};
+        p.up = {0, 0, 1};
+        for (double x : {9.0, 11.0, 12.6, 13.2}) { // the last eye is 0.3 mm from the visible cell (13,..)
+            p.eye = g.localToWorld(glm::dvec3(x, 11.6, 11.4));
+            const ViewParams v = viewAt(p, 32, 32, 90.0);
+            Frame ref, f;
+            prc.render(v, prcSettings(), ref);
+            r.render(v, s, f);
+            EXPECT_TRUE(sameFrame(ref, f)) << x << " mesh " << mesh;
+            if (x == 13.2 && !mesh) {
+                EXPECT_EQ(f.stats.holePixels, 0u); // covered everywhere, at depth 0
+            }
         }
     }
 }
@@ -443,5 +448,57 @@ TEST(Leap, SubCellDepthIsExactAndStartsNearer) {
         std::printf("[ measured ] sub-cell depth, %.0f degree swings: approach samples %llu (whole cell) -> %llu\n",
                     swing, static_cast<unsigned long long>(approach[0]), static_cast<unsigned long long>(approach[1]));
         EXPECT_LT(approach[1], approach[0]);
+    }
+}
+
+// The start depths from the previous frame's hit points (LeapOptions::hitMesh, an option): exact
+// against PRC on a smooth flight, on 15 degree turns (below the fallback) and on turns on the
+// spot with the fallback off, where the previous hit points end up at the border and behind the
+// eye; nearer starts than the cells'; the same image for any thread count (bands of patch rows
+// from 2 x 16 rows on).
+TEST(Leap, HitMeshIsExactStartsNearerAndThreadIndependent) {
+    const TubeSpec t = tubeOf(Kind::Regular);
+    TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
+    const Grid& g = ts.volume->grid();
+    for (double swing : {0.0, 15.0}) {
+        std::uint64_t approach[2] = {0, 0};
+        for (int mesh = 0; mesh < 2; ++mesh) {
+            Renderer leap(ts.scene()), prc(ts.scene());
+            RenderSettings s = leapSettings(true);
+            s.leap.hitMesh = mesh == 1;
+            for (int f = 0; f < 10; ++f) {
+                const ViewParams v =
+                    viewAt(turned(tubePose(t, g, 12.0 + 1.2 * f), ((f % 2) ? 0.5 : -0.5) * swing * M_PI / 180.0), 64, 64);
+                Frame a, b;
+                prc.render(v, prcSettings(), a);
+                leap.render(v, s, b);
+                EXPECT_EQ(b.stats.leapFellBack, f == 0);
+                EXPECT_TRUE(sameFrame(a, b)) << "swing " << swing << " mesh " << mesh << " frame " << f << " wrong "
+                                             << compare(a, b, 0.5).wrongPixels << " missed "
+                                             << compare(a, b, 0.5).missedFirstHits;
+                if (f > 0) approach[mesh] += b.stats.approachSamples;
+                if (f > 0 && mesh == 1) {
+                    EXPECT_GT(b.stats.reprojectedCells, 3000u); // patches: most of the 63 x 63
+                }
+            }
+        }
+        std::printf("[ measured ] %.0f degree swings: approach samples %llu (cells) -> %llu (hit mesh)\n", swing,
+                    static_cast<unsigned long long>(approach[0]), static_cast<unsigned long long>(approach[1]));
+        EXPECT_LT(approach[1], approach[0]);
+    }
+    Renderer one(ts.scene()), two(ts.scene()), three(ts.scene());
+    RenderSettings s1 = leapSettings(false, 1), s2 = leapSettings(false, 2), s3 = leapSettings(false, 3);
+    s1.leap.hitMesh = s2.leap.hitMesh = s3.leap.hitMesh = true;
+    for (int f = 0; f < 3; ++f) {
+        const ViewParams v = viewAt(tubePose(t, g, 20.0 + 1.0 * f), 96, 96);
+        Frame a, b, c;
+        one.render(v, s1, a);
+        two.render(v, s2, b);
+        three.render(v, s3, c);
+        EXPECT_TRUE(sameFrame(a, b)) << f;
+        EXPECT_TRUE(sameFrame(a, c)) << f;
+        EXPECT_EQ(a.stats.samples, b.stats.samples);
+        EXPECT_EQ(a.stats.samples, c.stats.samples);
+        EXPECT_EQ(a.stats.holePixels, c.stats.holePixels);
     }
 }

@@ -79,6 +79,15 @@ struct LeapOptions {
     // first hits where the paper's footprint misses none (the over-coverage of the 4*s2 square
     // is what lets a nearer neighbouring cell cover a pixel whose own cell was not recorded).
     bool tightFootprint = false;
+    // Beyond the paper: the start depths come from the previous frame's first-hit *points* (its
+    // depth map) instead of its cells. Each 2x2 block of neighbouring previous pixels is a
+    // patch of the surface; its corners' hit points are moved into the new view, and the pixels
+    // of the bounding box of their images (widened by footprintMarginPx) get the eye's distance
+    // to the corners' 3D bounding box, less one step and meshMarginVoxels voxel widths
+    // (renderer_leap.cpp, reprojectHitMesh). The cells are still recorded; new-object detection,
+    // holes and the coherence fallback are unchanged. Off by default (measured: README).
+    bool hitMesh = false;
+    double meshMarginVoxels = 1.0;
     // Coherence rule: a frame whose view turned by more than this angle (forward vectors), or
     // whose eye moved by more than this distance, since the previous frame is rendered by DFB
     // alone (leapFellBack), as are the first frame and the frame after resetHistory(). The
@@ -123,7 +132,7 @@ struct FrameStats {
     std::uint64_t approachSamples = 0; // samples before each ray's first hit (all, if none)
     std::uint64_t jumps = 0;         // DFB jumps taken (jumps over >= 2 sample positions)
     bool leapFellBack = false;       // LEAP rendered this frame with DFB only
-    std::uint64_t reprojectedCells = 0; // unique cells reprojected (LEAP)
+    std::uint64_t reprojectedCells = 0; // unique cells reprojected (LEAP; LeapOptions::hitMesh: patches)
     std::uint64_t holePixels = 0;       // pixels with no reprojected depth (LEAP)
     std::uint64_t newObjectPixels = 0;  // pixels marked by new-object detection (LEAP)
     // LEAP's wall time by stage (parts of renderMs; 0 when the frame fell back to DFB):
