@@ -49,6 +49,7 @@ Json leapOptionsJson(const LeapOptions& o) {
         .set("sub_cells_max", o.subCellsMax)
         .set("hit_mesh", o.hitMesh)
         .set("mesh_margin_voxels", o.meshMarginVoxels)
+        .set("mesh_margin_px", o.meshMarginPx)
         .set("footprint_margin_px", o.footprintMarginPx)
         .set("fallback_angle_deg", o.fallbackAngleDeg)
         .set("fallback_translation_mm", o.fallbackTranslationMm);
@@ -61,7 +62,7 @@ std::string describeLeapOptions(const LeapOptions& o) {
       << ",hole-check=" << o.holeCheck << ",new-objects=" << o.newObjectDetection << ",square=" << o.square
       << ",tight=" << o.tightFootprint << ",exact-depth=" << o.exactCellDepth
       << ",sub-depth=" << o.subCellDepth << ",sub-cells=" << o.subCellsMax << ",mesh=" << o.hitMesh
-      << ",mesh-margin=" << o.meshMarginVoxels << ",margin-px=" << o.footprintMarginPx
+      << ",mesh-margin=" << o.meshMarginVoxels << ",mesh-px=" << o.meshMarginPx << ",margin-px=" << o.footprintMarginPx
       << ",fallback-deg=" << o.fallbackAngleDeg << ",fallback-mm=" << o.fallbackTranslationMm;
     return s.str();
 }
@@ -100,6 +101,10 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
             o.meshMarginVoxels = parseNumber(v, "--leap mesh-margin");
             if (!(o.meshMarginVoxels >= 0.0 && o.meshMarginVoxels <= 64.0))
                 throw UsageError("--leap mesh-margin must be in [0, 64]");
+        } else if (k == "mesh-px") {
+            const double n = parseNumber(v, "--leap mesh-px");
+            if (!(n >= 0.0 && n <= 16.0 && n == std::floor(n))) throw UsageError("--leap mesh-px must be a whole number in [0, 16]");
+            o.meshMarginPx = static_cast<int>(n);
         } else if (k == "margin-px") {
             o.footprintMarginPx = parseNumber(v, "--leap margin-px");
             if (!(o.footprintMarginPx >= 0.0 && o.footprintMarginPx <= 64.0))
@@ -114,7 +119,7 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
         } else
             throw UsageError("--leap: unknown option '" + k +
                              "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, square, tight, "
-                             "exact-depth, sub-depth, sub-cells, mesh, mesh-margin, margin-px, fallback-deg, fallback-mm)");
+                             "exact-depth, sub-depth, sub-cells, mesh, mesh-margin, mesh-px, margin-px, fallback-deg, fallback-mm)");
     }
     return o;
 }
@@ -171,7 +176,7 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
 --jerk    DEG: a jerky flight: every frame's view is turned about its up vector by -DEG/2 and
           +DEG/2 alternately, so consecutive frames differ by a turn of DEG (eyes unchanged)
 --leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=0,new-objects=1,square=1,
-          tight=0,exact-depth=0,sub-depth=0,sub-cells=4,mesh=0,mesh-margin=1,margin-px=1,fallback-deg=20,fallback-mm=10 (the defaults; renderer.hpp)
+          tight=0,exact-depth=0,sub-depth=0,sub-cells=4,mesh=0,mesh-margin=1,mesh-px=3,margin-px=1,fallback-deg=20,fallback-mm=10 (the defaults; renderer.hpp)
 --repeat  fly the path R times (LEAP's history restarts each time); a frame's time is the
           median of its R times (default 1). Errors come from the first pass.
 --json    write the report as JSON (atomically)

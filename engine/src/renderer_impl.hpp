@@ -264,6 +264,7 @@ struct Renderer::Impl {
             state.resize(n);
         }
     } mesh;
+    std::vector<float> meshPad, meshRow; // hitMesh: the bordered footprint buffer, the row pass
     FrameCtx prevCtx;
     // LEAP scratch (sized once per image size).
     std::vector<float> depthBuf;            // reprojected depth, +inf = hole
@@ -301,11 +302,12 @@ struct Renderer::Impl {
     void oracleRecord(const FrameCtx& c, const RenderSettings& s, Frame& out, const std::atomic<bool>* cancel);
     void renderLeap(const FrameCtx& c, const RenderSettings& s, Frame& out, const std::atomic<bool>* cancel);
     // LeapOptions::hitMesh: start depths into depthBuf from prevDepth (renderer_leap.cpp).
-    // The depth buffer that thread tid of rThreads writes its footprints into: depthBuf itself
+    // The depth buffer that thread tid of rThreads writes its footprints into: `primary` itself
     // for one thread, else its own threadDepth entry (sized beforehand), reset to holes.
-    float* threadDepthBuffer(int rThreads, int tid);
-    // Min-merges threadDepth[0 .. rThreads) into depthBuf (nothing to do for one thread).
-    void mergeThreadDepth(int rThreads, int threads);
+    float* threadDepthBuffer(int rThreads, int tid, std::vector<float>& primary);
+    // Min-merges threadDepth[0 .. rThreads) into `primary` (nothing to do for one thread).
+    void mergeThreadDepth(int rThreads, int threads, std::vector<float>& primary);
+    // LeapOptions::hitMesh: start depths into depthBuf from prevDepth (renderer_leap.cpp).
     void reprojectHitMesh(const FrameCtx& c, const LeapOptions& opt, int threads, std::uint64_t& patches);
     void writePixel(Frame& out, std::size_t idx, const Accum& acc) const;
 

@@ -277,7 +277,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
 #pragma omp parallel num_threads(rThreads) reduction(+ : reprojected) reduction(|| : allZero)
         {
             const int tid = omp_get_thread_num();
-            float* buf = threadDepthBuffer(rThreads, tid);
+            float* buf = threadDepthBuffer(rThreads, tid, depthBuf);
             const double W = c.W, H = c.H;
             for (std::size_t q = static_cast<std::size_t>(tid); q < unique.size(); q += static_cast<std::size_t>(rThreads)) {
                 const CellProj& cp = unique[q];
@@ -445,7 +445,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 }
             }
         }
-        mergeThreadDepth(rThreads, threads);
+        mergeThreadDepth(rThreads, threads, depthBuf);
     }
     if (allZero) std::fill(depthBuf.begin(), depthBuf.end(), 0.0f);
     std::uint64_t holes = 0;
@@ -562,19 +562,19 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     totals.addTo(out.stats);
 }
 
-float* Renderer::Impl::threadDepthBuffer(int rThreads, int tid) {
-    if (rThreads <= 1) return depthBuf.data();
+float* Renderer::Impl::threadDepthBuffer(int rThreads, int tid, std::vector<float>& primary) {
+    if (rThreads <= 1) return primary.data();
     auto& mine = threadDepth[static_cast<std::size_t>(tid)];
-    mine.assign(depthBuf.size(), kHole);
+    mine.assign(primary.size(), kHole);
     return mine.data();
 }
 
-void Renderer::Impl::mergeThreadDepth(int rThreads, int threads) {
+void Renderer::Impl::mergeThreadDepth(int rThreads, int threads, std::vector<float>& primary) {
     if (rThreads <= 1) return;
-    float* dst = depthBuf.data();
-    const std::size_t pixels = depthBuf.size();
+    float* dst = primary.data();
+    const std::size_t n = primary.size();
 #pragma omp parallel for schedule(static) num_threads(threads)
-    for (std::size_t p = 0; p < pixels; ++p) {
+    for (std::size_t p = 0; p < n; ++p) {
         float m = dst[p];
         for (int t = 0; t < rThreads; ++t) m = std::min(m, threadDepth[static_cast<std::size_t>(t)][p]);
         dst[p] = m;
@@ -658,37 +658,58 @@ void Renderer::Impl::reprojectHitMesh(const FrameCtx& c, const LeapOptions& opt,
         for (double g : axis.gap) gapMax = std::max(gapMax, g);
     // The float coordinates' rounding (1e-7 relative) is covered by 1e-6 of the distance more.
     const float back = static_cast<float>(c.step + std::max(0.0, opt.meshMarginVoxels) * gapMax);
-    const float mpx = static_cast<float>(std::max(0.0, opt.footprintMarginPx) + 1e-4);
     // (b) The patches, rows of them in contiguous bands per thread, each into its own buffer
-    // (min-merged: order-independent, so thread-count independent).
+    // (min-merged: order-independent, so thread-count independent). The footprint of a patch is
+    // the pixels whose centres lie in the box of its corners' images, widened by meshMarginPx
+    // whole pixels on every side. Widening every box by M pixels is a min filter of radius M
+    // over the boxes' own pixels, so the boxes are written unwidened into a buffer with M pixels
+    // of border (boxes just off the image still reach into it) and the filter runs once, on
+    // the whole buffer: about two pixels written per patch instead of (2M + 1)^2. A box that
+    // holds no pixel centre (it lies between two) takes the centre before it in each such
+    // direction: with M >= 1 that covers the widened box and at most one pixel more.
+    const int M = std::clamp(opt.meshMarginPx, 0, 16);
+    const float tol = 1e-4f;
+    const int W = c.W, H = c.H, PW = W + 2 * M, PH = H + 2 * M;
+    meshPad.assign(static_cast<std::size_t>(PW) * static_cast<std::size_t>(PH), kHole);
     const int rows = ph - 1;
     const int rThreads = std::max(1, std::min(threads, rows / 16));
     if (threadDepth.size() < static_cast<std::size_t>(rThreads)) threadDepth.resize(static_cast<std::size_t>(rThreads));
     float whole = kHole;
     std::uint64_t count = 0;
-    const int W = c.W, H = c.H;
 #pragma omp parallel num_threads(rThreads) reduction(+ : count) reduction(min : whole)
     {
         const int tid = omp_get_thread_num();
-        float* buf = threadDepthBuffer(rThreads, tid);
+        float* buf = threadDepthBuffer(rThreads, tid, meshPad);
+        // Image columns x0..x1 and rows y0..y1 (-M .. W-1+M, H-1+M), into the bordered buffer.
         auto fillBox = [&](int x0, int x1, int y0, int y1, float l) {
+            if (x0 > x1) {
+                if (M == 0 || x1 < -M) return;
+                x0 = x1;
+            }
+            if (y0 > y1) {
+                if (M == 0 || y1 < -M) return;
+                y0 = y1;
+            }
+            x0 = std::max(x0, -M);
+            x1 = std::min(x1, W - 1 + M);
+            y0 = std::max(y0, -M);
+            y1 = std::min(y1, H - 1 + M);
             for (int yy = y0; yy <= y1; ++yy) {
-                float* row = buf + static_cast<std::size_t>(yy) * static_cast<std::size_t>(W);
+                float* row = buf + static_cast<std::size_t>(yy + M) * static_cast<std::size_t>(PW) + static_cast<std::size_t>(M);
                 for (int xx = x0; xx <= x1; ++xx) row[xx] = std::min(row[xx], l);
             }
         };
-        // Pixel centres (x + 0.5, y + 0.5) inside [u0 - mpx, u1 + mpx] x [v0 - mpx, v1 + mpx]:
-        // columns ceil(u0 - mpx - 0.5) .. floor(u1 + mpx - 0.5), clamped to [-1, W] first (so the
-        // conversion to int is defined; NaN goes to -1) and empty when x0 > x1 after clamping
-        // to the image.
-        const float Wf = static_cast<float>(W), Hf = static_cast<float>(H);
-        auto ceilIn = [](float a, float hi) {
-            a = std::max(-1.0f, std::min(a, hi));
+        // Pixel centres (x + 0.5, y + 0.5) inside [u0, u1] x [v0, v1] (with a rounding tolerance):
+        // columns ceil(u0 - 0.5) .. floor(u1 - 0.5), clamped to [-M - 1, W + M] first (so the
+        // conversion to int is defined; NaN goes to the low end).
+        const float low = static_cast<float>(-M - 1), Wf = static_cast<float>(W + M), Hf = static_cast<float>(H + M);
+        auto ceilIn = [low](float a, float hi) {
+            a = std::max(low, std::min(a, hi));
             const int i = static_cast<int>(a);
             return i + (static_cast<float>(i) < a ? 1 : 0);
         };
-        auto floorIn = [](float a, float hi) {
-            a = std::max(-1.0f, std::min(a, hi));
+        auto floorIn = [low](float a, float hi) {
+            a = std::max(low, std::min(a, hi));
             const int i = static_cast<int>(a);
             return i - (static_cast<float>(i) > a ? 1 : 0);
         };
@@ -732,18 +753,16 @@ void Renderer::Impl::reprojectHitMesh(const FrameCtx& c, const LeapOptions& opt,
                 pd[x] = boxDepth(std::min(cmin[0][x], cmin[0][x + 1]), std::max(cmax[0][x], cmax[0][x + 1]),
                                  std::min(cmin[1][x], cmin[1][x + 1]), std::max(cmax[1][x], cmax[1][x + 1]),
                                  std::min(cmin[2][x], cmin[2][x + 1]), std::max(cmax[2][x], cmax[2][x + 1]));
-                rx0[x] = ceilIn(std::min(cmin[3][x], cmin[3][x + 1]) - mpx - 0.5f, Wf);
-                rx1[x] = floorIn(std::max(cmax[3][x], cmax[3][x + 1]) + mpx - 0.5f, Wf);
-                ry0[x] = ceilIn(std::min(cmin[4][x], cmin[4][x + 1]) - mpx - 0.5f, Hf);
-                ry1[x] = floorIn(std::max(cmax[4][x], cmax[4][x + 1]) + mpx - 0.5f, Hf);
+                rx0[x] = ceilIn(std::min(cmin[3][x], cmin[3][x + 1]) - tol - 0.5f, Wf);
+                rx1[x] = floorIn(std::max(cmax[3][x], cmax[3][x + 1]) + tol - 0.5f, Wf);
+                ry0[x] = ceilIn(std::min(cmin[4][x], cmin[4][x + 1]) - tol - 0.5f, Hf);
+                ry1[x] = floorIn(std::max(cmax[4][x], cmax[4][x + 1]) + tol - 0.5f, Hf);
             }
             for (std::size_t x = 0; x < np; ++x) {
                 if (sAny[x] == 0) continue; // no hit: covers nothing
                 ++count;
                 if (sAll[x] == 1) { // all four in front (the common case)
-                    const int x0 = std::max(0, rx0[x]), x1 = std::min(W - 1, rx1[x]);
-                    const int y0 = std::max(0, ry0[x]), y1 = std::min(H - 1, ry1[x]);
-                    if (x0 <= x1 && y0 <= y1) fillBox(x0, x1, y0, y1, pd[x]);
+                    fillBox(rx0[x], rx1[x], ry0[x], ry1[x], pd[x]);
                     continue;
                 }
                 // General: only the corners with a hit; one on or behind the eye plane makes the
@@ -773,13 +792,35 @@ void Renderer::Impl::reprojectHitMesh(const FrameCtx& c, const LeapOptions& opt,
                     whole = std::min(whole, l);
                     continue;
                 }
-                const int x0 = std::max(0, ceilIn(uv[0] - mpx - 0.5f, Wf)), x1 = std::min(W - 1, floorIn(uv[1] + mpx - 0.5f, Wf));
-                const int y0 = std::max(0, ceilIn(uv[2] - mpx - 0.5f, Hf)), y1 = std::min(H - 1, floorIn(uv[3] + mpx - 0.5f, Hf));
-                if (x0 <= x1 && y0 <= y1) fillBox(x0, x1, y0, y1, l);
+                fillBox(ceilIn(uv[0] - tol - 0.5f, Wf), floorIn(uv[1] + tol - 0.5f, Wf), ceilIn(uv[2] - tol - 0.5f, Hf),
+                        floorIn(uv[3] + tol - 0.5f, Hf), l);
             }
         }
     }
-    mergeThreadDepth(rThreads, threads);
+    mergeThreadDepth(rThreads, threads, meshPad);
+    // The min filter of radius M (square): along the rows into meshRow (W columns, every
+    // bordered row), then down the columns into depthBuf.
+    meshRow.resize(static_cast<std::size_t>(W) * static_cast<std::size_t>(PH));
+#pragma omp parallel for schedule(static) num_threads(threads) if (pixels >= 16384)
+    for (int y = 0; y < PH; ++y) {
+        const float* in = meshPad.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(PW);
+        float* o = meshRow.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(W);
+        for (int x = 0; x < W; ++x) {
+            float v = in[x];
+            for (int d = 1; d <= 2 * M; ++d) v = std::min(v, in[x + d]);
+            o[x] = v;
+        }
+    }
+#pragma omp parallel for schedule(static) num_threads(threads) if (pixels >= 16384)
+    for (int y = 0; y < H; ++y) {
+        float* o = depthBuf.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(W);
+        const float* in = meshRow.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(W);
+        for (int x = 0; x < W; ++x) o[x] = in[x];
+        for (int d = 1; d <= 2 * M; ++d) {
+            const float* r = in + static_cast<std::size_t>(d) * static_cast<std::size_t>(W);
+            for (int x = 0; x < W; ++x) o[x] = std::min(o[x], r[x]);
+        }
+    }
     if (whole < kHole)
         for (float& d : depthBuf)
             if (d < kHole) d = std::min(d, whole);

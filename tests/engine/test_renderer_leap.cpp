@@ -466,6 +466,7 @@ TEST(Leap, HitMeshIsExactStartsNearerAndThreadIndependent) {
             Renderer leap(ts.scene()), prc(ts.scene());
             RenderSettings s = leapSettings(true);
             s.leap.hitMesh = mesh == 1;
+            s.leap.meshMarginPx = 1; // on 64 x 64 pixels the default 3 costs more than it saves
             for (int f = 0; f < 10; ++f) {
                 const ViewParams v =
                     viewAt(turned(tubePose(t, g, 12.0 + 1.2 * f), ((f % 2) ? 0.5 : -0.5) * swing * M_PI / 180.0), 64, 64);

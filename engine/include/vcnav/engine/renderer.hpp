@@ -82,12 +82,14 @@ struct LeapOptions {
     // Beyond the paper: the start depths come from the previous frame's first-hit *points* (its
     // depth map) instead of its cells. Each 2x2 block of neighbouring previous pixels is a
     // patch of the surface; its corners' hit points are moved into the new view, and the pixels
-    // of the bounding box of their images (widened by footprintMarginPx) get the eye's distance
-    // to the corners' 3D bounding box, less one step and meshMarginVoxels voxel widths
+    // of the bounding box of their images (widened by meshMarginPx whole pixels) get the eye's
+    // distance to the corners' 3D bounding box, less one step and meshMarginVoxels voxel widths
     // (renderer_leap.cpp, reprojectHitMesh). The cells are still recorded; new-object detection,
-    // holes and the coherence fallback are unchanged. Off by default (measured: README).
+    // holes and the coherence fallback are unchanged; footprintMarginPx is the cells' only.
+    // Off by default (measured: README).
     bool hitMesh = false;
     double meshMarginVoxels = 1.0;
+    int meshMarginPx = 3;
     // Coherence rule: a frame whose view turned by more than this angle (forward vectors), or
     // whose eye moved by more than this distance, since the previous frame is rendered by DFB
     // alone (leapFellBack), as are the first frame and the frame after resetHistory(). The
