@@ -34,6 +34,7 @@ leap_check 15 hole-check=0
 leap_check 20 hole-check=0
 leap_check 15 hole-check=1
 leap_check 20 hole-check=1
+leap_check 15 mesh=1
 
 # The paper's sec. 6 case on real data: the same flight played backwards (the camera backs
 # down the airway looking forward, so walls and branches enter the view from behind and from
@@ -62,6 +63,13 @@ if [ -f "$ABDOMEN" ]; then
     leap_check 15 hole-check=0
     leap_check 15 hole-check=1
     leap_check 15 sub-depth=1
+    leap_check 15 mesh=1
+    # The hit mesh's widening (README "The hit mesh"): frames 255-264 of the antegrade flight
+    # hold a pixel that mesh-px=2 missed (frame 262, measured); the default (3) must miss none.
+    "$CLI" fly "$ABDOMEN" -o "$TMP/abdomen-ante.json" --speed 40 --fps 15 --continue-segments \
+        >"$TMP/fly.txt" || fail "fly (abdomen, antegrade): $(tail -1 "$TMP/fly.txt")"
+    PATHFILE=$TMP/abdomen-ante.json FRAMES=255:265
+    leap_check 0 mesh=1
 else
     echo "note: $ABDOMEN absent, the abdomen runs skipped"
 fi
