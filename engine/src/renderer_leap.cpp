@@ -602,7 +602,7 @@ void Renderer::Impl::mergeThreadDepth(int rThreads, int threads, std::vector<flo
 //  - the hull's image lies in the bounding box of the corners' images when every corner is in
 //    front of the eye plane (the projection is then a projective map that keeps segments, so
 //    the image of the hull is the hull of the images); pixels whose centre lies in that box,
-//    widened by footprintMarginPx for the surface between the samples, are the patch's
+//    widened by meshMarginPx pixels for the surface between the samples, are the patch's
 //    footprint;
 //  - Y may lie up to one step before X_q's sample along the previous ray (X_q is the first
 //    visible *sample*, the visible region may begin up to a step earlier), and off the hull by
