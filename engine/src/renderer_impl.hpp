@@ -301,7 +301,6 @@ struct Renderer::Impl {
                      RenderMode mode);
     void oracleRecord(const FrameCtx& c, const RenderSettings& s, Frame& out, const std::atomic<bool>* cancel);
     void renderLeap(const FrameCtx& c, const RenderSettings& s, Frame& out, const std::atomic<bool>* cancel);
-    // LeapOptions::hitMesh: start depths into depthBuf from prevDepth (renderer_leap.cpp).
     // The depth buffer that thread tid of rThreads writes its footprints into: `primary` itself
     // for one thread, else its own threadDepth entry (sized beforehand), reset to holes.
     float* threadDepthBuffer(int rThreads, int tid, std::vector<float>& primary);
