@@ -112,6 +112,8 @@ Renderer::Impl::Impl(const Scene& scene) {
     // axis (for a rectilinear grid these may come from different cells: an upper bound).
     const double gx = nx > 1 ? g.maxGap(0) : 0.0, gy = ny > 1 ? g.maxGap(1) : 0.0, gz = nz > 1 ? g.maxGap(2) : 0.0;
     halfDiagMax = 0.5 * std::sqrt(gx * gx + gy * gy + gz * gz);
+    for (const auto& axis : ax)
+        for (double gap : axis.gap) gapMax = std::max(gapMax, gap);
     // Float slack of a jump (see dfbFree): positions are doubles of magnitude <= the box size
     // plus the eye's distance, rounded to ~1e-16 relative; fractions are floats (~6e-8 relative
     // of a gap). 1e-3 mm plus 1e-7 of the largest extent dominates both by orders of magnitude.

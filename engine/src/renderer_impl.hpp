@@ -203,6 +203,7 @@ struct Renderer::Impl {
     std::size_t ox = 0, oy = 0, oz = 0; // offsets to the +1 neighbour (0 on one-voxel axes)
     glm::dvec3 extent{0.0};
     double halfDiagMax = 0.0; // H: largest cell half-diagonal (mm)
+    double gapMax = 0.0; // the largest gap between neighbouring voxel centres on any axis (0 for one voxel)
     double slackMm = 0.0;     // float-rounding slack of a DFB jump (see dfbFree)
     // The render field quantised for the jump loop: floor(D * 32) in uint16 (1/32 mm units,
     // saturating at 65535), i.e. rounded toward zero again, so never above D: the margin proof

@@ -653,9 +653,6 @@ void Renderer::Impl::reprojectHitMesh(const FrameCtx& c, const LeapOptions& opt,
             m.state[p] = static_cast<std::uint8_t>(!(t >= 0.0) ? 0 : front ? 1 : 2);
         }
     }
-    double gapMax = 0.0;
-    for (const auto& axis : ax)
-        for (double g : axis.gap) gapMax = std::max(gapMax, g);
     // The float coordinates' rounding (1e-7 relative) is covered by 1e-6 of the distance more.
     const float back = static_cast<float>(c.step + std::max(0.0, opt.meshMarginVoxels) * gapMax);
     // (b) The patches, rows of them in contiguous bands per thread, each into its own buffer
