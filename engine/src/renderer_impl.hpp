@@ -272,16 +272,16 @@ struct Renderer::Impl {
     std::vector<std::uint8_t> pixelDone;    // 1: final colour already written (detection)
     std::vector<std::uint8_t> pixelVisited; // detection: probed
     std::vector<std::int32_t> pixelUnique;  // previous pixel -> unique cell index (-1 none)
-    // Per-thread unique cells of a band of the previous cell buffer (parallel hashing), and
-    // each band's local -> global unique index.
-    struct BandUnique {
-        std::vector<std::int64_t> table, cells;
-        std::vector<std::int32_t> slot, toGlobal;
-        std::vector<std::int32_t> ownerBand; // merge: earliest band holding the cell (-1: this one)
-        std::size_t fresh = 0, offset = 0;   // merge: first occurrences, and their first number
+    // LEAP's unique cells: one share per thread (cells split by their hash), its runs' cells,
+    // its set of distinct cells (open addressing, slot: index in `cells`), and where its cells
+    // begin in uniqueOrder.
+    struct CellShare {
+        std::vector<std::int64_t> runs, table, cells;
+        std::vector<std::int32_t> slot;
+        std::size_t offset = 0;
     };
-    std::vector<std::int64_t> uniqueOrder; // unique cells in scan order of first occurrence
-    std::vector<BandUnique> bands;
+    std::vector<std::int64_t> uniqueOrder; // the unique cells, share after share
+    std::vector<CellShare> shares;
     struct CellProj {
         std::int64_t cell;
         double uPrev, vPrev, uCur, vCur; // centre projected in the previous / current frame

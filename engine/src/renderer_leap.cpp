@@ -59,125 +59,87 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         reprojectHitMesh(c, opt, threads, reprojected);
     } else {
         // (1) Unique cells of the previous cell buffer (paper sec. 6: many pixels share a cell;
-        // each is reprojected once). Open-addressing hashes: each thread dedupes its own band of
-        // the buffer, then the bands are merged in order. A cell's first occurrence in scan order
-        // lies in the first band that holds it, at its first place there, so the merged list is
-        // ordered exactly as a single scan would order it, for any thread count.
+        // each is reprojected once). The cells are shared out among the threads by a hash of the
+        // cell: each thread scans the whole buffer, takes the first pixel of every run of equal
+        // cells (a row repeats a cell over neighbouring pixels) whose cell is in its share, and
+        // keeps the distinct ones in its own open-addressing set. No cell is in two shares, so
+        // the list of unique cells is the shares one after another. (Until 2026-12-18 each thread
+        // hashed a band of pixels and the bands were merged, each band's cells looked up in every
+        // earlier band's table: about 40 more lines for the same time. Measured, pipe 256x256,
+        // three alternating rounds: bands 0.69-0.75 ms at 1 thread and 0.78-0.82 at 2, shares
+        // 0.68-0.69 and 0.79-0.94. Neither gains from the second thread; an empty parallel region
+        // here costs 0.01 ms, so it is not the team's start.) The list's order depends on the
+        // thread count; nothing computed from it does: each footprint is a minimum into the depth
+        // buffer (exact in any order), and the hole check marks a cell by the cells' own values
+        // (tests/engine/test_renderer_leap.cpp, SameImageForAnyThreadCount, 1 to 3 threads).
         const std::size_t prevPixels = prevCells.size();
         const int hThreads = prevPixels >= 65536 ? std::max(1, threads) : 1;
-        if (bands.size() < static_cast<std::size_t>(hThreads)) bands.resize(static_cast<std::size_t>(hThreads));
-        pixelUnique.resize(prevPixels);
+        if (shares.size() < static_cast<std::size_t>(hThreads)) shares.resize(static_cast<std::size_t>(hThreads));
+        auto hashOf = [](std::int64_t cell) { return static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull; };
+        // The share from the hash's top bits, the table slot from bits 20 and up (below 44 for any
+        // table this makes), so that a share's cells still spread over its whole table.
+        auto shareOf = [hThreads](std::uint64_t h) {
+            return static_cast<int>(((h >> 32) * static_cast<std::uint64_t>(hThreads)) >> 32);
+        };
         // Open addressing: the slot that holds `cell`, or the empty slot where it would go.
-        auto probe = [](const std::vector<std::int64_t>& table, std::int64_t cell) -> std::size_t {
+        auto probe = [](const std::vector<std::int64_t>& table, std::int64_t cell, std::uint64_t h) -> std::size_t {
             const std::size_t mask = table.size() - 1;
-            std::size_t h = ((static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> 20) & mask;
-            while (table[h] != cell && table[h] >= 0) h = (h + 1) & mask;
-            return h;
+            std::size_t i = (h >> 20) & mask;
+            while (table[i] != cell && table[i] >= 0) i = (i + 1) & mask;
+            return i;
         };
-        auto insert = [&](std::vector<std::int64_t>& table, std::vector<std::int32_t>& slot, std::int64_t cell,
-                          std::int32_t next, bool& added) -> std::int32_t {
-            const std::size_t h = probe(table, cell);
-            added = table[h] != cell;
-            if (added) {
-                table[h] = cell;
-                slot[h] = next;
-            }
-            return slot[h];
+        auto runStart = [&](std::size_t p, std::size_t p0) {
+            return prevCells[p] >= 0 && (p == p0 || prevCells[p - 1] != prevCells[p]);
         };
-        auto bandStart = [&](int t) {
-            return prevPixels * static_cast<std::size_t>(t) / static_cast<std::size_t>(hThreads);
-        };
-        // A loop over the bands (not one band per team member): the team may be smaller than
+        // A loop over the shares (not one share per team member): the team may be smaller than
         // asked for (a render called from inside another parallel region gets one thread).
 #pragma omp parallel for schedule(static, 1) num_threads(hThreads)
         for (int t = 0; t < hThreads; ++t) {
-            BandUnique& band = bands[static_cast<std::size_t>(t)];
-            const std::size_t p0 = bandStart(t), p1 = bandStart(t + 1);
-            // A band holds at most as many distinct cells as it has runs of equal cells (rows of
-            // the buffer repeat a cell over neighbouring pixels): the table is sized by the runs,
-            // at most half full, rather than by the pixels.
-            std::size_t runs = 0;
-            for (std::size_t p = p0; p < p1; ++p) runs += (prevCells[p] >= 0 && (p == p0 || prevCells[p - 1] != prevCells[p])) ? 1 : 0;
+            CellShare& sh = shares[static_cast<std::size_t>(t)];
+            sh.runs.clear();
+            for (std::size_t p = 0; p < prevPixels; ++p)
+                if (runStart(p, 0) && shareOf(hashOf(prevCells[p])) == t) sh.runs.push_back(prevCells[p]);
+            // At most half full: it holds at most as many cells as the share has runs.
             std::size_t cap = 1;
-            while (cap < 2 * runs + 2) cap <<= 1;
-            band.table.assign(cap, -1);
-            band.slot.resize(cap);
-            band.cells.clear();
-            for (std::size_t p = p0; p < p1; ++p) {
-                const std::int64_t cell = prevCells[p];
-                if (cell < 0) {
-                    pixelUnique[p] = -1;
-                    continue;
-                }
-                if (p > p0 && prevCells[p - 1] == cell) {
-                    pixelUnique[p] = pixelUnique[p - 1];
-                    continue;
-                }
-                bool added = false;
-                pixelUnique[p] = insert(band.table, band.slot, cell, static_cast<std::int32_t>(band.cells.size()), added);
-                if (added) band.cells.push_back(cell);
+            while (cap < 2 * sh.runs.size() + 2) cap <<= 1;
+            sh.table.assign(cap, -1);
+            sh.slot.resize(cap);
+            sh.cells.clear();
+            for (const std::int64_t cell : sh.runs) {
+                const std::size_t i = probe(sh.table, cell, hashOf(cell));
+                if (sh.table[i] == cell) continue;
+                sh.table[i] = cell;
+                sh.slot[i] = static_cast<std::int32_t>(sh.cells.size());
+                sh.cells.push_back(cell);
             }
         }
-        // Merge: a cell's global index is its rank among first occurrences in scan order. A cell
-        // of band t occurs first in band t unless an earlier band holds it (looked up in their
-        // read-only tables, in parallel); the first occurrences are then numbered band by band
-        // (a prefix over the bands' counts), and every later occurrence takes the number of its
-        // first. The whole merge is parallel over the bands; only the prefix is serial.
         std::vector<std::int64_t>& order = uniqueOrder;
-        if (hThreads == 1) {
-            order.assign(bands[0].cells.begin(), bands[0].cells.end());
-        } else {
-            auto find = [&](const BandUnique& band, std::int64_t cell) -> std::int32_t {
-                const std::size_t h = probe(band.table, cell);
-                return band.table[h] == cell ? band.slot[h] : -1;
-            };
+        order.clear();
+        for (int t = 0; t < hThreads; ++t) {
+            CellShare& sh = shares[static_cast<std::size_t>(t)];
+            sh.offset = order.size();
+            order.insert(order.end(), sh.cells.begin(), sh.cells.end());
+        }
+        // The hole check compares the cells of neighbouring pixels: each pixel's index into the
+        // list, looked up in its cell's share (read-only now), in bands of pixels.
+        if (opt.holeCheck) {
+            pixelUnique.resize(prevPixels);
 #pragma omp parallel for schedule(static, 1) num_threads(hThreads)
             for (int t = 0; t < hThreads; ++t) {
-                BandUnique& band = bands[static_cast<std::size_t>(t)];
-                const std::size_t n = band.cells.size();
-                band.ownerBand.assign(n, -1);
-                band.toGlobal.resize(n);
-                std::size_t fresh = 0;
-                for (std::size_t q = 0; q < n; ++q) {
-                    for (int e = 0; e < t; ++e) {
-                        const std::int32_t idx = find(bands[static_cast<std::size_t>(e)], band.cells[q]);
-                        if (idx >= 0) {
-                            band.ownerBand[q] = e;
-                            band.toGlobal[q] = idx;
-                            break;
-                        }
+                const std::size_t p0 = prevPixels * static_cast<std::size_t>(t) / static_cast<std::size_t>(hThreads);
+                const std::size_t p1 = prevPixels * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(hThreads);
+                for (std::size_t p = p0; p < p1; ++p) {
+                    const std::int64_t cell = prevCells[p];
+                    if (cell < 0) {
+                        pixelUnique[p] = -1;
+                    } else if (!runStart(p, p0)) {
+                        pixelUnique[p] = pixelUnique[p - 1];
+                    } else {
+                        const std::uint64_t h = hashOf(cell);
+                        const CellShare& sh = shares[static_cast<std::size_t>(shareOf(h))];
+                        pixelUnique[p] = static_cast<std::int32_t>(sh.offset) + sh.slot[probe(sh.table, cell, h)];
                     }
-                    fresh += band.ownerBand[q] < 0 ? 1 : 0;
                 }
-                band.fresh = fresh;
-            }
-            std::size_t total = 0;
-            for (int t = 0; t < hThreads; ++t) {
-                bands[static_cast<std::size_t>(t)].offset = total;
-                total += bands[static_cast<std::size_t>(t)].fresh;
-            }
-            order.resize(total);
-#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
-            for (int t = 0; t < hThreads; ++t) {
-                BandUnique& band = bands[static_cast<std::size_t>(t)];
-                std::size_t r = band.offset;
-                for (std::size_t q = 0; q < band.cells.size(); ++q)
-                    if (band.ownerBand[q] < 0) {
-                        band.toGlobal[q] = static_cast<std::int32_t>(r);
-                        order[r++] = band.cells[q];
-                    }
-            }
-            // Later occurrences read their first occurrence's number (always a first occurrence
-            // in its band, numbered above, and never rewritten here).
-#pragma omp parallel for schedule(static, 1) num_threads(hThreads)
-            for (int t = 0; t < hThreads; ++t) {
-                BandUnique& band = bands[static_cast<std::size_t>(t)];
-                for (std::size_t q = 0; q < band.cells.size(); ++q)
-                    if (band.ownerBand[q] >= 0)
-                        band.toGlobal[q] =
-                            bands[static_cast<std::size_t>(band.ownerBand[q])].toGlobal[static_cast<std::size_t>(band.toGlobal[q])];
-                for (std::size_t p = bandStart(t); p < bandStart(t + 1); ++p)
-                    if (pixelUnique[p] >= 0) pixelUnique[p] = band.toGlobal[static_cast<std::size_t>(pixelUnique[p])];
             }
         }
         // Every field of a CellProj is written by the projection below (the previous frame's

@@ -157,6 +157,32 @@ TEST(Leap, ConservativeEqualsPrcOnSmoothFlights) {
     }
 }
 
+// Three frames 20, 21 and 22 mm along the tube at WxH, rendered with `base` by three renderers
+// on 1, 2 and 3 threads: the same images, depths, cells and statistics.
+void expectSameForThreadCounts(const TestScene& ts, const TubeSpec& t, const Grid& g, RenderSettings base, int W, int H,
+                               const char* what) {
+    Renderer one(ts.scene()), two(ts.scene()), three(ts.scene());
+    RenderSettings s[3] = {base, base, base};
+    for (int i = 0; i < 3; ++i) s[i].threads = i + 1;
+    for (int f = 0; f < 3; ++f) {
+        const ViewParams v = viewAt(tubePose(t, g, 20.0 + 1.0 * f), W, H);
+        Frame a, b, c;
+        one.render(v, s[0], a);
+        two.render(v, s[1], b);
+        three.render(v, s[2], c);
+        EXPECT_TRUE(sameFrame(a, b)) << what << " frame " << f;
+        EXPECT_TRUE(sameFrame(a, c)) << what << " frame " << f;
+        EXPECT_EQ(a.stats.samples, b.stats.samples) << what;
+        EXPECT_EQ(a.stats.samples, c.stats.samples) << what;
+        EXPECT_EQ(a.stats.holePixels, c.stats.holePixels) << what;
+        EXPECT_EQ(a.stats.reprojectedCells, b.stats.reprojectedCells) << what;
+        EXPECT_EQ(a.stats.reprojectedCells, c.stats.reprojectedCells) << what;
+        if (f > 0) {
+            EXPECT_GT(a.stats.reprojectedCells, 0u) << what;
+        }
+    }
+}
+
 TEST(Leap, SameImageForAnyThreadCount) {
     const TubeSpec t;
     TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
@@ -172,25 +198,12 @@ TEST(Leap, SameImageForAnyThreadCount) {
         EXPECT_EQ(a.stats.newObjectPixels, b.stats.newObjectPixels);
         EXPECT_EQ(a.stats.holePixels, b.stats.holePixels);
     }
-    // From 65536 pixels the unique cells are hashed in bands, one per thread, and merged.
-    Renderer three(ts.scene());
-    one.resetHistory();
-    two.resetHistory();
-    for (int f = 0; f < 3; ++f) {
-        const ViewParams v = viewAt(tubePose(t, g, 20.0 + 1.0 * f), 256, 256);
-        Frame a, b, c;
-        one.render(v, leapSettings(false, 1), a);
-        two.render(v, leapSettings(false, 2), b);
-        three.render(v, leapSettings(false, 3), c);
-        EXPECT_TRUE(sameFrame(a, b)) << f;
-        EXPECT_TRUE(sameFrame(a, c)) << f;
-        EXPECT_EQ(a.stats.reprojectedCells, b.stats.reprojectedCells);
-        EXPECT_EQ(a.stats.reprojectedCells, c.stats.reprojectedCells);
-        EXPECT_EQ(a.stats.samples, c.stats.samples);
-        if (f > 0) {
-            EXPECT_GT(a.stats.reprojectedCells, 0u);
-        }
-    }
+    // From 65536 pixels the unique cells are split among the threads by their hash; with the
+    // hole check each pixel's cell is then looked up in its share.
+    RenderSettings paper = leapSettings(false);
+    expectSameForThreadCounts(ts, t, g, paper, 256, 256, "cells");
+    paper.leap.holeCheck = true;
+    expectSameForThreadCounts(ts, t, g, paper, 256, 256, "cells, hole check");
 }
 
 TEST(Leap, FrameCutsAndCoherenceRule) {
@@ -487,19 +500,7 @@ TEST(Leap, HitMeshIsExactStartsNearerAndThreadIndependent) {
                     static_cast<unsigned long long>(approach[0]), static_cast<unsigned long long>(approach[1]));
         EXPECT_LT(approach[1], approach[0]);
     }
-    Renderer one(ts.scene()), two(ts.scene()), three(ts.scene());
-    RenderSettings s1 = leapSettings(false, 1), s2 = leapSettings(false, 2), s3 = leapSettings(false, 3);
-    s1.leap.hitMesh = s2.leap.hitMesh = s3.leap.hitMesh = true;
-    for (int f = 0; f < 3; ++f) {
-        const ViewParams v = viewAt(tubePose(t, g, 20.0 + 1.0 * f), 96, 96);
-        Frame a, b, c;
-        one.render(v, s1, a);
-        two.render(v, s2, b);
-        three.render(v, s3, c);
-        EXPECT_TRUE(sameFrame(a, b)) << f;
-        EXPECT_TRUE(sameFrame(a, c)) << f;
-        EXPECT_EQ(a.stats.samples, b.stats.samples);
-        EXPECT_EQ(a.stats.samples, c.stats.samples);
-        EXPECT_EQ(a.stats.holePixels, c.stats.holePixels);
-    }
+    RenderSettings mesh = leapSettings(false);
+    mesh.leap.hitMesh = true;
+    expectSameForThreadCounts(ts, t, g, mesh, 96, 96, "hit mesh");
 }
