@@ -32,6 +32,9 @@ find_package(Threads REQUIRED)
 if(VCNAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # The renderer checks that the AVX2 approach hands the scalar march the very sample it would
+  # compute itself (renderer_impl.hpp, checkApproachStop).
+  add_compile_definitions(VCNAV_CHECK_APPROACH_STOP)
 endif()
 if(VCNAV_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

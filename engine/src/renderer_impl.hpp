@@ -12,8 +12,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <vector>
 
@@ -104,6 +107,15 @@ struct Sample {
     std::size_t base = 0; // linear index of the cell's lowest corner
 };
 
+// Where approach8 stopped a ray: the sample it evaluated there (its cell, fractions and HU,
+// computed as locate() and huAt() compute them), for march to take over without evaluating it
+// again. valid: the ray stopped before its end at a sample of a visible cell.
+struct ApproachStop {
+    Sample s;
+    float hu = 0.0f;
+    bool valid = false;
+};
+
 struct Accum {
     float r = 0, g = 0, b = 0, a = 0;
     float depth = -1.0f;
@@ -191,6 +203,7 @@ struct Renderer::Impl {
     using Ray = detail::Ray;
     using Sample = detail::Sample;
     using Accum = detail::Accum;
+    using ApproachStop = detail::ApproachStop;
     using FrameCtx = detail::FrameCtx;
 
     explicit Impl(const Scene& scene);
@@ -557,10 +570,13 @@ struct Renderer::Impl {
     // empty samples. record: ORACLE's list of visible k (nullptr otherwise). fieldFirst: the
     // test order to start with (below); dfbTile passes false after approach8, which leaves a
     // ray where the field has just given nothing.
+    // stop: approach8's last sample of this ray (k is its sample), evaluated there already.
     template <bool kJump>
     VCNAV_HOT inline void march(const FrameCtx& c, const Ray& ray, std::int64_t k, Accum& acc,
-                      std::vector<std::int32_t>* record = nullptr, bool fieldFirst = true) const {
+                      std::vector<std::int32_t>* record = nullptr, bool fieldFirst = true,
+                      const ApproachStop* stop = nullptr) const {
         Sample s;
+        bool handed = stop != nullptr && stop->valid;
         // DFB's order of the two exact tests, adapted to where the ray is. In free space the
         // field comes first: free > 0 proves the sample empty (dfbFree), so the cell bits and
         // the interpolation are skipped, also in the last two steps before a wall where no jump
@@ -571,12 +587,20 @@ struct Renderer::Impl {
         // opacity for every sample, so the image is unchanged.
         while (k < ray.kEnd) {
             const double t = ray.t0 + static_cast<double>(k) * c.step;
-            locate(ray.o + t * ray.d, s);
+            if (handed) {
+                s = stop->s; // the very cell and fractions locate() gives (renderer_simd.cpp)
+#ifdef VCNAV_CHECK_APPROACH_STOP
+                checkApproachStop(ray.o + t * ray.d, *stop);
+#endif
+            } else {
+                locate(ray.o + t * ray.d, s);
+            }
             ++acc.samples;
             bool visibleCell = true;
             if constexpr (kJump) {
-                if (!fieldFirst) visibleCell = cellMayBeVisible(s.base);
-                if (fieldFirst || !visibleCell) {
+                if (handed) {} // approach8 read its cell bit: visible
+                else if (!fieldFirst) visibleCell = cellMayBeVisible(s.base);
+                if (!handed && (fieldFirst || !visibleCell)) {
                     const double free = dfbFree(s);
                     if (free > 0.0) {
                         fieldFirst = true;
@@ -603,7 +627,8 @@ struct Renderer::Impl {
             // PRC is pure ray casting (DESIGN.md sec. 4): it interpolates every sample. The
             // skipping modes first ask the cell's visibility bit: a sample in an invisible cell
             // has opacity exactly 0 (see cellVisible), so the answer is the same, bit for bit.
-            const float a = visibleCell ? alphaOf(huAt(s), h, w) : 0.0f;
+            const float a = visibleCell ? alphaOf(handed ? stop->hu : huAt(s), h, w) : 0.0f;
+            handed = false;
             if (a == 0.0f) {
                 if constexpr (kJump) {
                     // The field gave nothing here (free <= 0); the block skip may still (only an
@@ -636,6 +661,25 @@ struct Renderer::Impl {
         if (acc.cell < 0) acc.approach = acc.samples;
     }
 
+#ifdef VCNAV_CHECK_APPROACH_STOP
+    // Sanitizer builds (CMakeLists.txt): what approach8 hands to march must be what locate()
+    // and huAt() give at that position, bit for bit (a 1-ulp fraction would change a shade by
+    // too little for the tests' 8-bit images to show); anything else aborts the test.
+    void checkApproachStop(const glm::dvec3& p, const ApproachStop& st) const {
+        Sample q;
+        locate(p, q);
+        const float hu = huAt(q);
+        if (q.i != st.s.i || q.j != st.s.j || q.k != st.s.k || q.base != st.s.base ||
+            std::bit_cast<std::uint32_t>(q.fx) != std::bit_cast<std::uint32_t>(st.s.fx) ||
+            std::bit_cast<std::uint32_t>(q.fy) != std::bit_cast<std::uint32_t>(st.s.fy) ||
+            std::bit_cast<std::uint32_t>(q.fz) != std::bit_cast<std::uint32_t>(st.s.fz) ||
+            std::bit_cast<std::uint32_t>(hu) != std::bit_cast<std::uint32_t>(st.hu)) {
+            std::fprintf(stderr, "approach8 handed march a sample that locate()/huAt() do not give\n");
+            std::abort();
+        }
+    }
+#endif
+
     // The approach of up to kSimdRays rays in AVX2 (uniform grids; renderer_simd.cpp): advances
     // each k[r] over samples proved empty (field jump, invisible cell, or a kZero LUT class),
     // counting samples and jumps in acc[r]; stops each ray at its first sample that may have
@@ -643,7 +687,9 @@ struct Renderer::Impl {
     static constexpr int kGroups = 2; // groups of 4 rays approach8 steps in turn
     static constexpr int kSimdRays = 4 * kGroups;
     // useField false: test (a) is left out (the shell, where it clears next to nothing).
-    void approach8(const FrameCtx& c, const Ray* rays, std::int64_t* k, Accum* acc, bool useField) const;
+    // stop[r]: where ray r stopped, for march.
+    void approach8(const FrameCtx& c, const Ray* rays, std::int64_t* k, Accum* acc, bool useField,
+                   ApproachStop* stop) const;
     static bool cpuHasAvx2();
     bool simdApproach = false; // approach8 usable: AVX2, render field, uniform grid, every axis n >= 2
 
@@ -667,6 +713,7 @@ struct Renderer::Impl {
                 Accum acc[kSimdRays];
                 std::int64_t k[kSimdRays] = {};
                 std::size_t idx[kSimdRays] = {};
+                ApproachStop stop[kSimdRays];
                 int m = 0;
                 for (; m < kSimdRays && x < x1; ++x) {
                     const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
@@ -679,10 +726,10 @@ struct Renderer::Impl {
                 if (simd && m > 0) {
                     bool fromStart = false;
                     for (int r = 0; r < m; ++r) fromStart |= k[r] == 0;
-                    approach8(c, rays, k, acc, !reprojectedStarts || fromStart);
+                    approach8(c, rays, k, acc, !reprojectedStarts || fromStart, stop);
                 }
                 for (int r = 0; r < m; ++r) {
-                    march<true>(c, rays[r], k[r], acc[r], nullptr, !simd);
+                    march<true>(c, rays[r], k[r], acc[r], nullptr, !simd, &stop[r]);
                     writePixel(out, idx[r], acc[r]);
                     tot.add(acc[r]);
                 }
