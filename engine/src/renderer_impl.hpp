@@ -123,6 +123,10 @@ struct Accum {
     std::int64_t firstK = -1;
     std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
     bool terminated = false;
+    // The central differences at the 8 corners of the cell last shaded on this ray (gradientAt):
+    // consecutive shaded samples of a ray often lie in one cell.
+    std::size_t gradCell = ~std::size_t{0};
+    float gx[8], gy[8], gz[8];
 };
 
 enum LutClass : std::uint8_t { kZero = 0, kPositive = 1, kMixed = 2 };
@@ -397,21 +401,27 @@ struct Renderer::Impl {
     float exactAlpha(float hu) const { return correctedAlpha(tf.opacityAt(static_cast<double>(hu))); }
 
     // Gradient: central differences at the cell's 8 corners, trilinearly interpolated.
-    VCNAV_HOT inline void gradientAt(const Sample& s, float g[3]) const {
+    VCNAV_HOT inline void gradientAt(const Sample& s, float g[3], Accum& acc) const {
         if (s.i >= 1 && s.i + 2 < nx && s.j >= 1 && s.j + 2 < ny && s.k >= 1 && s.k + 2 < nz) {
-            // Interior cell (almost every shaded sample): fixed neighbour offsets.
-            const std::int16_t* p = vol->data() + s.base;
-            const std::ptrdiff_t X = 1, Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
-            const float* ix = ax[0].cdInv.data() + s.i;
-            const float* iy = ax[1].cdInv.data() + s.j;
-            const float* iz = ax[2].cdInv.data() + s.k;
-            float gx[8], gy[8], gz[8];
-            for (int c = 0; c < 8; ++c) {
-                const int a = c & 1, b = (c >> 1) & 1, d = c >> 2;
-                const std::int16_t* q = p + a * X + b * Y + d * Z;
-                gx[c] = static_cast<float>(q[X] - q[-X]) * ix[a];
-                gy[c] = static_cast<float>(q[Y] - q[-Y]) * iy[b];
-                gz[c] = static_cast<float>(q[Z] - q[-Z]) * iz[d];
+            // Interior cell (almost every shaded sample): fixed neighbour offsets. The corners'
+            // differences depend on the cell only: kept in acc for the ray's next sample.
+            float* gx = acc.gx;
+            float* gy = acc.gy;
+            float* gz = acc.gz;
+            if (acc.gradCell != s.base) {
+                acc.gradCell = s.base;
+                const std::int16_t* p = vol->data() + s.base;
+                const std::ptrdiff_t X = 1, Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
+                const float* ix = ax[0].cdInv.data() + s.i;
+                const float* iy = ax[1].cdInv.data() + s.j;
+                const float* iz = ax[2].cdInv.data() + s.k;
+                for (int c = 0; c < 8; ++c) {
+                    const int a = c & 1, b = (c >> 1) & 1, d = c >> 2;
+                    const std::int16_t* q = p + a * X + b * Y + d * Z;
+                    gx[c] = static_cast<float>(q[X] - q[-X]) * ix[a];
+                    gy[c] = static_cast<float>(q[Y] - q[-Y]) * iy[b];
+                    gz[c] = static_cast<float>(q[Z] - q[-Z]) * iz[d];
+                }
             }
             auto tri = [&](const float* q) {
                 const float x00 = q[0] + s.fx * (q[1] - q[0]), x10 = q[2] + s.fx * (q[3] - q[2]);
@@ -456,7 +466,7 @@ struct Renderer::Impl {
                                float w, Accum& acc) const {
         ++acc.shaded;
         float g[3];
-        gradientAt(s, g);
+        gradientAt(s, g, acc);
         const float len2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
         float ndl = 1.0f;
         if (len2 > 0.0f) {
