@@ -703,6 +703,16 @@ struct Renderer::Impl {
     static bool cpuHasAvx2();
     bool simdApproach = false; // approach8 usable: AVX2, render field, uniform grid, every axis n >= 2
 
+    // DFB for the m <= kSimdRays rays (the rest of the arrays unused): through approach8 when
+    // simd (useField: with the field test), then each by march from where it stopped, with the
+    // sample approach8 stopped at.
+    VCNAV_HOT inline void castGroup(const FrameCtx& c, const Ray* rays, std::int64_t* k, Accum* acc, int m, bool simd,
+                                    bool useField) const {
+        ApproachStop stop[kSimdRays];
+        if (simd && m > 0) approach8(c, rays, k, acc, useField, stop);
+        for (int r = 0; r < m; ++r) march<true>(c, rays[r], k[r], acc[r], nullptr, !simd, &stop[r]);
+    }
+
     // DFB for the pixels [x0, x1) x [y0, y1): kSimdRays rays of a row at a time through
     // approach8 when simd, then each through march from where it stopped (cell bit first).
     // reprojectedStarts (LEAP): a group whose rays all start past their first sample starts in
@@ -723,7 +733,6 @@ struct Renderer::Impl {
                 Accum acc[kSimdRays];
                 std::int64_t k[kSimdRays] = {};
                 std::size_t idx[kSimdRays] = {};
-                ApproachStop stop[kSimdRays];
                 int m = 0;
                 for (; m < kSimdRays && x < x1; ++x) {
                     const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
@@ -733,13 +742,10 @@ struct Renderer::Impl {
                     idx[m] = i;
                     ++m;
                 }
-                if (simd && m > 0) {
-                    bool fromStart = false;
-                    for (int r = 0; r < m; ++r) fromStart |= k[r] == 0;
-                    approach8(c, rays, k, acc, !reprojectedStarts || fromStart, stop);
-                }
+                bool fromStart = false;
+                for (int r = 0; r < m; ++r) fromStart |= k[r] == 0;
+                castGroup(c, rays, k, acc, m, simd, !reprojectedStarts || fromStart);
                 for (int r = 0; r < m; ++r) {
-                    march<true>(c, rays[r], k[r], acc[r], nullptr, !simd, &stop[r]);
                     writePixel(out, idx[r], acc[r]);
                     tot.add(acc[r]);
                 }

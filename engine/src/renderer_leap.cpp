@@ -469,19 +469,33 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         while (!frontier.empty()) {
             const long n = static_cast<long>(frontier.size());
             nextFrontier.clear();
-#pragma omp parallel for schedule(dynamic, 16) num_threads(threads) reduction(+ : samples, shaded, jumps, approach)
-            for (long q = 0; q < n; ++q) {
-                const std::size_t p = static_cast<std::size_t>(frontier[static_cast<std::size_t>(q)]);
-                const int x = static_cast<int>(p % static_cast<std::size_t>(c.W)), y = static_cast<int>(p / static_cast<std::size_t>(c.W));
-                const Ray ray = makeRay(c, x, y);
-                Accum acc;
-                march<true>(c, ray, 0, acc);
-                samples += acc.samples;
-                approach += acc.approach;
-                shaded += acc.shaded;
-                jumps += acc.jumps;
-                writePixel(out, p, acc);
-                pixelDone[p] = (acc.firstK >= 0 && acc.firstK < kStartOf(ray, depthBuf[p])) ? 2 : 1;
+            // Groups of kSimdRays probes, cast as DFB casts its rows (castGroup: the AVX2 approach
+            // with the field, from t0).
+            const long groups = (n + kSimdRays - 1) / kSimdRays;
+            const bool simd = simdApproach && s.simd;
+#pragma omp parallel for schedule(dynamic, 2) num_threads(threads) reduction(+ : samples, shaded, jumps, approach)
+            for (long gq = 0; gq < groups; ++gq) {
+                const long q0 = gq * kSimdRays;
+                const int m = static_cast<int>(std::min<long>(kSimdRays, n - q0));
+                Ray rays[kSimdRays];
+                Accum acc[kSimdRays];
+                std::int64_t k[kSimdRays] = {};
+                std::size_t px[kSimdRays] = {};
+                for (int r = 0; r < m; ++r) {
+                    px[r] = static_cast<std::size_t>(frontier[static_cast<std::size_t>(q0 + r)]);
+                    rays[r] = makeRay(c, static_cast<int>(px[r] % static_cast<std::size_t>(c.W)),
+                                      static_cast<int>(px[r] / static_cast<std::size_t>(c.W)));
+                }
+                castGroup(c, rays, k, acc, m, simd, true);
+                for (int r = 0; r < m; ++r) {
+                    const std::size_t p = px[r];
+                    samples += acc[r].samples;
+                    approach += acc[r].approach;
+                    shaded += acc[r].shaded;
+                    jumps += acc[r].jumps;
+                    writePixel(out, p, acc[r]);
+                    pixelDone[p] = (acc[r].firstK >= 0 && acc[r].firstK < kStartOf(rays[r], depthBuf[p])) ? 2 : 1;
+                }
             }
             for (long q = 0; q < n; ++q) {
                 const std::size_t p = static_cast<std::size_t>(frontier[static_cast<std::size_t>(q)]);
