@@ -76,8 +76,10 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         const int hThreads = prevPixels >= 65536 ? std::max(1, threads) : 1;
         if (shares.size() < static_cast<std::size_t>(hThreads)) shares.resize(static_cast<std::size_t>(hThreads));
         auto hashOf = [](std::int64_t cell) { return static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull; };
-        // The share from the hash's top bits, the table slot from bits 20 and up (below 44 for any
-        // table this makes), so that a share's cells still spread over its whole table.
+        // The share from the hash's high half (its top bits decide it), the table slot from bits
+        // 20 to 49 at most (the largest image, 16384x16384), so that a share's cells
+        // still spread over its whole table. Any overlap would only crowd the table, never make
+        // a lookup wrong.
         auto shareOf = [hThreads](std::uint64_t h) {
             return static_cast<int>(((h >> 32) * static_cast<std::uint64_t>(hThreads)) >> 32);
         };
