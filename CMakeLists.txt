@@ -32,9 +32,10 @@ find_package(Threads REQUIRED)
 if(VCNAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
-  # The renderer checks that the AVX2 approach hands the scalar march the very sample it would
-  # compute itself (renderer_impl.hpp, checkApproachStop).
-  add_compile_definitions(VCNAV_CHECK_APPROACH_STOP)
+  # The renderer checks every value it reuses instead of computing it again against a fresh
+  # computation, bit for bit: the sample the AVX2 approach hands the scalar march
+  # (checkApproachStop) and the gradient's kept corner differences (gradientAt).
+  add_compile_definitions(VCNAV_CHECK_REUSED_VALUES)
 endif()
 if(VCNAV_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -423,6 +423,27 @@ struct Renderer::Impl {
                     gz[c] = static_cast<float>(q[Z] - q[-Z]) * iz[d];
                 }
             }
+#ifdef VCNAV_CHECK_REUSED_VALUES
+            // Every mode shades with this cache, so comparing modes cannot see a wrong corner:
+            // sanitizer builds compute all eight afresh and compare, bit for bit.
+            {
+                const std::int16_t* p = vol->data() + s.base;
+                const std::ptrdiff_t X = 1, Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
+                for (int c = 0; c < 8; ++c) {
+                    const int a = c & 1, b = (c >> 1) & 1, d = c >> 2;
+                    const std::int16_t* q = p + a * X + b * Y + d * Z;
+                    const float fx = static_cast<float>(q[X] - q[-X]) * ax[0].cdInv[static_cast<std::size_t>(s.i + a)];
+                    const float fy = static_cast<float>(q[Y] - q[-Y]) * ax[1].cdInv[static_cast<std::size_t>(s.j + b)];
+                    const float fz = static_cast<float>(q[Z] - q[-Z]) * ax[2].cdInv[static_cast<std::size_t>(s.k + d)];
+                    if (std::bit_cast<std::uint32_t>(fx) != std::bit_cast<std::uint32_t>(gx[c]) ||
+                        std::bit_cast<std::uint32_t>(fy) != std::bit_cast<std::uint32_t>(gy[c]) ||
+                        std::bit_cast<std::uint32_t>(fz) != std::bit_cast<std::uint32_t>(gz[c])) {
+                        std::fprintf(stderr, "gradientAt: a kept corner difference is not the one computed afresh\n");
+                        std::abort();
+                    }
+                }
+            }
+#endif
             auto tri = [&](const float* q) {
                 const float x00 = q[0] + s.fx * (q[1] - q[0]), x10 = q[2] + s.fx * (q[3] - q[2]);
                 const float x01 = q[4] + s.fx * (q[5] - q[4]), x11 = q[6] + s.fx * (q[7] - q[6]);
@@ -599,7 +620,7 @@ struct Renderer::Impl {
             const double t = ray.t0 + static_cast<double>(k) * c.step;
             if (handed) {
                 s = stop->s; // the very cell and fractions locate() gives (renderer_simd.cpp)
-#ifdef VCNAV_CHECK_APPROACH_STOP
+#ifdef VCNAV_CHECK_REUSED_VALUES
                 checkApproachStop(ray.o + t * ray.d, *stop);
 #endif
             } else {
@@ -671,10 +692,11 @@ struct Renderer::Impl {
         if (acc.cell < 0) acc.approach = acc.samples;
     }
 
-#ifdef VCNAV_CHECK_APPROACH_STOP
-    // Sanitizer builds (CMakeLists.txt): what approach8 hands to march must be what locate()
-    // and huAt() give at that position, bit for bit (a 1-ulp fraction would change a shade by
-    // too little for the tests' 8-bit images to show); anything else aborts the test.
+#ifdef VCNAV_CHECK_REUSED_VALUES
+    // Sanitizer builds (CMakeLists.txt, VCNAV_CHECK_REUSED_VALUES): what approach8 hands to
+    // march must be what locate() and huAt() give at that position, bit for bit (a 1-ulp
+    // fraction would change a shade by too little for the tests' 8-bit images to show); anything
+    // else aborts the test.
     void checkApproachStop(const glm::dvec3& p, const ApproachStop& st) const {
         Sample q;
         locate(p, q);
