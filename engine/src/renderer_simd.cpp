@@ -30,8 +30,8 @@
 // three alternating rounds, DFB's and LEAP's times over ORACLE's 3.5-5% lower on the pipe and
 // the colon (pipe DFB/ORACLE 1.83 -> 1.75, LEAP/ORACLE 1.69 -> 1.61 in the machine's slow
 // phase; colon 1.76 -> 1.70 and 1.69 -> 1.64 in its fast one). Sanitizer builds check every
-// handed sample against locate() and huAt() bit for bit (checkApproachStop). So DFB's and LEAP's images are PRC's,
-// bit for bit, with or without this phase (tests/engine: DFB with simd on and off against PRC
+// handed sample against locate() and huAt() bit for bit (checkApproachStop). So DFB's and
+// LEAP's images are PRC's, bit for bit, with or without this phase (tests/engine: DFB with simd on and off against PRC
 // on random scenes of all grid kinds; LEAP with it on and off).
 #include "renderer_impl.hpp"
 
