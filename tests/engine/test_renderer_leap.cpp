@@ -423,6 +423,34 @@ TEST(Leap, JerkyFlightsWithDefaultOptions) {
     }
 }
 
+// Ten frames along the tube at 64x64, the view turned by -swing/2 and +swing/2 in turn: LEAP
+// with s must equal PRC on every frame and render every frame after the first itself (below
+// the fallback). Returns LEAP's approach samples after the first frame and the fewest cells (or
+// patches) it reprojected on one of them.
+struct SwingRun {
+    std::uint64_t approach = 0, minReprojected = ~std::uint64_t{0};
+};
+SwingRun swingFlight(const TestScene& ts, const TubeSpec& t, const Grid& g, const RenderSettings& s, double swing,
+                     const char* what) {
+    Renderer leap(ts.scene()), prc(ts.scene());
+    SwingRun run;
+    for (int f = 0; f < 10; ++f) {
+        const ViewParams v =
+            viewAt(turned(tubePose(t, g, 12.0 + 1.2 * f), ((f % 2) ? 0.5 : -0.5) * swing * M_PI / 180.0), 64, 64);
+        Frame a, b;
+        prc.render(v, prcSettings(), a);
+        leap.render(v, s, b);
+        EXPECT_EQ(b.stats.leapFellBack, f == 0) << what << " frame " << f;
+        EXPECT_TRUE(sameFrame(a, b)) << "swing " << swing << " " << what << " frame " << f << " wrong "
+                                     << compare(a, b, 0.5).wrongPixels << " missed " << compare(a, b, 0.5).missedFirstHits;
+        if (f > 0) {
+            run.approach += b.stats.approachSamples;
+            run.minReprojected = std::min(run.minReprojected, b.stats.reprojectedCells);
+        }
+    }
+    return run;
+}
+
 // The sub-cell depth (LeapOptions::subCellDepth, an option, off by default): on voxels of 2-3 steps (here
 // 1 x 1 x 1.5 mm at a 0.5 mm step: 2 x 2 x 3 parts per cell) the depth is taken to the box of
 // the cell's visible parts. It must stay exact (LEAP equal to PRC, bit for bit, on a smooth
@@ -438,25 +466,9 @@ TEST(Leap, SubCellDepthIsExactAndStartsNearer) {
     for (double swing : {0.0, 15.0}) {
         std::uint64_t approach[2] = {0, 0};
         for (int on = 0; on < 2; ++on) {
-            Renderer leap(ts.scene()), prc(ts.scene());
             RenderSettings s = leapSettings(true);
             s.leap.subCellDepth = on == 1;
-            std::uint64_t rendered = 0;
-            for (int f = 0; f < 10; ++f) {
-                const ViewParams v =
-                    viewAt(turned(tubePose(t, g, 12.0 + 1.2 * f), ((f % 2) ? 0.5 : -0.5) * swing * M_PI / 180.0), 64, 64);
-                Frame a0, b;
-                prc.render(v, prcSettings(), a0);
-                leap.render(v, s, b);
-                EXPECT_TRUE(sameFrame(a0, b)) << "swing " << swing << " sub-cell depth " << on << " frame " << f
-                                              << " wrong " << compare(a0, b, 0.5).wrongPixels << " missed "
-                                              << compare(a0, b, 0.5).missedFirstHits;
-                if (f > 0) {
-                    approach[on] += b.stats.approachSamples;
-                    rendered += !b.stats.leapFellBack;
-                }
-            }
-            EXPECT_EQ(rendered, 9u) << "LEAP must render every frame after the first";
+            approach[on] = swingFlight(ts, t, g, s, swing, on ? "sub-cell depth" : "whole cell").approach;
         }
         std::printf("[ measured ] sub-cell depth, %.0f degree swings: approach samples %llu (whole cell) -> %llu\n",
                     swing, static_cast<unsigned long long>(approach[0]), static_cast<unsigned long long>(approach[1]));
@@ -476,24 +488,13 @@ TEST(Leap, HitMeshIsExactStartsNearerAndThreadIndependent) {
     for (double swing : {0.0, 15.0}) {
         std::uint64_t approach[2] = {0, 0};
         for (int mesh = 0; mesh < 2; ++mesh) {
-            Renderer leap(ts.scene()), prc(ts.scene());
             RenderSettings s = leapSettings(true);
             s.leap.hitMesh = mesh == 1;
             s.leap.meshMarginPx = 1; // on 64 x 64 pixels the default 3 costs more than it saves
-            for (int f = 0; f < 10; ++f) {
-                const ViewParams v =
-                    viewAt(turned(tubePose(t, g, 12.0 + 1.2 * f), ((f % 2) ? 0.5 : -0.5) * swing * M_PI / 180.0), 64, 64);
-                Frame a, b;
-                prc.render(v, prcSettings(), a);
-                leap.render(v, s, b);
-                EXPECT_EQ(b.stats.leapFellBack, f == 0);
-                EXPECT_TRUE(sameFrame(a, b)) << "swing " << swing << " mesh " << mesh << " frame " << f << " wrong "
-                                             << compare(a, b, 0.5).wrongPixels << " missed "
-                                             << compare(a, b, 0.5).missedFirstHits;
-                if (f > 0) approach[mesh] += b.stats.approachSamples;
-                if (f > 0 && mesh == 1) {
-                    EXPECT_GT(b.stats.reprojectedCells, 3000u); // patches: most of the 63 x 63
-                }
+            const SwingRun run = swingFlight(ts, t, g, s, swing, mesh ? "hit mesh" : "cells");
+            approach[mesh] = run.approach;
+            if (mesh == 1) {
+                EXPECT_GT(run.minReprojected, 3000u); // patches: most of the 63 x 63
             }
         }
         std::printf("[ measured ] %.0f degree swings: approach samples %llu (cells) -> %llu (hit mesh)\n", swing,
