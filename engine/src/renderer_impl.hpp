@@ -289,16 +289,18 @@ struct Renderer::Impl {
     std::vector<std::uint8_t> pixelDone;    // 1: final colour already written (detection)
     std::vector<std::uint8_t> pixelVisited; // detection: probed
     std::vector<std::int32_t> pixelUnique;  // previous pixel -> unique cell index (-1 none)
-    // LEAP's unique cells: one share per thread (cells split by their hash), its runs' cells,
-    // its set of distinct cells (open addressing, slot: index in `cells`), and where its cells
-    // begin in uniqueOrder.
-    struct CellShare {
-        std::vector<std::int64_t> runs, table, cells;
-        std::vector<std::int32_t> slot;
-        std::size_t offset = 0;
+    // LEAP's unique cells (renderer_leap.cpp, stage 1): one bit per cell, set while a frame's
+    // list is built and all zero between frames; each thread's claimed cells; the list, thread
+    // after thread; and for the hole check, the list's cells to their index (open addressing).
+    std::vector<std::uint64_t> cellSeen;
+    struct Claimed {
+        std::vector<std::int64_t> cells; // the first n are this frame's (never shrunk)
+        std::size_t n = 0;
     };
-    std::vector<std::int64_t> uniqueOrder; // the unique cells, share after share
-    std::vector<CellShare> shares;
+    std::vector<Claimed> claimed;
+    std::vector<std::int64_t> uniqueOrder;
+    std::vector<std::int64_t> indexTable;
+    std::vector<std::int32_t> indexSlot;
     struct CellProj {
         std::int64_t cell;
         double uPrev, vPrev, uCur, vCur; // centre projected in the previous / current frame

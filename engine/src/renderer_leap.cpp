@@ -59,72 +59,94 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         reprojectHitMesh(c, opt, threads, reprojected);
     } else {
         // (1) Unique cells of the previous cell buffer (paper sec. 6: many pixels share a cell;
-        // each is reprojected once). The cells are shared out among the threads by a hash of the
-        // cell: each thread scans the whole buffer, takes the first pixel of every run of equal
-        // cells (a row repeats a cell over neighbouring pixels) whose cell is in its share, and
-        // keeps the distinct ones in its own open-addressing set. No cell is in two shares, so
-        // the list of unique cells is the shares one after another. (Until 2026-12-18 each thread
-        // hashed a band of pixels and the bands were merged, each band's cells looked up in every
-        // earlier band's table: about 40 more lines for the same time. Measured, pipe 256x256,
-        // three alternating rounds: bands 0.69-0.75 ms at 1 thread and 0.78-0.82 at 2, shares
-        // 0.68-0.69 and 0.79-0.94. Neither gains from the second thread; an empty parallel region
-        // here costs 0.01 ms, so it is not the team's start.) The list's order depends on the
-        // thread count; nothing computed from it does: each footprint is a minimum into the depth
-        // buffer (exact in any order), and the hole check marks a cell by the cells' own values
+        // each is reprojected once). Each thread takes a band of pixels and the first pixel of
+        // every run of equal cells in it (a row repeats a cell over neighbouring pixels), and
+        // claims the run's cell in a bitmap of all cells (cellSeen, one bit per cell as
+        // cellVisible): the thread that sets the bit lists the cell, so no cell is listed twice,
+        // and the list of unique cells is the threads' lists one after another. The bits are
+        // cleared again from that list, so the bitmap is all zero between frames. (Until
+        // 2026-12-18, session 9, a hash set per thread, every thread scanning the whole buffer
+        // for the cells of its share of the hash: on the pipe 0.61-0.65 ms at 256x256 and
+        // 1.89-2.19 at 512x512 on 1 thread, 0.74-0.78 and 2.16-2.45 on 2; this version 0.39-0.42
+        // and 1.07-1.12 on 1, 0.33-0.38 and 0.84-0.93 on 2: docs/bench/experiments.md sec. 16.) Which thread lists a cell seen in two bands, and so
+        // the list's order, may vary from run to run at 2 threads or more; nothing computed from
+        // it does: each footprint is a minimum into the depth buffer (exact in any order), and
+        // the hole check marks a cell by the cells' own values
         // (tests/engine/test_renderer_leap.cpp, SameImageForAnyThreadCount, 1 to 3 threads).
         const std::size_t prevPixels = prevCells.size();
         const int hThreads = prevPixels >= 65536 ? std::max(1, threads) : 1;
-        if (shares.size() < static_cast<std::size_t>(hThreads)) shares.resize(static_cast<std::size_t>(hThreads));
-        auto hashOf = [](std::int64_t cell) { return static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull; };
-        // The share from the hash's high half (its top bits decide it), the table slot from bits
-        // 20 to 49 at most (the largest image, 16384x16384), so that a share's cells
-        // still spread over its whole table. Any overlap would only crowd the table, never make
-        // a lookup wrong.
-        auto shareOf = [hThreads](std::uint64_t h) {
-            return static_cast<int>(((h >> 32) * static_cast<std::uint64_t>(hThreads)) >> 32);
-        };
-        // Open addressing: the slot that holds `cell`, or the empty slot where it would go.
-        auto probe = [](const std::vector<std::int64_t>& table, std::int64_t cell, std::uint64_t h) -> std::size_t {
-            const std::size_t mask = table.size() - 1;
-            std::size_t i = (h >> 20) & mask;
-            while (table[i] != cell && table[i] >= 0) i = (i + 1) & mask;
-            return i;
-        };
-        auto runStart = [&](std::size_t p, std::size_t p0) {
-            return prevCells[p] >= 0 && (p == p0 || prevCells[p - 1] != prevCells[p]);
-        };
-        // A loop over the shares (not one share per team member): the team may be smaller than
+        if (claimed.size() < static_cast<std::size_t>(hThreads)) claimed.resize(static_cast<std::size_t>(hThreads));
+        if (cellSeen.size() != cellVisible.size()) cellSeen.assign(cellVisible.size(), 0);
+        const std::size_t cellCount = cellVisible.size() * 64; // every recorded cell is below it
+        // A loop over the bands (not one band per team member): the team may be smaller than
         // asked for (a render called from inside another parallel region gets one thread).
 #pragma omp parallel for schedule(static, 1) num_threads(hThreads)
         for (int t = 0; t < hThreads; ++t) {
-            CellShare& sh = shares[static_cast<std::size_t>(t)];
-            sh.runs.clear();
-            for (std::size_t p = 0; p < prevPixels; ++p)
-                if (runStart(p, 0) && shareOf(hashOf(prevCells[p])) == t) sh.runs.push_back(prevCells[p]);
-            // At most half full: it holds at most as many cells as the share has runs.
-            std::size_t cap = 1;
-            while (cap < 2 * sh.runs.size() + 2) cap <<= 1;
-            sh.table.assign(cap, -1);
-            sh.slot.resize(cap);
-            sh.cells.clear();
-            for (const std::int64_t cell : sh.runs) {
-                const std::size_t i = probe(sh.table, cell, hashOf(cell));
-                if (sh.table[i] == cell) continue;
-                sh.table[i] = cell;
-                sh.slot[i] = static_cast<std::int32_t>(sh.cells.size());
-                sh.cells.push_back(cell);
+            Claimed& mine = claimed[static_cast<std::size_t>(t)];
+            const std::size_t p0 = prevPixels * static_cast<std::size_t>(t) / static_cast<std::size_t>(hThreads);
+            const std::size_t p1 = prevPixels * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(hThreads);
+            if (mine.cells.size() < p1 - p0) mine.cells.resize(p1 - p0); // at most one cell per pixel
+            std::int64_t* list = mine.cells.data();
+            std::size_t n = 0;
+            std::int64_t last = -1;
+            if (hThreads == 1) {
+                // The only thread: plain reads and writes, and no branch on the data (a run is 1.6
+                // pixels on average, too short for the branch predictor). A pixel that starts no
+                // run writes bit 0 of word 0 as it was and is not counted. Measured, pipe 1 thread,
+                // 30 frames: 0.39-0.42 ms at 256x256 and 1.07-1.12 at 512x512, against 0.54-0.55
+                // and 1.43-1.44 with the branches of the shared version below.
+                std::uint64_t* seen = cellSeen.data();
+                for (std::size_t p = p0; p < p1; ++p) {
+                    const std::int64_t cell = prevCells[p];
+                    const bool start = (cell != last) & (cell >= 0) & (static_cast<std::size_t>(cell) < cellCount);
+                    last = cell;
+                    const std::size_t i = start ? static_cast<std::size_t>(cell) : 0;
+                    const std::uint64_t bit = start ? std::uint64_t{1} << (i & 63) : 0, word = seen[i >> 6];
+                    seen[i >> 6] = word | bit;
+                    list[n] = cell;
+                    n += start & ((word & bit) == 0);
+                }
+            } else {
+                for (std::size_t p = p0; p < p1; ++p) {
+                    const std::int64_t cell = prevCells[p];
+                    if (cell == last) continue;
+                    last = cell;
+                    if (cell < 0 || static_cast<std::size_t>(cell) >= cellCount) continue;
+                    // A first relaxed read spares the atomic write for cells already listed.
+                    std::atomic_ref<std::uint64_t> word(cellSeen[static_cast<std::size_t>(cell) >> 6]);
+                    const std::uint64_t bit = std::uint64_t{1} << (cell & 63);
+                    if ((word.load(std::memory_order_relaxed) & bit) || (word.fetch_or(bit, std::memory_order_relaxed) & bit))
+                        continue;
+                    list[n++] = cell;
+                }
             }
+            mine.n = n;
         }
         std::vector<std::int64_t>& order = uniqueOrder;
         order.clear();
         for (int t = 0; t < hThreads; ++t) {
-            CellShare& sh = shares[static_cast<std::size_t>(t)];
-            sh.offset = order.size();
-            order.insert(order.end(), sh.cells.begin(), sh.cells.end());
+            const Claimed& c1 = claimed[static_cast<std::size_t>(t)];
+            order.insert(order.end(), c1.cells.begin(), c1.cells.begin() + static_cast<std::ptrdiff_t>(c1.n));
         }
-        // The hole check compares the cells of neighbouring pixels: each pixel's index into the
-        // list, looked up in its cell's share (read-only now), in bands of pixels.
+        // Every set bit belongs to a listed cell: clearing each listed cell's whole word clears them all.
+        for (const std::int64_t cell : order) cellSeen[static_cast<std::size_t>(cell) >> 6] = 0;
+        // The hole check compares the cells of neighbouring pixels by their index in the list:
+        // an open-addressing map from cell to index, built from the list, read in bands of pixels.
         if (opt.holeCheck) {
+            auto hashSlot = [](std::int64_t cell, std::size_t mask) {
+                return static_cast<std::size_t>((static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+            };
+            std::size_t cap = 1;
+            while (cap < 2 * order.size() + 2) cap <<= 1; // at most half full
+            const std::size_t mask = cap - 1;
+            indexTable.assign(cap, -1);
+            indexSlot.resize(cap);
+            for (std::size_t q = 0; q < order.size(); ++q) {
+                std::size_t i = hashSlot(order[q], mask);
+                while (indexTable[i] >= 0) i = (i + 1) & mask; // the list holds no cell twice
+                indexTable[i] = order[q];
+                indexSlot[i] = static_cast<std::int32_t>(q);
+            }
             pixelUnique.resize(prevPixels);
 #pragma omp parallel for schedule(static, 1) num_threads(hThreads)
             for (int t = 0; t < hThreads; ++t) {
@@ -132,14 +154,14 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 const std::size_t p1 = prevPixels * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(hThreads);
                 for (std::size_t p = p0; p < p1; ++p) {
                     const std::int64_t cell = prevCells[p];
-                    if (cell < 0) {
+                    if (cell < 0 || static_cast<std::size_t>(cell) >= cellCount) {
                         pixelUnique[p] = -1;
-                    } else if (!runStart(p, p0)) {
+                    } else if (p > p0 && prevCells[p - 1] == cell) {
                         pixelUnique[p] = pixelUnique[p - 1];
                     } else {
-                        const std::uint64_t h = hashOf(cell);
-                        const CellShare& sh = shares[static_cast<std::size_t>(shareOf(h))];
-                        pixelUnique[p] = static_cast<std::int32_t>(sh.offset) + sh.slot[probe(sh.table, cell, h)];
+                        std::size_t i = hashSlot(cell, mask);
+                        while (indexTable[i] != cell && indexTable[i] >= 0) i = (i + 1) & mask;
+                        pixelUnique[p] = indexTable[i] == cell ? indexSlot[i] : -1; // (every cell is listed)
                     }
                 }
             }

@@ -198,8 +198,8 @@ TEST(Leap, SameImageForAnyThreadCount) {
         EXPECT_EQ(a.stats.newObjectPixels, b.stats.newObjectPixels);
         EXPECT_EQ(a.stats.holePixels, b.stats.holePixels);
     }
-    // From 65536 pixels the unique cells are split among the threads by their hash; with the
-    // hole check each pixel's cell is then looked up in its share.
+    // From 65536 pixels the threads take bands of pixels and claim their cells in a shared
+    // bitmap (atomically); with the hole check each pixel's cell is then looked up in the list.
     RenderSettings paper = leapSettings(false);
     expectSameForThreadCounts(ts, t, g, paper, 256, 256, "cells");
     paper.leap.holeCheck = true;
