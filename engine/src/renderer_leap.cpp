@@ -45,6 +45,16 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         const double angle = std::acos(cosA) * 180.0 / kPi;
         const double moved = glm::length(c.eye - prevCtx.eye);
         fallback = !(angle <= opt.fallbackAngleDeg) || !(moved <= opt.fallbackTranslationMm);
+        // A finer image than the previous one (a larger focal length in pixels: a window grown
+        // or a view zoomed in): the previous rays sampled the surfaces more sparsely than this
+        // frame's do, so surfaces between them that no previous ray hit are missing from the
+        // cell buffer, and the footprints of the cells behind them can start this frame's rays
+        // past them. Measured (tests/engine/test_renderer_leap.cpp,
+        // ImageSizeAndFieldOfViewChangeBetweenFrames): 33x80 at 110 degrees (f = 28 pixels)
+        // followed by 256x256 at 75 degrees (f = 167) gave wrong pixels even with conservative
+        // options. So any growth of f beyond rounding falls back; the same or a coarser sampling
+        // (any size at an equal or smaller f) is reprojected.
+        fallback = fallback || c.f > prevCtx.f * (1.0 + 1e-9);
     }
     if (fallback) {
         out.stats.leapFellBack = true;
@@ -52,6 +62,12 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         return;
     }
 
+    // The conservative depth's margin of one step (below) is a step of the previous frame, whose
+    // rays recorded the cells: its first visible sample lies up to one of *its* steps beyond
+    // where the ray met the surface. The step may change between frames (RenderSettings is the
+    // caller's), so the margin is the larger of the two (tests/engine/test_renderer_leap.cpp,
+    // StepChangeBetweenFrames).
+    const double backStep = std::max(c.step, prevCtx.step);
     const auto tStart = std::chrono::steady_clock::now();
     std::uint64_t reprojected = 0; // unique cells reprojected (hitMesh: patches)
     bool allZero = false;
@@ -287,7 +303,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 // ray meets the box before it. It is never below d - r (the sphere holds the box)
                 // and up to r - g/2 above it for a cell seen face-on (g its smallest gap).
                 const double boxDist = glm::length(glm::clamp(glm::dvec3(0.0), cp.lo, cp.hi));
-                const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : boxDist - c.step);
+                const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : boxDist - backStep);
                 // beta: half-angle of the sphere's cone from E; theta: the centre's angle off the
                 // view axis. Their sines and cosines come from the camera coordinates without a
                 // libm call (this runs for every unique cell of every frame): sin beta = r/d,
@@ -374,8 +390,8 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                     // space): exact, so never beyond the cell, and pixels whose ray misses the cell
                     // are not covered (within the footprint margin they get the uniform
                     // conservative depth). The loop runs over the tight footprint bound only.
-                    const double back = opt.paperDepth ? 0.0 : c.step;
-                    const double lMiss = std::max(0.0, d - r - c.step);
+                    const double back = opt.paperDepth ? 0.0 : backStep;
+                    const double lMiss = std::max(0.0, d - r - backStep);
                     const bool margin = opt.footprintMarginPx > 0.0;
                     if (std::isfinite(R2) && !opt.tightFootprint) {
                         const double rad = c.f * tanB / (ctb * ctb) * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx);
@@ -654,7 +670,7 @@ void Renderer::Impl::reprojectHitMesh(const FrameCtx& c, const LeapOptions& opt,
         }
     }
     // The float coordinates' rounding (1e-7 relative) is covered by 1e-6 of the distance more.
-    const float back = static_cast<float>(c.step + std::max(0.0, opt.meshMarginVoxels) * gapMax);
+    const float back = static_cast<float>(std::max(c.step, prevCtx.step) + std::max(0.0, opt.meshMarginVoxels) * gapMax);
     // (b) The patches, rows of them in contiguous bands per thread, each into its own buffer
     // (min-merged: order-independent, so thread-count independent). The footprint of a patch is
     // the pixels whose centres lie in the box of its corners' images, widened by meshMarginPx

@@ -206,6 +206,81 @@ TEST(Leap, SameImageForAnyThreadCount) {
     expectSameForThreadCounts(ts, t, g, paper, 256, 256, "cells, hole check");
 }
 
+// A window resized or zoomed during a flight: the previous frame's cell buffer (and depth map,
+// for the hit mesh) has another size and focal length than the frame being rendered. The
+// reprojection reads the previous frame's pixels with the previous camera and writes the new
+// frame's with the new one. A frame with a larger focal length (a finer sampling than the
+// previous frame's) falls back to DFB: without that rule frame 7 below (f 28 -> 167 pixels) had
+// wrong pixels in every cell variant, conservative options included. LEAP must equal PRC on
+// every frame, on 1 and 2 threads, and reproject every frame whose f did not grow.
+TEST(Leap, ImageSizeAndFieldOfViewChangeBetweenFrames) {
+    const TubeSpec t;
+    TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
+    const Grid& g = ts.volume->grid();
+    struct Size { int w, h; double fov; };
+    // 256x256 (65536 pixels) at frames 0 and 7, so that the next frame's unique cells are split
+    // among threads. Reprojected: 1 (coarser), 3 (wider at the same f), 5, 8 (one column fewer:
+    // the pixel centres shift by half a pixel) and 9.
+    const Size sizes[] = {{256, 256, 90.0}, {40, 30, 90.0},  {97, 61, 90.0},   {121, 61, 90.0}, {121, 61, 60.0},
+                          {1, 1, 60.0},     {33, 80, 110.0}, {256, 256, 75.0}, {255, 256, 75.0}, {48, 48, 90.0}};
+    auto focal = [](const Size& z) { return 0.5 * z.h / std::tan(0.5 * z.fov * M_PI / 180.0); };
+    for (int variant = 0; variant < 4; ++variant)
+        for (int threads : {1, 2}) {
+            Renderer r(ts.scene()), prc(ts.scene());
+            RenderSettings s = variant == 0 ? leapSettings(true, threads) : RenderSettings{};
+            s.mode = RenderMode::LEAP;
+            s.threads = threads;
+            s.leap.holeCheck = variant == 2;
+            s.leap.hitMesh = variant == 3;
+            for (int f = 0; f < 10; ++f) {
+                const Size& z = sizes[f];
+                const ViewParams v = viewAt(tubePose(t, g, 20.0 + 0.6 * f), z.w, z.h, z.fov);
+                Frame ref, out;
+                prc.render(v, prcSettings(s.stepMm), ref);
+                r.render(v, s, out);
+                ASSERT_EQ(out.width, z.w);
+                ASSERT_EQ(out.height, z.h);
+                const bool finer = f > 0 && focal(z) > focal(sizes[f - 1]) * (1.0 + 1e-6);
+                EXPECT_EQ(out.stats.leapFellBack, f == 0 || finer) << "variant " << variant << " frame " << f;
+                EXPECT_TRUE(sameFrame(ref, out)) << "variant " << variant << " threads " << threads << " frame " << f
+                                                 << " (" << z.w << "x" << z.h << ", fov " << z.fov << ")";
+            }
+        }
+}
+
+// The sample spacing changed between frames (RenderSettings::stepMm is the caller's, frame by
+// frame): the conservative depth's margin of one step stands for the previous frame's spacing (a
+// recorded first hit lies up to one of its steps beyond where that ray met the surface), so the
+// margin is the larger of the two frames' steps. Every frame after the first is reprojected,
+// and LEAP must equal PRC at the frame's own step. With the current frame's step as the margin,
+// frame 5 (a 0.1 mm step after 3 mm) had wrong pixels, conservative options
+// included.
+TEST(Leap, StepChangeBetweenFrames) {
+    const TubeSpec t;
+    TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
+    const Grid& g = ts.volume->grid();
+    const double steps[] = {2.0, 0.1, 2.5, 0.1, 3.0, 0.1, 2.0, 0.15};
+    for (int variant = 0; variant < 3; ++variant) {
+        Renderer r(ts.scene()), prc(ts.scene());
+        RenderSettings s = variant == 0 ? leapSettings(true) : RenderSettings{};
+        s.mode = RenderMode::LEAP;
+        s.threads = 1;
+        s.leap.hitMesh = variant == 2;
+        for (int f = 0; f < 8; ++f) {
+            s.stepMm = steps[f];
+            CameraPose p = tubePose(t, g, 20.0 + 0.6 * f);
+            const double a = (f % 2 ? 8.0 : -8.0) * M_PI / 180.0;
+            p.forward = std::cos(a) * glm::normalize(p.forward) + std::sin(a) * glm::normalize(glm::cross(p.forward, p.up));
+            const ViewParams v = viewAt(p, 128, 128);
+            Frame ref, out;
+            prc.render(v, prcSettings(s.stepMm), ref);
+            r.render(v, s, out);
+            EXPECT_EQ(out.stats.leapFellBack, f == 0) << "variant " << variant << " frame " << f;
+            EXPECT_TRUE(sameFrame(ref, out)) << "variant " << variant << " frame " << f << " step " << steps[f];
+        }
+    }
+}
+
 TEST(Leap, FrameCutsAndCoherenceRule) {
     const TubeSpec t;
     TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());

@@ -97,7 +97,9 @@ struct LeapOptions {
     // commit b92e975): with the fallback off, LEAP is 1.00x-1.08x DFB's speed at turns of up to
     // 20 degrees between frames, much slower at 30 on the colon (0.74x) and at 45 on the pipe
     // (0.56x), and misses first hits from 45 degrees on (none up to 30). So frames that turned
-    // by more than 20 degrees go to DFB: it is faster there, and exact.
+    // by more than 20 degrees go to DFB: it is faster there, and exact. So does a frame with a
+    // larger focal length in pixels than the previous one (a grown window or a narrower field of
+    // view: a finer sampling than the cell buffer's; renderer_leap.cpp).
     double fallbackAngleDeg = 20.0;
     double fallbackTranslationMm = 10.0;
 };
