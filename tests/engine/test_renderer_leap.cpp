@@ -281,6 +281,44 @@ TEST(Leap, StepChangeBetweenFrames) {
     }
 }
 
+// An oblique volume (a direction matrix that is not the identity, as DICOM series of tilted
+// gantries and resampled studies have): LEAP reprojects in the volume's own frame, and must
+// equal PRC on a jerky flight with conservative options and with the defaults (1 and 2 threads).
+TEST(Leap, ObliqueVolumeEqualsPrc) {
+    const TubeSpec t;
+    const auto straight = tubeVolume(t);
+    std::mt19937 rng(11);
+    const Grid& g0 = straight->grid();
+    TestScene ts;
+    ts.volume = std::make_unique<Volume>(Grid::uniform(t.dims, t.spacing, g0.origin(), randomRotation(rng)), std::int16_t{0});
+    for (int k = 0; k < t.dims[2]; ++k)
+        for (int j = 0; j < t.dims[1]; ++j)
+            for (int i = 0; i < t.dims[0]; ++i) ts.volume->at(i, j, k) = straight->at(i, j, k);
+    ts.tf = TransferFunction::colonDefault();
+    ts.distance = std::make_unique<FloatField>(computeRenderDistance(*ts.volume, ts.tf));
+    const Grid& g = ts.volume->grid();
+    for (int variant = 0; variant < 3; ++variant) {
+        Renderer r(ts.scene()), prc(ts.scene());
+        RenderSettings s = variant == 0 ? leapSettings(true) : RenderSettings{};
+        s.mode = RenderMode::LEAP;
+        s.threads = variant == 2 ? 2 : 1;
+        std::uint64_t reprojected = 0;
+        for (int f = 0; f < 10; ++f) {
+            CameraPose p = tubePose(t, g, 15.0 + 0.7 * f);
+            const double a = (f % 2 ? 6.0 : -6.0) * M_PI / 180.0;
+            p.forward = std::cos(a) * glm::normalize(p.forward) + std::sin(a) * glm::normalize(glm::cross(p.forward, p.up));
+            const ViewParams v = viewAt(p, 96, 80);
+            Frame ref, out;
+            prc.render(v, prcSettings(s.stepMm), ref);
+            r.render(v, s, out);
+            EXPECT_EQ(out.stats.leapFellBack, f == 0) << "variant " << variant << " frame " << f;
+            EXPECT_TRUE(sameFrame(ref, out)) << "variant " << variant << " frame " << f;
+            reprojected += out.stats.reprojectedCells;
+        }
+        EXPECT_GT(reprojected, 1000u) << "variant " << variant;
+    }
+}
+
 TEST(Leap, FrameCutsAndCoherenceRule) {
     const TubeSpec t;
     TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
