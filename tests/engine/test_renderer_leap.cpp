@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <string>
 #include <gtest/gtest.h>
 
 using namespace vcnav;
@@ -74,6 +75,29 @@ CameraPose turned(CameraPose p, double a) {
     const glm::dvec3 side = glm::normalize(glm::cross(p.forward, p.up));
     p.forward = std::cos(a) * glm::normalize(p.forward) + std::sin(a) * side;
     return p;
+}
+
+// A jerky flight along the tube: frame f at z0 + dz * f, turned by -deg and +deg degrees
+// alternately, at WxH. perFrame(f, s) may change the settings before frame f. LEAP must equal
+// PRC (at the frame's step) on every frame and fall back to DFB on frame 0 only. Returns the
+// cells reprojected over the flight.
+template <class PerFrame>
+std::uint64_t expectJerkyFlightEqualsPrc(const Scene& scene, const TubeSpec& t, RenderSettings s, int frames, double z0,
+                                         double dz, double deg, int W, int H, PerFrame&& perFrame, const char* what) {
+    Renderer r(scene), prc(scene);
+    std::uint64_t reprojected = 0;
+    for (int f = 0; f < frames; ++f) {
+        perFrame(f, s);
+        const CameraPose p = turned(tubePose(t, scene.volume->grid(), z0 + dz * f), (f % 2 ? deg : -deg) * M_PI / 180.0);
+        const ViewParams v = viewAt(p, W, H);
+        Frame ref, out;
+        prc.render(v, prcSettings(s.stepMm), ref);
+        r.render(v, s, out);
+        EXPECT_EQ(out.stats.leapFellBack, f == 0) << what << " frame " << f;
+        EXPECT_TRUE(sameFrame(ref, out)) << what << " frame " << f << " step " << s.stepMm;
+        reprojected += out.stats.reprojectedCells;
+    }
+    return reprojected;
 }
 
 TubeSpec tubeOf(Kind kind) {
@@ -258,26 +282,15 @@ TEST(Leap, ImageSizeAndFieldOfViewChangeBetweenFrames) {
 TEST(Leap, StepChangeBetweenFrames) {
     const TubeSpec t;
     TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
-    const Grid& g = ts.volume->grid();
     const double steps[] = {2.0, 0.1, 2.5, 0.1, 3.0, 0.1, 2.0, 0.15};
     for (int variant = 0; variant < 3; ++variant) {
-        Renderer r(ts.scene()), prc(ts.scene());
         RenderSettings s = variant == 0 ? leapSettings(true) : RenderSettings{};
         s.mode = RenderMode::LEAP;
         s.threads = 1;
         s.leap.hitMesh = variant == 2;
-        for (int f = 0; f < 8; ++f) {
-            s.stepMm = steps[f];
-            CameraPose p = tubePose(t, g, 20.0 + 0.6 * f);
-            const double a = (f % 2 ? 8.0 : -8.0) * M_PI / 180.0;
-            p.forward = std::cos(a) * glm::normalize(p.forward) + std::sin(a) * glm::normalize(glm::cross(p.forward, p.up));
-            const ViewParams v = viewAt(p, 128, 128);
-            Frame ref, out;
-            prc.render(v, prcSettings(s.stepMm), ref);
-            r.render(v, s, out);
-            EXPECT_EQ(out.stats.leapFellBack, f == 0) << "variant " << variant << " frame " << f;
-            EXPECT_TRUE(sameFrame(ref, out)) << "variant " << variant << " frame " << f << " step " << steps[f];
-        }
+        const std::string what = "variant " + std::to_string(variant);
+        expectJerkyFlightEqualsPrc(ts.scene(), t, s, 8, 20.0, 0.6, 8.0, 128, 128,
+                                   [&](int f, RenderSettings& sf) { sf.stepMm = steps[f]; }, what.c_str());
     }
 }
 
@@ -296,26 +309,14 @@ TEST(Leap, ObliqueVolumeEqualsPrc) {
             for (int i = 0; i < t.dims[0]; ++i) ts.volume->at(i, j, k) = straight->at(i, j, k);
     ts.tf = TransferFunction::colonDefault();
     ts.distance = std::make_unique<FloatField>(computeRenderDistance(*ts.volume, ts.tf));
-    const Grid& g = ts.volume->grid();
     for (int variant = 0; variant < 3; ++variant) {
-        Renderer r(ts.scene()), prc(ts.scene());
         RenderSettings s = variant == 0 ? leapSettings(true) : RenderSettings{};
         s.mode = RenderMode::LEAP;
         s.threads = variant == 2 ? 2 : 1;
-        std::uint64_t reprojected = 0;
-        for (int f = 0; f < 10; ++f) {
-            CameraPose p = tubePose(t, g, 15.0 + 0.7 * f);
-            const double a = (f % 2 ? 6.0 : -6.0) * M_PI / 180.0;
-            p.forward = std::cos(a) * glm::normalize(p.forward) + std::sin(a) * glm::normalize(glm::cross(p.forward, p.up));
-            const ViewParams v = viewAt(p, 96, 80);
-            Frame ref, out;
-            prc.render(v, prcSettings(s.stepMm), ref);
-            r.render(v, s, out);
-            EXPECT_EQ(out.stats.leapFellBack, f == 0) << "variant " << variant << " frame " << f;
-            EXPECT_TRUE(sameFrame(ref, out)) << "variant " << variant << " frame " << f;
-            reprojected += out.stats.reprojectedCells;
-        }
-        EXPECT_GT(reprojected, 1000u) << "variant " << variant;
+        const std::string what = "variant " + std::to_string(variant);
+        const std::uint64_t reprojected =
+            expectJerkyFlightEqualsPrc(ts.scene(), t, s, 10, 15.0, 0.7, 6.0, 96, 80, [](int, RenderSettings&) {}, what.c_str());
+        EXPECT_GT(reprojected, 1000u) << what;
     }
 }
 
@@ -340,8 +341,7 @@ TEST(Leap, FrameCutsAndCoherenceRule) {
     CameraPose p = tubePose(t, g, 21.0 + s.leap.fallbackTranslationMm);
     r.render(viewAt(p), s, f);
     EXPECT_FALSE(f.stats.leapFellBack);
-    const double a = (s.leap.fallbackAngleDeg + 5.0) * M_PI / 180.0;
-    p.forward = std::cos(a) * glm::normalize(p.forward) + std::sin(a) * glm::normalize(glm::cross(p.forward, p.up));
+    p = turned(p, (s.leap.fallbackAngleDeg + 5.0) * M_PI / 180.0);
     r.render(viewAt(p), s, f);
     EXPECT_TRUE(f.stats.leapFellBack);
     prc.render(viewAt(p), prcSettings(), ref);
