@@ -310,6 +310,16 @@ struct Renderer::Impl {
         bool discard;
     };
     std::vector<CellProj> unique;
+    // A unique cell's footprint (LEAP stage 3a): pixels [x0, x1] x [y0, y1] at depth l; the circle
+    // also tests (x - u)^2 + (y - v)^2 <= R2 at pixel centres; kExact computes each pixel's depth
+    // from the cell's box (unique[q], same index).
+    struct Footprint {
+        int x0 = 0, x1 = -1, y0 = 0, y1 = -1;
+        float l = 0.0f;
+        enum Kind : std::uint8_t { kNone, kSquare, kCircle, kExact } kind = kNone;
+        double u = 0.0, v = 0.0, R2 = 0.0;
+    };
+    std::vector<Footprint> footprints;
     std::vector<std::vector<float>> threadDepth;
     std::vector<std::int32_t> frontier, nextFrontier;
 

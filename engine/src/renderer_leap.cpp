@@ -270,138 +270,166 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 }
         }
 
-        // (3) Footprints into the depth buffer, minimum per pixel. Threads take interleaved cells
-        // into their own buffers, min-merged afterwards (order-independent, so thread-count
-        // independent); one thread writes the frame's buffer directly.
+        // (3) Footprints into the depth buffer, minimum per pixel, in two passes: (a) each cell's
+        // footprint (its pixel box, depth and kind), the cells shared out among the threads;
+        // (b) the boxes' pixels, each thread writing the rows of its own band of the image over
+        // all footprints. A pixel's minimum does not depend on the order, so neither does the
+        // buffer on the thread count. (Until 2026-12-18, session 9, each thread drew its cells
+        // into a buffer of its own, min-merged afterwards: at 512x512 on 2 threads the buffers'
+        // reset and merge cost about 0.3 ms; see docs/bench/experiments.md sec. 16.)
         depthBuf.assign(pixels, kHole);
-        const int rThreads = std::max(1, std::min(threads, static_cast<int>(unique.size() / 2048)));
-        if (threadDepth.size() < static_cast<std::size_t>(rThreads)) threadDepth.resize(static_cast<std::size_t>(rThreads));
-#pragma omp parallel num_threads(rThreads) reduction(+ : reprojected) reduction(|| : allZero)
-        {
-            const int tid = omp_get_thread_num();
-            float* buf = threadDepthBuffer(rThreads, tid, depthBuf);
-            const double W = c.W, H = c.H;
-            for (std::size_t q = static_cast<std::size_t>(tid); q < unique.size(); q += static_cast<std::size_t>(rThreads)) {
-                const CellProj& cp = unique[q];
-                const double d = cp.d, r = cp.r;
-                // The eye inside (or on) the bounding sphere: every ray may start inside the cell,
-                // so the cell covers the whole image with depth 0 (the frame is then cast by DFB
-                // from t0 everywhere, which is exact).
-                if (d <= r * (1.0 + 1e-9)) {
-                    allZero = true;
-                    ++reprojected;
-                    continue;
-                }
-                // Depth of the covered pixels. Paper eq. 3: l = d - r/2. Conservative: no point of
-                // the sphere is nearer than d - r, and one step less again, because the recorded
-                // cell holds its ray's first visible *sample*, which lies up to one step beyond
-                // where that ray entered the visible region; a neighbouring ray can enter it up to
-                // that much earlier (measured: without the step, turns give one-step-late hits).
-                // The conservative depth uses the cell's box rather than its bounding sphere: every
-                // point of the box lies at least |clamp(E, box) - E| from the eye (the nearest point
-                // of a box clamps each coordinate), and along a unit ray t is that distance, so no
-                // ray meets the box before it. It is never below d - r (the sphere holds the box)
-                // and up to r - g/2 above it for a cell seen face-on (g its smallest gap).
-                const double boxDist = glm::length(glm::clamp(glm::dvec3(0.0), cp.lo, cp.hi));
-                const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : boxDist - backStep);
-                // beta: half-angle of the sphere's cone from E; theta: the centre's angle off the
-                // view axis. Their sines and cosines come from the camera coordinates without a
-                // libm call (this runs for every unique cell of every frame): sin beta = r/d,
-                // cos theta = z/d, sin theta = |(x, y)|/d (no cancellation near the axis), and
-                // cos(theta -+ beta) by the addition theorem.
-                const double sinB = r / d, cosB = std::sqrt(std::max(0.0, 1.0 - sinB * sinB));
-                const double cosT = std::clamp(cp.z / d, -1.0, 1.0);
-                const double sinT = std::min(1.0, std::sqrt(cp.x * cp.x + cp.y * cp.y) / d);
-                // Behind the eye (theta - beta >= 90 deg): no direction of the cone reaches the
-                // half-space in front of E.
-                if (cosT * cosB + sinT * sinB <= 0.0) continue;
-                // cos(theta + beta) > sin(1e-9) ~ 1e-9, i.e. theta + beta < 90 deg - 1e-9.
-                const double ctb = cosT * cosB - sinT * sinB;
-                // beta <= tan(beta) = r / sqrt(d^2 - r^2): the angle bound below uses tan(beta),
-                // larger by a factor of about 1 + beta^2/3 for small beta (conservative).
-                const double tanB = sinB / std::max(cosB, 1e-300);
-                int x0 = 0, x1 = c.W - 1, y0 = 0, y1 = c.H - 1;
-                double u = 0.0, v = 0.0, R2 = std::numeric_limits<double>::infinity();
-                if (opt.tightFootprint && cp.z > r * (1.0 + 1e-9)) {
-                    // The sphere lies wholly in front of the eye plane (z > r, i.e. theta + beta <
-                    // 90 deg), so its image is a bounded ellipse. Its extreme columns are where a
-                    // plane through the eye that contains the up axis touches the sphere: the plane
-                    // of image column u' = u - W/2 has normal (f, 0, -u') in (R, U, F) coordinates,
-                    // and it is tangent when (f x - u' z)^2 = r^2 (f^2 + u'^2), a quadratic in u'
-                    // with the roots f (x z -+ r sqrt(x^2 + z^2 - r^2)) / (z^2 - r^2) (its
-                    // discriminant reduces to f^2 r^2 (x^2 + z^2 - r^2) > 0). Rows likewise with y,
-                    // and v = H/2 - v'. Every pixel whose centre ray meets the sphere has its centre
-                    // inside this box; the tolerance covers the rounding of these few operations.
-                    const double z2r2 = cp.z * cp.z - r * r;
-                    const double sx = r * std::sqrt(cp.x * cp.x + z2r2), sy = r * std::sqrt(cp.y * cp.y + z2r2);
-                    const double uLo = c.f * (cp.x * cp.z - sx) / z2r2, uHi = c.f * (cp.x * cp.z + sx) / z2r2;
-                    const double vLo = c.f * (cp.y * cp.z - sy) / z2r2, vHi = c.f * (cp.y * cp.z + sy) / z2r2;
-                    const double tol = 1e-9 * (std::abs(uLo) + std::abs(uHi) + std::abs(vLo) + std::abs(vHi) + c.f) + 1e-6 +
-                                       std::max(0.0, opt.footprintMarginPx);
-                    const double fx0 = std::ceil(W * 0.5 + uLo - tol - 0.5), fx1 = std::floor(W * 0.5 + uHi + tol - 0.5);
-                    const double fy0 = std::ceil(H * 0.5 - vHi - tol - 0.5), fy1 = std::floor(H * 0.5 - vLo + tol - 0.5);
-                    if (fx1 < 0.0 || fy1 < 0.0 || fx0 > W - 1 || fy0 > H - 1 || fx0 > fx1 || fy0 > fy1)
-                        continue; // the sphere misses the view
-                    x0 = static_cast<int>(std::max(0.0, fx0));
-                    x1 = static_cast<int>(std::min(W - 1, fx1));
-                    y0 = static_cast<int>(std::max(0.0, fy0));
-                    y1 = static_cast<int>(std::min(H - 1, fy1));
-                    u = W * 0.5 + c.f * cp.x / cp.z; // (only the circle test and exactCellDepth read these)
-                    v = H * 0.5 - c.f * cp.y / cp.z;
-                    R2 = std::numeric_limits<double>::max(); // finite: bounded; the box is the footprint
-                } else if (!opt.tightFootprint && ctb > 1e-9) {
-                    u = W * 0.5 + c.f * cp.x / cp.z;
-                    v = H * 0.5 - c.f * cp.y / cp.z;
-                    // Paper: s2 = r f' / sqrt(d^2 - r^2) (eq. 1 with f' = |EP| = f / cos(theta)), or
-                    // eq. 2, r f' / (d - eps), where d >= (r^2 + eps^2) / (2 eps) makes it >= eq. 1;
-                    // the bounding circle has radius 2 s2 (appendix).
-                    const double fp = c.f / cosT;
-                    double s2 = r * fp / std::sqrt(d * d - r * r);
-                    if (opt.useEpsilon) {
-                        const double eps = opt.epsilonVoxels * cp.maxGap;
-                        if (eps > 0.0 && eps < d && d >= (r * r + eps * eps) / (2.0 * eps)) s2 = r * fp / (d - eps);
-                    }
-                    // The appendix's 2 s2 argument needs theta1 <= 45 deg (fov <= 90); for small
-                    // spheres 2 s2 covers the ellipse only while cos(theta) >= 1/2. A bound that holds
-                    // at any angle: the image of a direction within beta of the centre's direction
-                    // lies within beta * max|d(image)/d(angle)| of P, and the gnomonic projection
-                    // stretches by at most f / cos^2(phi) at angle phi <= theta + beta from the axis.
-                    // The radius is the larger of the two, so it is the paper's where the paper holds.
-                    double rad = std::max(2.0 * s2, c.f * tanB / (ctb * ctb));
-                    rad = rad * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx); // rounding of u, v
-                    R2 = rad * rad;
-                    // Pixel centres (x + 0.5, y + 0.5) inside the square [u +- rad] x [v +- rad].
-                    const double fx0 = std::ceil(u - rad - 0.5), fx1 = std::floor(u + rad - 0.5);
-                    const double fy0 = std::ceil(v - rad - 0.5), fy1 = std::floor(v + rad - 0.5);
-                    if (fx1 < 0.0 || fy1 < 0.0 || fx0 > W - 1 || fy0 > H - 1 || fx0 > fx1 || fy0 > fy1)
-                        continue; // the sphere misses the view (this replaces the paper's alpha <= omega/2)
-                    x0 = static_cast<int>(std::max(0.0, fx0));
-                    x1 = static_cast<int>(std::min(W - 1, fx1));
-                    y0 = static_cast<int>(std::max(0.0, fy0));
-                    y1 = static_cast<int>(std::min(H - 1, fy1));
-                }
-                // else: the cone reaches the horizon of the image plane (eye close to the cell at the
-                // side of a wide view): its image is unbounded, so it may cover any pixel.
+        footprints.resize(unique.size());
+        const long nCells = static_cast<long>(unique.size());
+        const double W = c.W, H = c.H;
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(+ : reprojected) reduction(|| : allZero) if (nCells >= 4096)
+        for (long qi = 0; qi < nCells; ++qi) {
+            const std::size_t q = static_cast<std::size_t>(qi);
+            const CellProj& cp = unique[q];
+            Footprint& foot = footprints[q];
+            foot.kind = Footprint::kNone;
+            const double d = cp.d, r = cp.r;
+            // The eye inside (or on) the bounding sphere: every ray may start inside the cell,
+            // so the cell covers the whole image with depth 0 (the frame is then cast by DFB
+            // from t0 everywhere, which is exact).
+            if (d <= r * (1.0 + 1e-9)) {
+                allZero = true;
                 ++reprojected;
-                const float lf = cp.discard ? 0.0f : static_cast<float>(l); // (2): cast from the volume entry
-                const bool circle = !opt.tightFootprint && !opt.square && std::isfinite(R2);
-                if (opt.exactCellDepth && !cp.discard) {
-                    // Per pixel, where its own ray enters the cell's box (ray-box slabs in local
-                    // space): exact, so never beyond the cell, and pixels whose ray misses the cell
-                    // are not covered (within the footprint margin they get the uniform
-                    // conservative depth). The loop runs over the tight footprint bound only.
-                    const double back = opt.paperDepth ? 0.0 : backStep;
-                    const double lMiss = std::max(0.0, d - r - backStep);
-                    const bool margin = opt.footprintMarginPx > 0.0;
-                    if (std::isfinite(R2) && !opt.tightFootprint) {
-                        const double rad = c.f * tanB / (ctb * ctb) * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx);
-                        x0 = std::max(x0, static_cast<int>(std::max(0.0, std::ceil(u - rad - 0.5))));
-                        x1 = std::min(x1, static_cast<int>(std::min(W - 1, std::floor(u + rad - 0.5))));
-                        y0 = std::max(y0, static_cast<int>(std::max(0.0, std::ceil(v - rad - 0.5))));
-                        y1 = std::min(y1, static_cast<int>(std::min(H - 1, std::floor(v + rad - 0.5))));
-                    }
+                continue;
+            }
+            // Depth of the covered pixels. Paper eq. 3: l = d - r/2. Conservative: no point of
+            // the sphere is nearer than d - r, and one step less again, because the recorded
+            // cell holds its ray's first visible *sample*, which lies up to one step beyond
+            // where that ray entered the visible region; a neighbouring ray can enter it up to
+            // that much earlier (measured: without the step, turns give one-step-late hits).
+            // The conservative depth uses the cell's box rather than its bounding sphere: every
+            // point of the box lies at least |clamp(E, box) - E| from the eye (the nearest point
+            // of a box clamps each coordinate), and along a unit ray t is that distance, so no
+            // ray meets the box before it. It is never below d - r (the sphere holds the box)
+            // and up to r - g/2 above it for a cell seen face-on (g its smallest gap).
+            const double boxDist = glm::length(glm::clamp(glm::dvec3(0.0), cp.lo, cp.hi));
+            const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : boxDist - backStep);
+            // beta: half-angle of the sphere's cone from E; theta: the centre's angle off the
+            // view axis. Their sines and cosines come from the camera coordinates without a
+            // libm call (this runs for every unique cell of every frame): sin beta = r/d,
+            // cos theta = z/d, sin theta = |(x, y)|/d (no cancellation near the axis), and
+            // cos(theta -+ beta) by the addition theorem.
+            const double sinB = r / d, cosB = std::sqrt(std::max(0.0, 1.0 - sinB * sinB));
+            const double cosT = std::clamp(cp.z / d, -1.0, 1.0);
+            const double sinT = std::min(1.0, std::sqrt(cp.x * cp.x + cp.y * cp.y) / d);
+            // Behind the eye (theta - beta >= 90 deg): no direction of the cone reaches the
+            // half-space in front of E.
+            if (cosT * cosB + sinT * sinB <= 0.0) continue;
+            // cos(theta + beta) > sin(1e-9) ~ 1e-9, i.e. theta + beta < 90 deg - 1e-9.
+            const double ctb = cosT * cosB - sinT * sinB;
+            // beta <= tan(beta) = r / sqrt(d^2 - r^2): the angle bound below uses tan(beta),
+            // larger by a factor of about 1 + beta^2/3 for small beta (conservative).
+            const double tanB = sinB / std::max(cosB, 1e-300);
+            int x0 = 0, x1 = c.W - 1, y0 = 0, y1 = c.H - 1;
+            double u = 0.0, v = 0.0, R2 = std::numeric_limits<double>::infinity();
+            if (opt.tightFootprint && cp.z > r * (1.0 + 1e-9)) {
+                // The sphere lies wholly in front of the eye plane (z > r, i.e. theta + beta <
+                // 90 deg), so its image is a bounded ellipse. Its extreme columns are where a
+                // plane through the eye that contains the up axis touches the sphere: the plane
+                // of image column u' = u - W/2 has normal (f, 0, -u') in (R, U, F) coordinates,
+                // and it is tangent when (f x - u' z)^2 = r^2 (f^2 + u'^2), a quadratic in u'
+                // with the roots f (x z -+ r sqrt(x^2 + z^2 - r^2)) / (z^2 - r^2) (its
+                // discriminant reduces to f^2 r^2 (x^2 + z^2 - r^2) > 0). Rows likewise with y,
+                // and v = H/2 - v'. Every pixel whose centre ray meets the sphere has its centre
+                // inside this box; the tolerance covers the rounding of these few operations.
+                const double z2r2 = cp.z * cp.z - r * r;
+                const double sx = r * std::sqrt(cp.x * cp.x + z2r2), sy = r * std::sqrt(cp.y * cp.y + z2r2);
+                const double uLo = c.f * (cp.x * cp.z - sx) / z2r2, uHi = c.f * (cp.x * cp.z + sx) / z2r2;
+                const double vLo = c.f * (cp.y * cp.z - sy) / z2r2, vHi = c.f * (cp.y * cp.z + sy) / z2r2;
+                const double tol = 1e-9 * (std::abs(uLo) + std::abs(uHi) + std::abs(vLo) + std::abs(vHi) + c.f) + 1e-6 +
+                                   std::max(0.0, opt.footprintMarginPx);
+                const double fx0 = std::ceil(W * 0.5 + uLo - tol - 0.5), fx1 = std::floor(W * 0.5 + uHi + tol - 0.5);
+                const double fy0 = std::ceil(H * 0.5 - vHi - tol - 0.5), fy1 = std::floor(H * 0.5 - vLo + tol - 0.5);
+                if (fx1 < 0.0 || fy1 < 0.0 || fx0 > W - 1 || fy0 > H - 1 || fx0 > fx1 || fy0 > fy1)
+                    continue; // the sphere misses the view
+                x0 = static_cast<int>(std::max(0.0, fx0));
+                x1 = static_cast<int>(std::min(W - 1, fx1));
+                y0 = static_cast<int>(std::max(0.0, fy0));
+                y1 = static_cast<int>(std::min(H - 1, fy1));
+                u = W * 0.5 + c.f * cp.x / cp.z; // (only the circle test and exactCellDepth read these)
+                v = H * 0.5 - c.f * cp.y / cp.z;
+                R2 = std::numeric_limits<double>::max(); // finite: bounded; the box is the footprint
+            } else if (!opt.tightFootprint && ctb > 1e-9) {
+                u = W * 0.5 + c.f * cp.x / cp.z;
+                v = H * 0.5 - c.f * cp.y / cp.z;
+                // Paper: s2 = r f' / sqrt(d^2 - r^2) (eq. 1 with f' = |EP| = f / cos(theta)), or
+                // eq. 2, r f' / (d - eps), where d >= (r^2 + eps^2) / (2 eps) makes it >= eq. 1;
+                // the bounding circle has radius 2 s2 (appendix).
+                const double fp = c.f / cosT;
+                double s2 = r * fp / std::sqrt(d * d - r * r);
+                if (opt.useEpsilon) {
+                    const double eps = opt.epsilonVoxels * cp.maxGap;
+                    if (eps > 0.0 && eps < d && d >= (r * r + eps * eps) / (2.0 * eps)) s2 = r * fp / (d - eps);
+                }
+                // The appendix's 2 s2 argument needs theta1 <= 45 deg (fov <= 90); for small
+                // spheres 2 s2 covers the ellipse only while cos(theta) >= 1/2. A bound that holds
+                // at any angle: the image of a direction within beta of the centre's direction
+                // lies within beta * max|d(image)/d(angle)| of P, and the gnomonic projection
+                // stretches by at most f / cos^2(phi) at angle phi <= theta + beta from the axis.
+                // The radius is the larger of the two, so it is the paper's where the paper holds.
+                double rad = std::max(2.0 * s2, c.f * tanB / (ctb * ctb));
+                rad = rad * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx); // rounding of u, v
+                R2 = rad * rad;
+                // Pixel centres (x + 0.5, y + 0.5) inside the square [u +- rad] x [v +- rad].
+                const double fx0 = std::ceil(u - rad - 0.5), fx1 = std::floor(u + rad - 0.5);
+                const double fy0 = std::ceil(v - rad - 0.5), fy1 = std::floor(v + rad - 0.5);
+                if (fx1 < 0.0 || fy1 < 0.0 || fx0 > W - 1 || fy0 > H - 1 || fx0 > fx1 || fy0 > fy1)
+                    continue; // the sphere misses the view (this replaces the paper's alpha <= omega/2)
+                x0 = static_cast<int>(std::max(0.0, fx0));
+                x1 = static_cast<int>(std::min(W - 1, fx1));
+                y0 = static_cast<int>(std::max(0.0, fy0));
+                y1 = static_cast<int>(std::min(H - 1, fy1));
+            }
+            // else: the cone reaches the horizon of the image plane (eye close to the cell at the
+            // side of a wide view): its image is unbounded, so it may cover any pixel.
+            ++reprojected;
+            foot.l = cp.discard ? 0.0f : static_cast<float>(l); // (2): cast from the volume entry
+            foot.kind = !opt.tightFootprint && !opt.square && std::isfinite(R2) ? Footprint::kCircle : Footprint::kSquare;
+            foot.u = u;
+            foot.v = v;
+            foot.R2 = R2;
+            if (opt.exactCellDepth && !cp.discard) {
+                // Per pixel, where its own ray enters the cell's box (b): the loop runs over the
+                // tight footprint bound only.
+                foot.kind = Footprint::kExact;
+                if (std::isfinite(R2) && !opt.tightFootprint) {
+                    const double rad = c.f * tanB / (ctb * ctb) * (1.0 + 1e-9) + 1e-6 + std::max(0.0, opt.footprintMarginPx);
+                    x0 = std::max(x0, static_cast<int>(std::max(0.0, std::ceil(u - rad - 0.5))));
+                    x1 = std::min(x1, static_cast<int>(std::min(W - 1, std::floor(u + rad - 0.5))));
+                    y0 = std::max(y0, static_cast<int>(std::max(0.0, std::ceil(v - rad - 0.5))));
+                    y1 = std::min(y1, static_cast<int>(std::min(H - 1, std::floor(v + rad - 0.5))));
+                }
+            }
+            foot.x0 = x0;
+            foot.x1 = x1;
+            foot.y0 = y0;
+            foot.y1 = y1;
+        }
+        // (b) Bands of whole rows, one per thread (a loop over the bands: the team may be smaller).
+        const int bThreads = std::max(1, std::min(threads, c.H / 16));
+        const bool margin = opt.footprintMarginPx > 0.0;
+        const double back = opt.paperDepth ? 0.0 : backStep;
+#pragma omp parallel for schedule(static, 1) num_threads(bThreads)
+        for (int t = 0; t < bThreads; ++t) {
+            const int b0 = c.H * t / bThreads, b1 = c.H * (t + 1) / bThreads - 1;
+            for (std::size_t q = 0; q < footprints.size(); ++q) {
+                const Footprint& fp = footprints[q];
+                if (fp.kind == Footprint::kNone || fp.y1 < b0 || fp.y0 > b1) continue;
+                const int y0 = std::max(fp.y0, b0), y1 = std::min(fp.y1, b1), x0 = fp.x0, x1 = fp.x1;
+                const float lf = fp.l;
+                if (fp.kind == Footprint::kExact) {
+                    // Where the pixel's own ray enters the cell's box (ray-box slabs in local
+                    // space): exact, so never beyond the cell, and pixels whose ray misses the
+                    // cell are not covered (within the footprint margin they get the uniform
+                    // conservative depth).
+                    const CellProj& cp = unique[q];
+                    const double lMiss = std::max(0.0, cp.d - cp.r - backStep);
                     for (int y = y0; y <= y1; ++y) {
-                        float* row = buf + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
+                        float* row = depthBuf.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
                         const double b = ((y + 0.5) - H * 0.5) / c.f;
                         for (int x = x0; x <= x1; ++x) {
                             const double a = ((x + 0.5) - W * 0.5) / c.f;
@@ -431,23 +459,22 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                     continue;
                 }
                 for (int y = y0; y <= y1; ++y) {
-                    float* row = buf + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
-                    if (!circle) {
+                    float* row = depthBuf.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
+                    if (fp.kind == Footprint::kSquare) {
                         // The square: an unconditional min per pixel, which the compiler vectorises
                         // (the footprints are most of the reprojection's time).
                         for (int x = x0; x <= x1; ++x) row[x] = std::min(row[x], lf);
                         continue;
                     }
-                    const double dy = (y + 0.5) - v;
+                    const double dy = (y + 0.5) - fp.v;
                     for (int x = x0; x <= x1; ++x) {
-                        const double dx = (x + 0.5) - u;
-                        if (dx * dx + dy * dy > R2) continue;
+                        const double dx = (x + 0.5) - fp.u;
+                        if (dx * dx + dy * dy > fp.R2) continue;
                         if (lf < row[x]) row[x] = lf;
                     }
                 }
             }
         }
-        mergeThreadDepth(rThreads, threads, depthBuf);
     }
     if (allZero) std::fill(depthBuf.begin(), depthBuf.end(), 0.0f);
     std::uint64_t holes = 0;
