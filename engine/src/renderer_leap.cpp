@@ -182,13 +182,14 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 }
             }
         }
-        // Every field of a CellProj is written by the projection below (the previous frame's
-        // entries are reused, not cleared).
+        // Every field of a CellProj that this frame reads is written by the projection below (the
+        // previous frame's entries are reused, not cleared; zPos and the centre's images only
+        // with the hole check, their only reader).
         unique.resize(order.size());
 
         // Cell centre V and bounding-sphere radius r (half the cell's own diagonal, so each cell of
-        // a rectilinear grid has its own sphere: paper sec. 3), projected in both frames.
-        const std::size_t snx = static_cast<std::size_t>(nx), sxy = snx * static_cast<std::size_t>(ny);
+        // a rectilinear grid has its own sphere: paper sec. 3), and its box.
+        const std::size_t snx = static_cast<std::size_t>(nx);
         auto project = [](const FrameCtx& ctx, const CamPoint& q, double& u, double& v) {
             u = ctx.W * 0.5 + ctx.f * q.x / q.z;
             v = ctx.H * 0.5 - ctx.f * q.y / q.z;
@@ -204,22 +205,26 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         for (long q = 0; q < nUnique; ++q) {
             CellProj& cp = unique[static_cast<std::size_t>(q)];
             cp.cell = order[static_cast<std::size_t>(q)];
-            const auto lin = static_cast<std::size_t>(cp.cell);
-            const int i = static_cast<int>(lin % snx), j = static_cast<int>((lin / snx) % static_cast<std::size_t>(ny)),
-                      k = static_cast<int>(lin / sxy);
+            const auto lin = static_cast<std::size_t>(cp.cell), row = lin / snx; // (two divisions, not three)
+            const int i = static_cast<int>(lin - row * snx), j = static_cast<int>(row % static_cast<std::size_t>(ny)),
+                      k = static_cast<int>(row / static_cast<std::size_t>(ny));
             const double gx = ax[0].gap[static_cast<std::size_t>(i)], gy = ax[1].gap[static_cast<std::size_t>(j)],
                          gz = ax[2].gap[static_cast<std::size_t>(k)];
             const glm::dvec3 V(ax[0].coord[static_cast<std::size_t>(i)] + 0.5 * gx,
                                ax[1].coord[static_cast<std::size_t>(j)] + 0.5 * gy,
                                ax[2].coord[static_cast<std::size_t>(k)] + 0.5 * gz);
             cp.r = 0.5 * std::sqrt(gx * gx + gy * gy + gz * gz);
-            const CamPoint qp = toCamera(prevCtx, V), qc = toCamera(c, V);
+            const CamPoint qc = toCamera(c, V);
             cp.d = qc.d;
-            cp.zPos = qp.z > 0.0 && qc.z > 0.0;
             cp.discard = false;
-            if (cp.zPos) {
-                project(prevCtx, qp, cp.uPrev, cp.vPrev);
-                project(c, qc, cp.uCur, cp.vCur);
+            // Only the hole check reads the centre's images in both frames.
+            if (opt.holeCheck) {
+                const CamPoint qp = toCamera(prevCtx, V);
+                cp.zPos = qp.z > 0.0 && qc.z > 0.0;
+                if (cp.zPos) {
+                    project(prevCtx, qp, cp.uPrev, cp.vPrev);
+                    project(c, qc, cp.uCur, cp.vCur);
+                }
             }
             cp.x = qc.x;
             cp.y = qc.y;
