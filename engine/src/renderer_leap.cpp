@@ -84,11 +84,12 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         // 2026-12-18, session 9, a hash set per thread, every thread scanning the whole buffer
         // for the cells of its share of the hash: on the pipe 0.61-0.65 ms at 256x256 and
         // 1.89-2.19 at 512x512 on 1 thread, 0.74-0.78 and 2.16-2.45 on 2; this version 0.39-0.42
-        // and 1.07-1.12 on 1, 0.33-0.38 and 0.84-0.93 on 2: docs/bench/experiments.md sec. 16.) Which thread lists a cell seen in two bands, and so
-        // the list's order, may vary from run to run at 2 threads or more; nothing computed from
-        // it does: each footprint is a minimum into the depth buffer (exact in any order), and
-        // the hole check marks a cell by the cells' own values
-        // (tests/engine/test_renderer_leap.cpp, SameImageForAnyThreadCount, 1 to 3 threads).
+        // and 1.07-1.12 on 1, 0.33-0.38 and 0.84-0.93 on 2: docs/bench/experiments.md sec. 16.)
+        // Which thread lists a cell seen in two bands, and so the list's order, may vary from run
+        // to run at 2 threads or more; nothing computed from it does: each footprint is a minimum
+        // into the depth buffer (exact in any order), and the hole check marks a cell by the
+        // cells' own values (tests/engine/test_renderer_leap.cpp, SameImageForAnyThreadCount, 1
+        // to 3 threads).
         const std::size_t prevPixels = prevCells.size();
         const int hThreads = prevPixels >= 65536 ? std::max(1, threads) : 1;
         if (claimed.size() < static_cast<std::size_t>(hThreads)) claimed.resize(static_cast<std::size_t>(hThreads));
