@@ -336,6 +336,12 @@ struct Renderer::Impl {
     float* threadDepthBuffer(int rThreads, int tid, std::vector<float>& primary);
     // Min-merges threadDepth[0 .. rThreads) into `primary` (nothing to do for one thread).
     void mergeThreadDepth(int rThreads, int threads, std::vector<float>& primary);
+    // The conservative start depths' margin of one step is a step of the previous frame, whose
+    // rays recorded the cells and hit points: its first visible sample lies up to one of *its*
+    // steps beyond where the ray met the surface. The step may change between frames
+    // (RenderSettings is the caller's), so the margin is the larger of the two
+    // (tests/engine/test_renderer_leap.cpp, StepChangeBetweenFrames).
+    double marginStep(const FrameCtx& c) const { return std::max(c.step, prevCtx.step); }
     // LeapOptions::hitMesh: start depths into depthBuf from prevDepth (renderer_leap.cpp).
     void reprojectHitMesh(const FrameCtx& c, const LeapOptions& opt, int threads, std::uint64_t& patches);
     void writePixel(Frame& out, std::size_t idx, const Accum& acc) const;

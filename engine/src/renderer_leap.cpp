@@ -62,12 +62,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         return;
     }
 
-    // The conservative depth's margin of one step (below) is a step of the previous frame, whose
-    // rays recorded the cells: its first visible sample lies up to one of *its* steps beyond
-    // where the ray met the surface. The step may change between frames (RenderSettings is the
-    // caller's), so the margin is the larger of the two (tests/engine/test_renderer_leap.cpp,
-    // StepChangeBetweenFrames).
-    const double backStep = std::max(c.step, prevCtx.step);
+    const double backStep = marginStep(c);
     const auto tStart = std::chrono::steady_clock::now();
     std::uint64_t reprojected = 0; // unique cells reprojected (hitMesh: patches)
     bool allZero = false;
@@ -703,7 +698,7 @@ void Renderer::Impl::reprojectHitMesh(const FrameCtx& c, const LeapOptions& opt,
         }
     }
     // The float coordinates' rounding (1e-7 relative) is covered by 1e-6 of the distance more.
-    const float back = static_cast<float>(std::max(c.step, prevCtx.step) + std::max(0.0, opt.meshMarginVoxels) * gapMax);
+    const float back = static_cast<float>(marginStep(c) + std::max(0.0, opt.meshMarginVoxels) * gapMax);
     // (b) The patches, rows of them in contiguous bands per thread, each into its own buffer
     // (min-merged: order-independent, so thread-count independent). The footprint of a patch is
     // the pixels whose centres lie in the box of its corners' images, widened by meshMarginPx
