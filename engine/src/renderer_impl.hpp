@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -419,6 +420,23 @@ struct Renderer::Impl {
     float exactAlpha(float hu) const { return correctedAlpha(tf.opacityAt(static_cast<double>(hu))); }
 
     // Gradient: central differences at the cell's 8 corners, trilinearly interpolated.
+    // The central differences at the 8 corners of the interior cell of s (its neighbours one
+    // voxel out exist on every axis: fixed offsets), corner c = a + 2b + 4d at (i+a, j+b, k+d).
+    VCNAV_HOT inline void interiorCornerDifferences(const Sample& s, float* gx, float* gy, float* gz) const {
+        const std::int16_t* p = vol->data() + s.base;
+        const std::ptrdiff_t X = 1, Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
+        const float* ix = ax[0].cdInv.data() + s.i;
+        const float* iy = ax[1].cdInv.data() + s.j;
+        const float* iz = ax[2].cdInv.data() + s.k;
+        for (int c = 0; c < 8; ++c) {
+            const int a = c & 1, b = (c >> 1) & 1, d = c >> 2;
+            const std::int16_t* q = p + a * X + b * Y + d * Z;
+            gx[c] = static_cast<float>(q[X] - q[-X]) * ix[a];
+            gy[c] = static_cast<float>(q[Y] - q[-Y]) * iy[b];
+            gz[c] = static_cast<float>(q[Z] - q[-Z]) * iz[d];
+        }
+    }
+
     VCNAV_HOT inline void gradientAt(const Sample& s, float g[3], Accum& acc) const {
         if (s.i >= 1 && s.i + 2 < nx && s.j >= 1 && s.j + 2 < ny && s.k >= 1 && s.k + 2 < nz) {
             // Interior cell (almost every shaded sample): fixed neighbour offsets. The corners'
@@ -428,37 +446,18 @@ struct Renderer::Impl {
             float* gz = acc.gz;
             if (acc.gradCell != s.base) {
                 acc.gradCell = s.base;
-                const std::int16_t* p = vol->data() + s.base;
-                const std::ptrdiff_t X = 1, Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
-                const float* ix = ax[0].cdInv.data() + s.i;
-                const float* iy = ax[1].cdInv.data() + s.j;
-                const float* iz = ax[2].cdInv.data() + s.k;
-                for (int c = 0; c < 8; ++c) {
-                    const int a = c & 1, b = (c >> 1) & 1, d = c >> 2;
-                    const std::int16_t* q = p + a * X + b * Y + d * Z;
-                    gx[c] = static_cast<float>(q[X] - q[-X]) * ix[a];
-                    gy[c] = static_cast<float>(q[Y] - q[-Y]) * iy[b];
-                    gz[c] = static_cast<float>(q[Z] - q[-Z]) * iz[d];
-                }
+                interiorCornerDifferences(s, gx, gy, gz);
             }
 #ifdef VCNAV_CHECK_REUSED_VALUES
             // Every mode shades with this cache, so comparing modes cannot see a wrong corner:
             // sanitizer builds compute all eight afresh and compare, bit for bit.
             {
-                const std::int16_t* p = vol->data() + s.base;
-                const std::ptrdiff_t X = 1, Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
-                for (int c = 0; c < 8; ++c) {
-                    const int a = c & 1, b = (c >> 1) & 1, d = c >> 2;
-                    const std::int16_t* q = p + a * X + b * Y + d * Z;
-                    const float fx = static_cast<float>(q[X] - q[-X]) * ax[0].cdInv[static_cast<std::size_t>(s.i + a)];
-                    const float fy = static_cast<float>(q[Y] - q[-Y]) * ax[1].cdInv[static_cast<std::size_t>(s.j + b)];
-                    const float fz = static_cast<float>(q[Z] - q[-Z]) * ax[2].cdInv[static_cast<std::size_t>(s.k + d)];
-                    if (std::bit_cast<std::uint32_t>(fx) != std::bit_cast<std::uint32_t>(gx[c]) ||
-                        std::bit_cast<std::uint32_t>(fy) != std::bit_cast<std::uint32_t>(gy[c]) ||
-                        std::bit_cast<std::uint32_t>(fz) != std::bit_cast<std::uint32_t>(gz[c])) {
-                        std::fprintf(stderr, "gradientAt: a kept corner difference is not the one computed afresh\n");
-                        std::abort();
-                    }
+                float fx[8], fy[8], fz[8];
+                interiorCornerDifferences(s, fx, fy, fz);
+                if (std::memcmp(fx, gx, sizeof fx) != 0 || std::memcmp(fy, gy, sizeof fy) != 0 ||
+                    std::memcmp(fz, gz, sizeof fz) != 0) {
+                    std::fprintf(stderr, "gradientAt: a kept corner difference is not the one computed afresh\n");
+                    std::abort();
                 }
             }
 #endif
