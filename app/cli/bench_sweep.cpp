@@ -114,6 +114,7 @@ std::vector<Config> buildConfigs(const Job& job, const SweepOptions& options, st
                                   {"epsilon", &LeapOptions::useEpsilon},
                                   {"hole-check", &LeapOptions::holeCheck},
                                   {"new-objects", &LeapOptions::newObjectDetection},
+                                  {"hole-borders", &LeapOptions::holeBorders},
                                   {"square", &LeapOptions::square},
                                   {"tight", &LeapOptions::tightFootprint},
                                   {"exact-depth", &LeapOptions::exactCellDepth},

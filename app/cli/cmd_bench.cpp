@@ -42,6 +42,7 @@ Json leapOptionsJson(const LeapOptions& o) {
         .set("epsilon_voxels", o.epsilonVoxels)
         .set("hole_check", o.holeCheck)
         .set("new_object_detection", o.newObjectDetection)
+        .set("hole_borders", o.holeBorders)
         .set("square", o.square)
         .set("tight_footprint", o.tightFootprint)
         .set("exact_cell_depth", o.exactCellDepth)
@@ -59,7 +60,8 @@ Json leapOptionsJson(const LeapOptions& o) {
 std::string describeLeapOptions(const LeapOptions& o) {
     std::ostringstream s;
     s << "paper-depth=" << o.paperDepth << ",epsilon=" << o.useEpsilon << ",eps-voxels=" << o.epsilonVoxels
-      << ",hole-check=" << o.holeCheck << ",new-objects=" << o.newObjectDetection << ",square=" << o.square
+      << ",hole-check=" << o.holeCheck << ",new-objects=" << o.newObjectDetection
+      << ",hole-borders=" << o.holeBorders << ",square=" << o.square
       << ",tight=" << o.tightFootprint << ",exact-depth=" << o.exactCellDepth
       << ",sub-depth=" << o.subCellDepth << ",sub-cells=" << o.subCellsMax << ",mesh=" << o.hitMesh
       << ",mesh-margin=" << o.meshMarginVoxels << ",mesh-px=" << o.meshMarginPx << ",margin-px=" << o.footprintMarginPx
@@ -87,6 +89,7 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
             if (!(o.epsilonVoxels > 0.0)) throw UsageError("--leap eps-voxels must be > 0");
         } else if (k == "hole-check") o.holeCheck = flag();
         else if (k == "new-objects") o.newObjectDetection = flag();
+        else if (k == "hole-borders") o.holeBorders = flag();
         else if (k == "square") o.square = flag();
         else if (k == "tight") o.tightFootprint = flag();
         else if (k == "exact-depth") o.exactCellDepth = flag();
@@ -118,7 +121,7 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
             if (!(o.fallbackTranslationMm >= 0.0)) throw UsageError("--leap fallback-mm must be >= 0");
         } else
             throw UsageError("--leap: unknown option '" + k +
-                             "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, square, tight, "
+                             "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, hole-borders, square, tight, "
                              "exact-depth, sub-depth, sub-cells, mesh, mesh-margin, mesh-px, margin-px, fallback-deg, fallback-mm)");
     }
     return o;
@@ -175,8 +178,9 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
 --fov     vertical field of view, overriding the path's
 --jerk    DEG: a jerky flight: every frame's view is turned about its up vector by -DEG/2 and
           +DEG/2 alternately, so consecutive frames differ by a turn of DEG (eyes unchanged)
---leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=0,new-objects=1,square=1,
-          tight=0,exact-depth=0,sub-depth=0,sub-cells=4,mesh=0,mesh-margin=1,mesh-px=3,margin-px=1,fallback-deg=20,fallback-mm=10 (the defaults; renderer.hpp)
+--leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=0,new-objects=1,
+          hole-borders=1,square=1,tight=0,exact-depth=0,sub-depth=0,sub-cells=4,mesh=0,mesh-margin=1,
+          mesh-px=3,margin-px=1,fallback-deg=20,fallback-mm=10 (the defaults; renderer.hpp)
 --repeat  fly the path R times (LEAP's history restarts each time); a frame's time is the
           median of its R times (default 1). Errors come from the first pass.
 --json    write the report as JSON (atomically)

@@ -4,7 +4,8 @@
 // Per frame: (1) the unique cells of the previous cell buffer are reprojected by their centre
 // into a depth buffer (min per pixel); (2) optionally (LeapOptions::holeCheck, off by default)
 // the order check between neighbouring cells, whose rejected cells are cast from the volume
-// entry; (3) periphery pixels of the reprojected region are re-cast by DFB and,
+// entry; (3) periphery pixels of the reprojected region (the paper's row and column ends, and
+// the covered pixels beside holes) are re-cast by DFB and,
 // where a nearer surface turns up, the 8-neighbourhood is flooded; (4) every other pixel is
 // cast from its reprojected depth (snapped down to the t_k grid) with DFB jumping through any
 // empty stretch, hole pixels by DFB from t0. Every ray records its first non-empty cell.
@@ -494,7 +495,8 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     };
 
     // (4) New incoming objects (paper sec. 5): the first and last covered pixel of every row
-    // and column are re-cast by DFB from t0; where the surface found is nearer than the
+    // and column (and, LeapOptions::holeBorders, every covered pixel beside a hole) are re-cast
+    // by DFB from t0; where the surface found is nearer than the
     // reprojected depth, the pixel is marked and its covered, unvisited 8-neighbours are
     // re-cast in turn, until nothing more is marked. A re-cast pixel is rendered completely
     // there (its ray is the DFB ray), so the final pass skips it.
@@ -532,6 +534,21 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             if (first >= 0) {
                 candidate(x, first);
                 candidate(x, last);
+            }
+        }
+        // LeapOptions::holeBorders: the covered pixels beside a hole (the inner periphery).
+        if (opt.holeBorders && holes > 0) {
+            const std::size_t w = static_cast<std::size_t>(c.W);
+            for (int y = 0; y < c.H; ++y) {
+                const float* row = depthBuf.data() + static_cast<std::size_t>(y) * w;
+                const float* up = y > 0 ? row - w : nullptr;
+                const float* down = y + 1 < c.H ? row + w : nullptr;
+                for (int x = 0; x < c.W; ++x) {
+                    if (!(row[x] < kHole)) continue;
+                    const bool besideHole = (x > 0 && !(row[x - 1] < kHole)) || (x + 1 < c.W && !(row[x + 1] < kHole)) ||
+                                            (up && !(up[x] < kHole)) || (down && !(down[x] < kHole));
+                    if (besideHole) candidate(x, y);
+                }
             }
         }
         while (!frontier.empty()) {

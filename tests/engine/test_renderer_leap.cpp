@@ -1,6 +1,7 @@
 // LEAP (issue 5): equality with PRC under conservative options, degenerate cases, frame cuts,
 // the measured error of the paper's approximations, and new-incoming-object detection.
 #include "renderer_test_util.hpp"
+#include "vcnav/engine/phantom.hpp"
 
 #include <cstdio>
 #include <cstring>
@@ -617,4 +618,55 @@ TEST(Leap, HitMeshIsExactStartsNearerAndThreadIndependent) {
     RenderSettings mesh = leapSettings(false);
     mesh.leap.hitMesh = true;
     expectSameForThreadCounts(ts, t, g, mesh, 96, 96, "hit mesh");
+}
+
+// New objects entering beside a hole (LeapOptions::holeBorders, beyond the paper). The colon
+// phantom with every third slice kept (1 x 1 x 3 mm voxels, as thick-slice CT has), flown
+// retrograde (its path backwards, looking the way it moves): on the second of these two frames
+// (of a 60-frame flight measured with bench, the only frame with an error) a surface enters over
+// the bottom border of the image into a notch of holes whose sides are covered, down to the
+// border, by one far cell's footprint. The paper's scans (the first and last covered pixel of
+// every row and column) never probe those sides, whose pixels start up to 3 steps past their
+// hits (2 missed first hits). Probing every covered pixel beside a hole finds the nearer
+// surface there and floods it: LEAP then equals PRC. The scene is a measured case, so a change
+// of the phantom or the footprints may move it; the equality with the option on must hold anyway.
+TEST(Leap, HoleBordersCatchSurfacesEnteringBesideHoles) {
+    const Phantom ph = makeColonPhantom();
+    const Grid& g0 = ph.volume.grid();
+    const int nz = (g0.dim(2) + 2) / 3;
+    auto thick = std::make_unique<Volume>(
+        Grid::uniform({g0.dim(0), g0.dim(1), nz}, glm::dvec3(g0.spacing(0), g0.spacing(1), 3.0 * g0.spacing(2)),
+                      g0.origin(), g0.direction()),
+        std::int16_t{0});
+    for (int k = 0; k < nz; ++k)
+        for (int j = 0; j < g0.dim(1); ++j)
+            for (int i = 0; i < g0.dim(0); ++i) thick->at(i, j, k) = ph.volume.at(i, j, 3 * k);
+    TestScene ts = makeScene(std::move(thick), TransferFunction::colonDefault());
+    ASSERT_GE(ph.path.frames.size(), 228u);
+    std::size_t missed[2] = {0, 0}, wrong[2] = {0, 0};
+    for (int borders = 0; borders < 2; ++borders) {
+        Renderer leap(ts.scene()), prc(ts.scene());
+        RenderSettings s; // the defaults
+        s.threads = 2;
+        s.leap.holeBorders = borders == 1;
+        for (std::size_t f : {227u, 226u}) {
+            ViewParams v = viewAt(ph.path.frames[f].pose, 256, 256, 90.0);
+            v.pose.forward = -v.pose.forward;
+            Frame a, b;
+            prc.render(v, prcSettings(), a);
+            leap.render(v, s, b);
+            EXPECT_EQ(b.stats.leapFellBack, f == 227u);
+            const Diff d = compare(a, b, 0.5);
+            missed[borders] += d.missedFirstHits;
+            wrong[borders] += d.wrongPixels;
+            if (borders == 1) {
+                EXPECT_TRUE(sameFrame(a, b)) << "frame " << f;
+            }
+        }
+    }
+    std::printf("[ measured ] retrograde, 1 x 1 x 3 mm: missed first hits %zu with the paper's scans, %zu with the hole "
+                "borders (wrong pixels %zu, %zu)\n",
+                missed[0], missed[1], wrong[0], wrong[1]);
+    EXPECT_GT(missed[0], 0u);
+    EXPECT_EQ(missed[1], 0u);
 }

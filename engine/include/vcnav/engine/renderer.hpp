@@ -44,6 +44,14 @@ struct LeapOptions {
     // jerky flights (README).
     bool holeCheck = false;
     bool newObjectDetection = true; // sec. 5
+    // Beyond the paper: the periphery that new-object detection probes also holds every covered
+    // pixel with a hole among its four neighbours, not only the first and last covered pixel of
+    // each row and column (the paper's scans, which "may not find out all the pixels at the
+    // actual periphery"). A hole is where no previous cell reaches: a surface that enters the
+    // view there (over the image border, or from behind a silhouette) runs on under the covered
+    // pixels next to it, whose starts come from farther cells (measured: a retrograde flight on
+    // a 1 x 1 x 3 mm colon missed 2 first hits beside a hole at the image border; README).
+    bool holeBorders = true;
     bool square = true;             // 4*s2 square (true) or the 2*s2 circle (false)
     // Widen every footprint by this many pixels (0: the paper). Far away a cell is smaller than
     // a pixel and the previous frame's rays sample a silhouette sparsely: a surface edge that
