@@ -53,7 +53,8 @@ Json leapOptionsJson(const LeapOptions& o) {
         .set("mesh_margin_px", o.meshMarginPx)
         .set("footprint_margin_px", o.footprintMarginPx)
         .set("fallback_angle_deg", o.fallbackAngleDeg)
-        .set("fallback_translation_mm", o.fallbackTranslationMm);
+        .set("fallback_translation_mm", o.fallbackTranslationMm)
+        .set("fallback_clearance", o.fallbackClearance);
     return j;
 }
 
@@ -65,7 +66,8 @@ std::string describeLeapOptions(const LeapOptions& o) {
       << ",tight=" << o.tightFootprint << ",exact-depth=" << o.exactCellDepth
       << ",sub-depth=" << o.subCellDepth << ",sub-cells=" << o.subCellsMax << ",mesh=" << o.hitMesh
       << ",mesh-margin=" << o.meshMarginVoxels << ",mesh-px=" << o.meshMarginPx << ",margin-px=" << o.footprintMarginPx
-      << ",fallback-deg=" << o.fallbackAngleDeg << ",fallback-mm=" << o.fallbackTranslationMm;
+      << ",fallback-deg=" << o.fallbackAngleDeg << ",fallback-mm=" << o.fallbackTranslationMm
+      << ",fallback-clear=" << o.fallbackClearance;
     return s.str();
 }
 
@@ -119,10 +121,15 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
         } else if (k == "fallback-mm") {
             o.fallbackTranslationMm = parseNumber(v, "--leap fallback-mm");
             if (!(o.fallbackTranslationMm >= 0.0)) throw UsageError("--leap fallback-mm must be >= 0");
+        } else if (k == "fallback-clear") {
+            o.fallbackClearance = parseNumber(v, "--leap fallback-clear");
+            if (!(o.fallbackClearance >= 0.0 && o.fallbackClearance <= 1e6))
+                throw UsageError("--leap fallback-clear must be in [0, 1e6] (0: off)");
         } else
             throw UsageError("--leap: unknown option '" + k +
                              "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, hole-borders, square, tight, "
-                             "exact-depth, sub-depth, sub-cells, mesh, mesh-margin, mesh-px, margin-px, fallback-deg, fallback-mm)");
+                             "exact-depth, sub-depth, sub-cells, mesh, mesh-margin, mesh-px, margin-px, fallback-deg, fallback-mm, "
+                             "fallback-clear)");
     }
     return o;
 }
@@ -180,7 +187,9 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
           +DEG/2 alternately, so consecutive frames differ by a turn of DEG (eyes unchanged)
 --leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=0,new-objects=1,
           hole-borders=1,square=1,tight=0,exact-depth=0,sub-depth=0,sub-cells=4,mesh=0,mesh-margin=1,
-          mesh-px=3,margin-px=1,fallback-deg=20,fallback-mm=10 (the defaults; renderer.hpp)
+          mesh-px=3,margin-px=1,fallback-deg=20,fallback-mm=10,fallback-clear=0.4 (the defaults;
+          renderer.hpp; fallback-clear: a frame whose eye moved more than that fraction of its
+          distance to the nearest visible voxel is rendered by DFB, 0 = off)
 --repeat  fly the path R times (LEAP's history restarts each time); a frame's time is the
           median of its R times (default 1). Errors come from the first pass.
 --json    write the report as JSON (atomically)

@@ -46,6 +46,18 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         const double angle = std::acos(cosA) * 180.0 / kPi;
         const double moved = glm::length(c.eye - prevCtx.eye);
         fallback = !(angle <= opt.fallbackAngleDeg) || !(moved <= opt.fallbackTranslationMm);
+        // Parallax (LeapOptions::fallbackClearance): the move against the eye's clearance, from
+        // the field at the eye (the DFB bound from the eye's own position: no sample that may be
+        // visible lies nearer). An eye outside the volume has no field there; the rule is skipped.
+        if (!fallback && opt.fallbackClearance > 0.0 && moved > 0.0) {
+            bool inside = true;
+            for (int q = 0; q < 3; ++q) inside = inside && c.eye[q] >= 0.0 && c.eye[q] <= extent[q];
+            if (inside) {
+                Sample se;
+                locate(c.eye, se);
+                fallback = !(moved <= opt.fallbackClearance * std::max(0.0, dfbFree(se)));
+            }
+        }
         // A finer image than the previous one (a larger focal length in pixels: a window grown
         // or a view zoomed in): the previous rays sampled the surfaces more sparsely than this
         // frame's do, so surfaces between them that no previous ray hit are missing from the

@@ -17,7 +17,8 @@ expect_usage_error() {
     [ "$(wc -l <"$TMP/err")" -eq 1 ] || fail "bench $* printed more than one error line: $(cat "$TMP/err")"
 }
 
-"$CLI" bench --help | grep -q "missed_first_hits" || fail "--help does not describe the fields"
+"$CLI" bench --help >"$TMP/help.txt" # (to a file: grep -q on a pipe may close it before the help is written)
+grep -q "missed_first_hits" "$TMP/help.txt" || fail "--help does not describe the fields"
 expect_usage_error
 expect_usage_error phantom:colon --modes prc,fast
 expect_usage_error phantom:colon --frames 5:2

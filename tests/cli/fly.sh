@@ -17,7 +17,7 @@ expect_usage_error() {
     [ "$(wc -l <"$TMP/err")" -eq 1 ] || fail "fly $* printed more than one error line: $(cat "$TMP/err")"
 }
 
-"$CLI" fly --help | grep -q -- "--continue-segments" || fail "--help does not list the options"
+grep -q -- "--continue-segments" <<<"$("$CLI" fly --help)" || fail "--help does not list the options"
 expect_usage_error
 expect_usage_error phantom:colon:scale=0.3
 expect_usage_error phantom:colon:scale=0.3 -o "$TMP/p.json" --direction up

@@ -26,8 +26,8 @@ expect_error() {
 geom() { "$CLI" info "$@" | grep -E '^(dims|grid|spacing|origin|direction|HU range|[xyz] coordinates|  +[-0-9])'; }
 
 # --- help and usage ---------------------------------------------------------------------------
-"$CLI" info --help | grep -q "usage: vcnav-cli info" || bad "info --help"
-"$CLI" convert --help | grep -q "usage: vcnav-cli convert" || bad "convert --help"
+grep -q "usage: vcnav-cli info" <<<"$("$CLI" info --help)" || bad "info --help"
+grep -q "usage: vcnav-cli convert" <<<"$("$CLI" convert --help)" || bad "convert --help"
 expect_error "info without a volume" info
 expect_error "info with an unknown option" info x.mha --bogus
 expect_error "convert without -o" convert x.mha

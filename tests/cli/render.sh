@@ -44,7 +44,7 @@ grep -q "fell back no" "$T/leap2.txt" || fail "leap over a path did not use its 
 "$CLI" render "$T/vol.mha" --path "$T/path.json" --frame 2 --mode prc --size 40x30 -o "$T/prc2.png" > /dev/null ||
   fail "render --path prc exited $?"
 
-"$CLI" render --help | grep -q "usage: vcnav-cli render" || fail "--help"
+grep -q "usage: vcnav-cli render" <<<"$("$CLI" render --help)" || fail "--help"
 expect2() {
   local what=$1; shift
   "$CLI" render "$@" > /dev/null 2> "$T/err.txt"

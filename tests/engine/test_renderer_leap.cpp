@@ -336,10 +336,38 @@ TEST(Leap, FrameCutsAndCoherenceRule) {
     r.render(viewAt(tubePose(t, g, 11.0)), s, f);
     EXPECT_TRUE(f.stats.leapFellBack); // a cut
     // A jump along the path beyond the translation threshold.
-    r.render(viewAt(tubePose(t, g, 11.0 + s.leap.fallbackTranslationMm + 1.0)), s, f);
+    const double z1 = 11.0 + s.leap.fallbackTranslationMm + 1.0;
+    r.render(viewAt(tubePose(t, g, z1)), s, f);
     EXPECT_TRUE(f.stats.leapFellBack);
+    // The parallax rule: a move of more than fallbackClearance times the eye's clearance falls
+    // back. The rule's clearance is the field's bound at the eye, between D - h and D, with D
+    // the field at the grid point nearest the eye and h a cell's half-diagonal (0.87 mm here).
+    const auto clearanceAt = [&](double z) {
+        const glm::dvec3 idx = g.worldToIndex(tubePose(t, g, z).eye);
+        return static_cast<double>(ts.distance->at(static_cast<int>(std::lround(idx.x)), static_cast<int>(std::lround(idx.y)),
+                                                   static_cast<int>(std::lround(idx.z))));
+    };
+    const double frac = s.leap.fallbackClearance;
+    ASSERT_GT(clearanceAt(z1), 5.0);
+    double z = z1 + 0.8 * frac * (clearanceAt(z1) - 1.0); // (the clearance is nearly constant along the tube)
+    r.render(viewAt(tubePose(t, g, z)), s, f);
+    EXPECT_FALSE(f.stats.leapFellBack) << "moved " << z - z1 << " mm at a clearance of about " << clearanceAt(z1);
+    const double zBefore = z;
+    z += 1.3 * frac * clearanceAt(z);
+    r.render(viewAt(tubePose(t, g, z)), s, f);
+    EXPECT_TRUE(f.stats.leapFellBack) << "moved " << z - zBefore << " mm at a clearance of about " << clearanceAt(zBefore);
+    prc.render(viewAt(tubePose(t, g, z)), prcSettings(), ref);
+    EXPECT_TRUE(sameFrame(ref, f));
+    {   // The same moves with the rule off: reprojected.
+        Renderer r2(ts.scene());
+        RenderSettings s2 = s;
+        s2.leap.fallbackClearance = 0.0;
+        r2.render(viewAt(tubePose(t, g, zBefore)), s2, f);
+        r2.render(viewAt(tubePose(t, g, z)), s2, f);
+        EXPECT_FALSE(f.stats.leapFellBack);
+    }
     // A turn beyond the angle threshold.
-    CameraPose p = tubePose(t, g, 21.0 + s.leap.fallbackTranslationMm);
+    CameraPose p = tubePose(t, g, z + 0.5);
     r.render(viewAt(p), s, f);
     EXPECT_FALSE(f.stats.leapFellBack);
     p = turned(p, (s.leap.fallbackAngleDeg + 5.0) * M_PI / 180.0);

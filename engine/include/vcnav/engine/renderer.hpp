@@ -110,6 +110,16 @@ struct LeapOptions {
     // view: a finer sampling than the cell buffer's; renderer_leap.cpp).
     double fallbackAngleDeg = 20.0;
     double fallbackTranslationMm = 10.0;
+    // ... and a frame whose eye moved by more than this fraction of its clearance (the render
+    // field's lower bound on the distance from the new eye to the nearest sample that may be
+    // visible; 0: off). Translation moves a surface across the image by about moved / distance
+    // (parallax), so what a move does to the cell buffer depends on how near the nearest wall
+    // is, not on millimetres. Measured (README "Coherence fallback": the colon and pipe
+    // phantoms, the chest CT and the floating objects, their paths flown with every frame up to
+    // every 10th, 256x256, 2 threads): per frame, LEAP is as fast as DFB or faster while the eye
+    // moves less than 0.4-0.5 of its clearance and slower beyond 0.5 (colon 1.1-1.6x DFB's
+    // time), and the missed first hits of those flights all fell on frames beyond 0.5.
+    double fallbackClearance = 0.4;
 };
 
 struct RenderSettings {
