@@ -131,7 +131,14 @@ std::vector<Config> buildConfigs(const Job& job, const SweepOptions& options, st
             }
             add(with(RenderMode::LEAP, base.stepMm, base.earlyTermination, o), "leap_options", label);
         }
+        {   // The conservative depth's margin widened to a voxel (LeapOptions::marginVoxels).
+            LeapOptions o = d;
+            o.marginVoxels = d.marginVoxels >= 1.0 ? 0.0 : 1.0;
+            add(with(RenderMode::LEAP, base.stepMm, base.earlyTermination, o), "leap_options",
+                o.marginVoxels > 0.0 ? "margin-voxels=1" : "margin-voxels=0");
+        }
         LeapOptions cons = d;
+        cons.marginVoxels = std::max(1.0, d.marginVoxels);
         cons.paperDepth = false;
         cons.useEpsilon = false;
         cons.holeCheck = true;

@@ -43,6 +43,7 @@ Json leapOptionsJson(const LeapOptions& o) {
         .set("hole_check", o.holeCheck)
         .set("new_object_detection", o.newObjectDetection)
         .set("hole_borders", o.holeBorders)
+        .set("margin_voxels", o.marginVoxels)
         .set("square", o.square)
         .set("tight_footprint", o.tightFootprint)
         .set("exact_cell_depth", o.exactCellDepth)
@@ -62,7 +63,7 @@ std::string describeLeapOptions(const LeapOptions& o) {
     std::ostringstream s;
     s << "paper-depth=" << o.paperDepth << ",epsilon=" << o.useEpsilon << ",eps-voxels=" << o.epsilonVoxels
       << ",hole-check=" << o.holeCheck << ",new-objects=" << o.newObjectDetection
-      << ",hole-borders=" << o.holeBorders << ",square=" << o.square
+      << ",hole-borders=" << o.holeBorders << ",margin-voxels=" << o.marginVoxels << ",square=" << o.square
       << ",tight=" << o.tightFootprint << ",exact-depth=" << o.exactCellDepth
       << ",sub-depth=" << o.subCellDepth << ",sub-cells=" << o.subCellsMax << ",mesh=" << o.hitMesh
       << ",mesh-margin=" << o.meshMarginVoxels << ",mesh-px=" << o.meshMarginPx << ",margin-px=" << o.footprintMarginPx
@@ -92,6 +93,10 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
         } else if (k == "hole-check") o.holeCheck = flag();
         else if (k == "new-objects") o.newObjectDetection = flag();
         else if (k == "hole-borders") o.holeBorders = flag();
+        else if (k == "margin-voxels") {
+            o.marginVoxels = parseNumber(v, "--leap margin-voxels");
+            if (!(o.marginVoxels >= 0.0 && o.marginVoxels <= 64.0)) throw UsageError("--leap margin-voxels must be in [0, 64]");
+        }
         else if (k == "square") o.square = flag();
         else if (k == "tight") o.tightFootprint = flag();
         else if (k == "exact-depth") o.exactCellDepth = flag();
@@ -127,7 +132,7 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
                 throw UsageError("--leap fallback-clear must be in [0, 1e6] (0: off)");
         } else
             throw UsageError("--leap: unknown option '" + k +
-                             "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, hole-borders, square, tight, "
+                             "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, hole-borders, margin-voxels, square, tight, "
                              "exact-depth, sub-depth, sub-cells, mesh, mesh-margin, mesh-px, margin-px, fallback-deg, fallback-mm, "
                              "fallback-clear)");
     }
@@ -186,10 +191,11 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
 --jerk    DEG: a jerky flight: every frame's view is turned about its up vector by -DEG/2 and
           +DEG/2 alternately, so consecutive frames differ by a turn of DEG (eyes unchanged)
 --leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=0,new-objects=1,
-          hole-borders=1,square=1,tight=0,exact-depth=0,sub-depth=0,sub-cells=4,mesh=0,mesh-margin=1,
-          mesh-px=3,margin-px=1,fallback-deg=20,fallback-mm=10,fallback-clear=0.4 (the defaults;
-          renderer.hpp; fallback-clear: a frame whose eye moved more than that fraction of its
-          distance to the nearest visible voxel is rendered by DFB, 0 = off)
+          hole-borders=1,margin-voxels=0,square=1,tight=0,exact-depth=0,sub-depth=0,sub-cells=4,
+          mesh=0,mesh-margin=1,mesh-px=3,margin-px=1,fallback-deg=20,fallback-mm=10,
+          fallback-clear=0.4 (the defaults; renderer.hpp; fallback-clear: a frame whose eye moved
+          more than that fraction of its distance to the nearest visible voxel is rendered by DFB,
+          0 = off; margin-voxels: the conservative depth's margin at least that many voxels)
 --repeat  fly the path R times (LEAP's history restarts each time); a frame's time is the
           median of its R times (default 1). Errors come from the first pass.
 --json    write the report as JSON (atomically)

@@ -321,7 +321,9 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             // ray meets the box before it. It is never below d - r (the sphere holds the box)
             // and up to r - g/2 above it for a cell seen face-on (g its smallest gap).
             const double boxDist = glm::length(glm::clamp(glm::dvec3(0.0), cp.lo, cp.hi));
-            const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : boxDist - backStep);
+            // (LeapOptions::marginVoxels widens the margin to a part of the cell's largest gap.)
+            const double margin = std::max(backStep, opt.marginVoxels * cp.maxGap);
+            const double l = std::max(0.0, opt.paperDepth ? d - 0.5 * r : boxDist - margin);
             // beta: half-angle of the sphere's cone from E; theta: the centre's angle off the
             // view axis. Their sines and cosines come from the camera coordinates without a
             // libm call (this runs for every unique cell of every frame): sin beta = r/d,

@@ -110,6 +110,14 @@ TubeSpec tubeOf(Kind kind) {
     return t;
 }
 
+// The default tube on another grid (thick slices).
+TubeSpec tubeWith(std::array<int, 3> dims, glm::dvec3 spacing) {
+    TubeSpec t;
+    t.dims = dims;
+    t.spacing = spacing;
+    return t;
+}
+
 // Rectilinear variant of a tube: uneven slice gaps in z.
 std::unique_ptr<Volume> rectilinearTube(const TubeSpec& t) {
     std::array<std::vector<double>, 3> c;
@@ -600,9 +608,7 @@ SwingRun swingFlight(const TestScene& ts, const TubeSpec& t, const Grid& g, cons
 // whole cell's box does. A box that left out a visible part would start some ray behind its
 // first hit, which the equality catches.
 TEST(Leap, SubCellDepthIsExactAndStartsNearer) {
-    TubeSpec t;
-    t.dims = {40, 40, 70};
-    t.spacing = {1.0, 1.0, 1.5};
+    const TubeSpec t = tubeWith({40, 40, 70}, {1.0, 1.0, 1.5});
     TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
     const Grid& g = ts.volume->grid();
     for (double swing : {0.0, 15.0}) {
@@ -697,4 +703,23 @@ TEST(Leap, HoleBordersCatchSurfacesEnteringBesideHoles) {
                 missed[0], missed[1], wrong[0], wrong[1]);
     EXPECT_GT(missed[0], 0u);
     EXPECT_EQ(missed[1], 0u);
+}
+
+// LeapOptions::marginVoxels (off by default): the conservative depth's margin widened to the
+// cell's largest gap. On 3 mm slices at a 0.5 mm step that is 6 steps instead of one: LEAP must
+// still equal PRC (a start is only ever earlier), with and without, on a flight with 12-degree
+// swings, and start its rays earlier than with the one-step margin (more approach samples).
+TEST(Leap, MarginVoxelsIsExactAndStartsEarlier) {
+    const TubeSpec t = tubeWith({48, 48, 40}, {1.0, 1.0, 3.0});
+    TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
+    const Grid& g = ts.volume->grid();
+    RenderSettings s; // the defaults
+    s.threads = 1;
+    const SwingRun one = swingFlight(ts, t, g, s, 12.0, "one-step margin");
+    s.leap.marginVoxels = 1.0;
+    const SwingRun voxel = swingFlight(ts, t, g, s, 12.0, "voxel margin");
+    std::printf("[ measured ] 1 x 1 x 3 mm tube, 12-degree swings: approach samples %llu (one step) against %llu "
+                "(one voxel)\n",
+                static_cast<unsigned long long>(one.approach), static_cast<unsigned long long>(voxel.approach));
+    EXPECT_GT(voxel.approach, one.approach);
 }

@@ -33,6 +33,16 @@ struct LeapOptions {
     // paper's depth misses first hits on 25-degree swings, the conservative depth with a
     // one-pixel margin does not; the cost is about two samples per ray.
     bool paperDepth = false;        // l = d - r/2 (paper eq. 3); false: conservative l = |box - E| - step (>= d - r - step)
+    // The conservative depth's margin: the larger of one step and this many times the cell's
+    // largest gap (0: one step). One step stands for how much earlier a neighbouring ray meets
+    // the surface; at a grazing angle an unrecorded neighbouring cell can be a whole voxel
+    // nearer, which shows as first hits one step late (counted as wrong pixels only where the
+    // colour moves by more than 1/255; never as missed first hits in any measured flight).
+    // Off by default, measured (README "Renderer", docs/bench/experiments.md sec. 17): 1 makes
+    // every flight of the stress campaign that had a first hit one step late identical to PRC,
+    // for 0.8-11 samples per ray more (1 mm voxels to 3 mm slices at a 0.25 mm step) and LEAP
+    // 2-3% slower on the colon phantom.
+    double marginVoxels = 0.0;
     bool useEpsilon = true;         // eq. 2 with epsilon where d >= (r^2 + eps^2) / (2 eps)
     double epsilonVoxels = 1.0;     // epsilon in voxel widths
     // Artificial-hole order check (sec. 3.3); a cell it rejects has its footprint cast from the
