@@ -2,10 +2,13 @@
 # The measured rule behind LEAP's coherence fallback (LeapOptions::fallbackAngleDeg): LEAP with
 # the fallback switched off against DFB on jerky versions of the phantoms' flights, the view
 # turned by JERK degrees between consecutive frames. Where LEAP stops beating DFB (or starts to
-# miss first hits), reprojection no longer pays and the frame should go to DFB.
+# miss first hits), reprojection no longer pays and the frame should go to DFB. Then the
+# parallax rule (LeapOptions::fallbackClearance): the phantoms' paths flown with every STRIDE-th
+# frame, LEAP with the rule off (fallback-clear=0) and at its default, against DFB.
 #
 #   scripts/fallback-rule.sh [OUT_DIR]   (default out/fallback-rule)
 #   VCNAV_CLI=build/app/vcnav-cli PHANTOMS="colon pipe" JERKS="0 10 20 30 45 60 90" SIZE=256x256 FRAMES=0:60 THREADS=1
+#   STRIDES="1 2 3 4 6" (the parallax part, THREADS2=2 threads; STRIDES= skips it)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 CLI=${VCNAV_CLI:-build/app/vcnav-cli}
@@ -19,7 +22,7 @@ mkdir -p "$OUT"
 for ph in $PHANTOMS; do
   for j in $JERKS; do
     "$CLI" bench "phantom:$ph" --size "$SIZE" --threads "$THREADS" --frames "$FRAMES" --modes prc,dfb,leap \
-      --jerk "$j" --leap fallback-deg=180,fallback-mm=1000000 --json "$OUT/$ph-jerk$j.json" >/dev/null
+      --jerk "$j" --leap fallback-deg=180,fallback-mm=1000000,fallback-clear=0 --json "$OUT/$ph-jerk$j.json" >/dev/null
   done
 done
 {
@@ -35,3 +38,33 @@ done
     done
   done
 } | tee "$OUT/table.md"
+
+STRIDES=${STRIDES-1 2 3 4 6}
+THREADS2=${THREADS2:-2}
+[ -n "$STRIDES" ] || exit 0
+TOOLS=scripts/leap_stress_tools.py
+for ph in $PHANTOMS; do
+  [ -f "$OUT/$ph.mha" ] || "$CLI" phantom "$ph" -o "$OUT/$ph.mha" >/dev/null
+  for st in $STRIDES; do
+    python3 "$TOOLS" flight "$OUT/$ph.path.json" "$OUT/$ph-stride$st.path.json" --frames 0:240 --stride "$st"
+    for fc in 0 default; do
+      leap=()
+      [ "$fc" = 0 ] && leap=(--leap fallback-clear=0)
+      "$CLI" bench "$OUT/$ph.mha" --path "$OUT/$ph-stride$st.path.json" --size "$SIZE" --threads "$THREADS2" \
+        --modes prc,dfb,leap "${leap[@]}" --json "$OUT/$ph-stride$st-clear-$fc.json" >/dev/null
+    done
+  done
+done
+{
+  echo "| phantom | every n-th frame | mm per frame | LEAP/DFB time, rule off -> default | missed first hits, off -> default | fallback frames (default) |"
+  echo "|---|---|---|---|---|---|"
+  for ph in $PHANTOMS; do
+    for st in $STRIDES; do
+      mm=$(python3 -c "import json, math, sys; f = json.load(open(sys.argv[1]))['frames']; d = [math.dist(f[i]['eye'], f[i - 1]['eye']) for i in range(1, len(f))]; print(round(sum(d) / max(1, len(d)), 2))" "$OUT/$ph-stride$st.path.json")
+      jq -rs --arg ph "$ph" --arg st "$st" --arg mm "$mm" '
+        def r(x): (x * 100 | round / 100 | tostring);
+        "| \($ph) | \($st) | \($mm) | \(r(.[0].modes.leap.median_ms / .[0].modes.dfb.median_ms)) -> \(r(.[1].modes.leap.median_ms / .[1].modes.dfb.median_ms)) | \(.[0].modes.leap.missed_first_hits) -> \(.[1].modes.leap.missed_first_hits) | \(.[1].modes.leap.fallback_frames) of \(.[1].modes.leap.frames) |"
+      ' "$OUT/$ph-stride$st-clear-0.json" "$OUT/$ph-stride$st-clear-default.json"
+    done
+  done
+} | tee "$OUT/parallax.md"
