@@ -120,7 +120,8 @@ run tagged113-retro tagged113.mha t-retro.json --threads 2
 run tagged113-roll20 tagged113.mha t-roll.json --threads 2
 run tagged-retro-jerk15 tagged.mha t-retro.json --threads 2 --jerk 15
 CHEST=$SHARED/chest-ct-lungfcp
-if [ -d "$CHEST" ]; then
+wanted() { local n; for n; do [[ $n =~ $ONLY ]] && return 0; done; return 1; }
+if [ -d "$CHEST" ] && wanted chest-roll10 chest-retro chest-fast chest-fast-jerk15 glass-chest-retro soft-chest-roll10; then
     [ -f chest.json ] || "$CLI" fly "$CHEST" -o chest.json --speed 40 --fps 15 >/dev/null
     py flight chest.json ch-roll.json --frames 0:60 --roll 10
     py flight chest.json ch-retro.json --frames 0:60 --reverse --look-back
@@ -131,7 +132,7 @@ if [ -d "$CHEST" ]; then
     run chest-fast-jerk15 "$CHEST" ch-fast.json --threads 2 --jerk 15
     run glass-chest-retro "$CHEST" ch-retro.json --threads 2 --tf tf-glass.json
     run soft-chest-roll10 "$CHEST" ch-roll.json --threads 2 --tf tf-soft.json
-else
+elif [ ! -d "$CHEST" ]; then
     echo "note: $CHEST absent, the chest CT runs skipped"
 fi
 [ "$bad" = 0 ] && echo "leap-stress: every run met the error goals" || echo "leap-stress: some run missed the error goals"

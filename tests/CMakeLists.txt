@@ -38,6 +38,11 @@ foreach(_t ${_cli_tests})
   add_test(NAME cli.${_name} COMMAND bash ${_t})
   set_tests_properties(cli.${_name} PROPERTIES LABELS integration TIMEOUT 900
     ENVIRONMENT "VCNAV_CLI=$<TARGET_FILE:vcnav-cli>;VCNAV_SHARED_DATA=${VCNAV_SHARED_DATA_DIR};VCNAV_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(_name STREQUAL "leap_stress")
+    # Two 60-frame PRC-against-LEAP flights (about 40 s in Release): the sanitizer stage skips
+    # it (-LE slow); the engine code it runs is the sanitizer stage's engine and bench tests'.
+    set_property(TEST cli.${_name} APPEND PROPERTY LABELS slow)
+  endif()
   if(VCNAV_SANITIZE AND _name STREQUAL "bench")
     # The vtk mode loads Mesa's GL driver under Xvfb, which leaks in a module that is unloaded
     # before LeakSanitizer reports (no name to suppress); address and UB checks stay on.
