@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
-# LEAP against PRC on volumes and flights that no test uses (docs/bench/experiments.md sec. 17):
+# LEAP against PRC on volumes and flights that the engine's tests do not use (docs/bench/
+# experiments.md sec. 17; tests/cli/leap_stress.sh runs one of them through this script):
 # the phantoms resampled to thick slices, flown plain, jerky, rolling, backwards, retrograde and
 # fast, with two other transfer functions, several image sizes, fields of view, thread counts
 # and steps; the chest CT too when ../shared/data has it. One `vcnav-cli bench --modes prc,leap`
 # per run (default LEAP options unless LEAP_OPTS is set); prints missed first hits, wrong-pixel
 # fraction, max diff and fallback frames per run, and exits 1 if any run misses a first hit or
-# has a wrong-pixel fraction of 1e-4 or more (the issue's error goals).
+# has a wrong-pixel fraction of 1e-4 or more (the issue's error goals), or if bench fails; exits
+# 2 if ONLY picks no run.
 #
 #   scripts/leap-stress.sh [OUT_DIR]          (default out/leap-stress; 63 runs, about 15 minutes on 2 cores)
 #   ONLY=REGEX  runs only the runs whose name matches;  LEAP_OPTS=key=value,...  --leap for every run
@@ -63,11 +65,13 @@ cat >tf-soft.json <<'EOF'
 EOF
 
 bad=0
+ran=0
 printf '%-28s %7s %12s %5s %9s\n' run missed wrong_frac max fallback
 run() { # NAME VOLUME PATH [bench options...]
     local name=$1 vol=$2 path=$3
     shift 3
     [[ $name =~ $ONLY ]] || return 0
+    ran=$((ran + 1))
     local leap=()
     [ -n "${LEAP_OPTS:-}" ] && leap=(--leap "$LEAP_OPTS")
     if ! "$CLI" bench "$vol" --path "$path" --modes prc,leap --json "$name.json" "${leap[@]}" "$@" >"$name.txt" 2>&1; then
@@ -135,5 +139,9 @@ if [ -d "$CHEST" ] && wanted chest-roll10 chest-retro chest-fast chest-fast-jerk
 elif [ ! -d "$CHEST" ]; then
     echo "note: $CHEST absent, the chest CT runs skipped"
 fi
-[ "$bad" = 0 ] && echo "leap-stress: every run met the error goals" || echo "leap-stress: some run missed the error goals"
+if [ "$ran" = 0 ]; then
+    echo "leap-stress: no run's name matches ONLY=$ONLY"
+    exit 2
+fi
+[ "$bad" = 0 ] && echo "leap-stress: $ran run(s), every one met the error goals" || echo "leap-stress: $ran run(s), some missed the error goals"
 exit "$bad"
