@@ -60,7 +60,7 @@ done
   echo "|---|---|---|---|---|---|"
   for ph in $PHANTOMS; do
     for st in $STRIDES; do
-      mm=$(python3 -c "import json, math, sys; f = json.load(open(sys.argv[1]))['frames']; d = [math.dist(f[i]['eye'], f[i - 1]['eye']) for i in range(1, len(f))]; print(round(sum(d) / max(1, len(d)), 2))" "$OUT/$ph-stride$st.path.json")
+      mm=$(python3 "$TOOLS" mm-per-frame "$OUT/$ph-stride$st.path.json")
       jq -rs --arg ph "$ph" --arg st "$st" --arg mm "$mm" '
         def r(x): (x * 100 | round / 100 | tostring);
         "| \($ph) | \($st) | \($mm) | \(r(.[0].modes.leap.median_ms / .[0].modes.dfb.median_ms)) -> \(r(.[1].modes.leap.median_ms / .[1].modes.dfb.median_ms)) | \(.[0].modes.leap.missed_first_hits) -> \(.[1].modes.leap.missed_first_hits) | \(.[1].modes.leap.fallback_frames) of \(.[1].modes.leap.frames) |"

@@ -9,6 +9,8 @@
       a flight made from a path file: frames A..B-1, every N-th, played backwards (the times
       kept increasing), looking the opposite way, the up vector rolled about the view axis by a
       further DEG every frame
+  leap_stress_tools.py mm-per-frame PATH.json
+      the eye's mean move between consecutive frames of a path file, in mm (2 decimals)
 """
 import json
 import math
@@ -73,10 +75,18 @@ def flight(src, dst, args):
         json.dump(d, f)
 
 
+def mm_per_frame(src):
+    fr = json.load(open(src))["frames"]
+    moves = [math.dist(fr[i]["eye"], fr[i - 1]["eye"]) for i in range(1, len(fr))]
+    print(round(sum(moves) / max(1, len(moves)), 2))
+
+
 if __name__ == "__main__":
     if len(sys.argv) >= 7 and sys.argv[1] == "thin":
         thin(sys.argv[2], sys.argv[3], *map(int, sys.argv[4:7]))
     elif len(sys.argv) >= 4 and sys.argv[1] == "flight":
         flight(sys.argv[2], sys.argv[3], sys.argv[4:])
+    elif len(sys.argv) == 3 and sys.argv[1] == "mm-per-frame":
+        mm_per_frame(sys.argv[2])
     else:
         sys.exit(__doc__)

@@ -15,8 +15,8 @@ done
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-stress() { # LEAP_OPTS; prints the script's output, returns its exit code
-    VCNAV_CLI=$CLI ONLY='^colon113-retro$' LEAP_OPTS=$1 bash "$SRC/scripts/leap-stress.sh" "$TMP/out" >"$TMP/log" 2>&1
+stress() { # LEAP_OPTS [ONLY]: the script's output into $TMP/log, its exit code returned
+    VCNAV_CLI=$CLI ONLY=${2:-^colon113-retro$} LEAP_OPTS=$1 bash "$SRC/scripts/leap-stress.sh" "$TMP/out" >"$TMP/log" 2>&1
 }
 field() { awk -v col="$1" '$1 == "colon113-retro" { print $col }' "$TMP/log"; }
 
@@ -37,6 +37,6 @@ stress no-such-option=1 || rc=$?
 [ "$rc" = 1 ] || { cat "$TMP/log"; fail "bad LEAP option: exit code $rc, want 1"; }
 grep -q "colon113-retro: bench failed:" "$TMP/log" || { cat "$TMP/log"; fail "bad LEAP option: no 'bench failed' line"; }
 rc=0
-VCNAV_CLI=$CLI ONLY='^no-such-run$' bash "$SRC/scripts/leap-stress.sh" "$TMP/out" >"$TMP/log" 2>&1 || rc=$?
+stress "" '^no-such-run$' || rc=$?
 [ "$rc" = 2 ] && grep -q "no run's name matches" "$TMP/log" || { cat "$TMP/log"; fail "ONLY matching nothing: exit code $rc, want 2"; }
 echo "leap_stress: ok (defaults 0 missed; hole-borders=0 $missed missed, exit 1; a bad option reported)"
