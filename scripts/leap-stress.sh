@@ -124,19 +124,26 @@ run tagged113-retro tagged113.mha t-retro.json --threads 2
 run tagged113-roll20 tagged113.mha t-roll.json --threads 2
 run tagged-retro-jerk15 tagged.mha t-retro.json --threads 2 --jerk 15
 CHEST=$SHARED/chest-ct-lungfcp
-wanted() { local n; for n; do [[ $n =~ $ONLY ]] && return 0; done; return 1; }
-if [ -d "$CHEST" ] && wanted chest-roll10 chest-retro chest-fast chest-fast-jerk15 glass-chest-retro soft-chest-roll10; then
-    [ -f chest.json ] || "$CLI" fly "$CHEST" -o chest.json --speed 40 --fps 15 >/dev/null
-    py flight chest.json ch-roll.json --frames 0:60 --roll 10
-    py flight chest.json ch-retro.json --frames 0:60 --reverse --look-back
-    py flight chest.json ch-fast.json --stride 3
-    run chest-roll10 "$CHEST" ch-roll.json --threads 2
-    run chest-retro "$CHEST" ch-retro.json --threads 2
-    run chest-fast "$CHEST" ch-fast.json --threads 2
-    run chest-fast-jerk15 "$CHEST" ch-fast.json --threads 2 --jerk 15
-    run glass-chest-retro "$CHEST" ch-retro.json --threads 2 --tf tf-glass.json
-    run soft-chest-roll10 "$CHEST" ch-roll.json --threads 2 --tf tf-soft.json
-elif [ ! -d "$CHEST" ]; then
+chest_ready=0
+crun() { # as run, on the chest CT; its autopilot path and flights are made before the first chest run ONLY picks
+    [[ $1 =~ $ONLY ]] || return 0
+    if [ "$chest_ready" = 0 ]; then
+        [ -f chest.json ] || "$CLI" fly "$CHEST" -o chest.json --speed 40 --fps 15 >/dev/null
+        py flight chest.json ch-roll.json --frames 0:60 --roll 10
+        py flight chest.json ch-retro.json --frames 0:60 --reverse --look-back
+        py flight chest.json ch-fast.json --stride 3
+        chest_ready=1
+    fi
+    run "$1" "$CHEST" "${@:2}"
+}
+if [ -d "$CHEST" ]; then
+    crun chest-roll10 ch-roll.json --threads 2
+    crun chest-retro ch-retro.json --threads 2
+    crun chest-fast ch-fast.json --threads 2
+    crun chest-fast-jerk15 ch-fast.json --threads 2 --jerk 15
+    crun glass-chest-retro ch-retro.json --threads 2 --tf tf-glass.json
+    crun soft-chest-roll10 ch-roll.json --threads 2 --tf tf-soft.json
+else
     echo "note: $CHEST absent, the chest CT runs skipped"
 fi
 if [ "$ran" = 0 ]; then
