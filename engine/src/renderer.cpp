@@ -391,6 +391,8 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
     }
     buildLut(c.step);
     cellSkip = s.cellSkip;
+    static std::atomic<std::uint64_t> frames{0};
+    frameNumber = frames.fetch_add(1, std::memory_order_relaxed) + 1;
     invStep = 1.0 / c.step;
     {
         const double beaten = std::ceil(6.0 * halfDiagMax * invStep) + 1.0;
@@ -401,6 +403,8 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
     out.stats.rays = pixels;
     if (mode == RenderMode::ORACLE) {
         oracleRecord(c, s, out, cancel);
+        // The timed pass starts with no gradient kept from the untimed one, as every mode does.
+        frameNumber = frames.fetch_add(1, std::memory_order_relaxed) + 1;
         start = std::chrono::steady_clock::now(); // renderMs excludes the untimed pass
     }
     if (!out.stats.cancelled) {

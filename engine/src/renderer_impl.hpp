@@ -124,11 +124,27 @@ struct Accum {
     std::int64_t firstK = -1;
     std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
     bool terminated = false;
-    // The central differences at the 8 corners of the cell last shaded on this ray (gradientAt):
-    // consecutive shaded samples of a ray often lie in one cell.
-    std::size_t gradCell = ~std::size_t{0};
-    float gx[8], gy[8], gz[8];
 };
+
+// The central differences at the 8 corners of recently shaded interior cells, per thread
+// (gradientAt): a cell is seen by many neighbouring rays (at 256x256 and a 90-degree view a
+// wall 20 mm away puts a 1 mm cell under about 6 x 6 pixels), and by consecutive samples of
+// one ray. Direct-mapped on the cell's index; an entry is valid only for the frame that wrote
+// it (frame numbers are unique across renderers, so no frame reads another volume's entry).
+// 256 entries of 112 bytes: 28 KiB, about an L1 data cache. Measured: README "Renderer".
+struct GradCache {
+    static constexpr std::size_t kEntries = 256;
+    struct Entry {
+        std::uint64_t frame = 0; // 0: never written (frame numbers start at 1)
+        std::size_t base = 0;
+        float g[24]; // gx[8], gy[8], gz[8] (interiorCornerDifferences)
+    };
+    Entry e[kEntries];
+    static std::size_t slot(std::size_t base) {
+        return static_cast<std::size_t>((static_cast<std::uint64_t>(base) * 0x9E3779B97F4A7C15ull) >> 56);
+    }
+};
+static_assert(GradCache::kEntries == 256, "slot() takes the hash's top 8 bits");
 
 enum LutClass : std::uint8_t { kZero = 0, kPositive = 1, kMixed = 2 };
 
@@ -243,6 +259,8 @@ struct Renderer::Impl {
     // corners are empty voxels), so the whole 3x3x3 block of cells around it is free.
     std::vector<std::uint64_t> cellDeepEmpty;
     bool cellSkip = true; // this frame's RenderSettings::cellSkip
+    // This frame's number, unique across all renderers of the process (GradCache's key).
+    std::uint64_t frameNumber = 0;
     double invStep = 2.0; // this frame's 1 / step
     std::int64_t blockSkipBeaten = 0; // ceil(6 H / step) + 1: no block skip is this long (march)
     void buildCellVisibility();
@@ -419,10 +437,12 @@ struct Renderer::Impl {
     [[nodiscard]] float correctedAlpha(double a) const;
     float exactAlpha(float hu) const { return correctedAlpha(tf.opacityAt(static_cast<double>(hu))); }
 
-    // Gradient: central differences at the cell's 8 corners, trilinearly interpolated.
+    // Gradient: central differences at the cell's 8 corners, trilinearly interpolated. The
+    // corners' differences are kept as q[8m + c]: component m (x, y, z) at corner c = a + 2b + 4d
+    // at (i+a, j+b, k+d).
     // The central differences at the 8 corners of the interior cell of s (its neighbours one
-    // voxel out exist on every axis: fixed offsets), corner c = a + 2b + 4d at (i+a, j+b, k+d).
-    VCNAV_HOT inline void interiorCornerDifferences(const Sample& s, float* gx, float* gy, float* gz) const {
+    // voxel out exist on every axis: fixed offsets).
+    VCNAV_HOT inline void interiorCornerDifferences(const Sample& s, float* q) const {
         const std::int16_t* p = vol->data() + s.base;
         const std::ptrdiff_t X = 1, Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
         const float* ix = ax[0].cdInv.data() + s.i;
@@ -430,72 +450,73 @@ struct Renderer::Impl {
         const float* iz = ax[2].cdInv.data() + s.k;
         for (int c = 0; c < 8; ++c) {
             const int a = c & 1, b = (c >> 1) & 1, d = c >> 2;
-            const std::int16_t* q = p + a * X + b * Y + d * Z;
-            gx[c] = static_cast<float>(q[X] - q[-X]) * ix[a];
-            gy[c] = static_cast<float>(q[Y] - q[-Y]) * iy[b];
-            gz[c] = static_cast<float>(q[Z] - q[-Z]) * iz[d];
+            const std::int16_t* v = p + a * X + b * Y + d * Z;
+            q[0 + c] = static_cast<float>(v[X] - v[-X]) * ix[a];
+            q[8 + c] = static_cast<float>(v[Y] - v[-Y]) * iy[b];
+            q[16 + c] = static_cast<float>(v[Z] - v[-Z]) * iz[d];
         }
     }
 
-    VCNAV_HOT inline void gradientAt(const Sample& s, float g[3], Accum& acc) const {
-        if (s.i >= 1 && s.i + 2 < nx && s.j >= 1 && s.j + 2 < ny && s.k >= 1 && s.k + 2 < nz) {
-            // Interior cell (almost every shaded sample): fixed neighbour offsets. The corners'
-            // differences depend on the cell only: kept in acc for the ray's next sample.
-            float* gx = acc.gx;
-            float* gy = acc.gy;
-            float* gz = acc.gz;
-            if (acc.gradCell != s.base) {
-                acc.gradCell = s.base;
-                interiorCornerDifferences(s, gx, gy, gz);
-            }
-#ifdef VCNAV_CHECK_REUSED_VALUES
-            // Every mode shades with this cache, so comparing modes cannot see a wrong corner:
-            // sanitizer builds compute all eight afresh and compare, bit for bit.
-            {
-                float fx[8], fy[8], fz[8];
-                interiorCornerDifferences(s, fx, fy, fz);
-                if (std::memcmp(fx, gx, sizeof fx) != 0 || std::memcmp(fy, gy, sizeof fy) != 0 ||
-                    std::memcmp(fz, gz, sizeof fz) != 0) {
-                    std::fprintf(stderr, "gradientAt: a kept corner difference is not the one computed afresh\n");
-                    std::abort();
-                }
-            }
-#endif
-            auto tri = [&](const float* q) {
-                const float x00 = q[0] + s.fx * (q[1] - q[0]), x10 = q[2] + s.fx * (q[3] - q[2]);
-                const float x01 = q[4] + s.fx * (q[5] - q[4]), x11 = q[6] + s.fx * (q[7] - q[6]);
-                const float y0 = x00 + s.fy * (x10 - x00), y1 = x01 + s.fy * (x11 - x01);
-                return y0 + s.fz * (y1 - y0);
-            };
-            g[0] = tri(gx);
-            g[1] = tri(gy);
-            g[2] = tri(gz);
-            return;
-        }
+    // The same differences for any cell (one-sided at the volume's faces: cdLo, cdHi).
+    inline void borderCornerDifferences(const Sample& s, float* q) const {
         const std::int16_t* base = vol->data();
         const int ci[2] = {s.i, s.i + (ox ? 1 : 0)}, cj[2] = {s.j, s.j + (oy ? 1 : 0)},
                   ck[2] = {s.k, s.k + (oz ? 1 : 0)};
-        float gx[8], gy[8], gz[8];
         const std::size_t snx = static_cast<std::size_t>(nx), sxy = snx * static_cast<std::size_t>(ny);
         for (int c = 0; c < 8; ++c) {
             const int i = ci[c & 1], j = cj[(c >> 1) & 1], k = ck[c >> 2];
             const std::size_t row = snx * (static_cast<std::size_t>(j) + static_cast<std::size_t>(ny) * static_cast<std::size_t>(k));
             const std::size_t si = static_cast<std::size_t>(i), sj = static_cast<std::size_t>(j), sk = static_cast<std::size_t>(k);
-            gx[c] = static_cast<float>(base[row + static_cast<std::size_t>(ax[0].cdHi[si])] - base[row + static_cast<std::size_t>(ax[0].cdLo[si])]) * ax[0].cdInv[si];
+            q[0 + c] = static_cast<float>(base[row + static_cast<std::size_t>(ax[0].cdHi[si])] - base[row + static_cast<std::size_t>(ax[0].cdLo[si])]) * ax[0].cdInv[si];
             const std::size_t colBase = si + sxy * sk;
-            gy[c] = static_cast<float>(base[colBase + snx * static_cast<std::size_t>(ax[1].cdHi[sj])] - base[colBase + snx * static_cast<std::size_t>(ax[1].cdLo[sj])]) * ax[1].cdInv[sj];
+            q[8 + c] = static_cast<float>(base[colBase + snx * static_cast<std::size_t>(ax[1].cdHi[sj])] - base[colBase + snx * static_cast<std::size_t>(ax[1].cdLo[sj])]) * ax[1].cdInv[sj];
             const std::size_t zBase = si + snx * sj;
-            gz[c] = static_cast<float>(base[zBase + sxy * static_cast<std::size_t>(ax[2].cdHi[sk])] - base[zBase + sxy * static_cast<std::size_t>(ax[2].cdLo[sk])]) * ax[2].cdInv[sk];
+            q[16 + c] = static_cast<float>(base[zBase + sxy * static_cast<std::size_t>(ax[2].cdHi[sk])] - base[zBase + sxy * static_cast<std::size_t>(ax[2].cdLo[sk])]) * ax[2].cdInv[sk];
         }
-        auto tri = [&](const float* q) {
+    }
+
+    // Trilinear interpolation of the corners' differences at s's fractions, in the lerp form
+    // of huAt. (The three components in one SSE register, lane for lane the same operations,
+    // were measured no faster: 4 A/B rounds, colon 256x256.)
+    VCNAV_HOT static inline void interpolateCorners(const float* q8, const Sample& s, float g[3]) {
+        for (int m = 0; m < 3; ++m) {
+            const float* q = q8 + 8 * m;
             const float x00 = q[0] + s.fx * (q[1] - q[0]), x10 = q[2] + s.fx * (q[3] - q[2]);
             const float x01 = q[4] + s.fx * (q[5] - q[4]), x11 = q[6] + s.fx * (q[7] - q[6]);
             const float y0 = x00 + s.fy * (x10 - x00), y1 = x01 + s.fy * (x11 - x01);
-            return y0 + s.fz * (y1 - y0);
-        };
-        g[0] = tri(gx);
-        g[1] = tri(gy);
-        g[2] = tri(gz);
+            g[m] = y0 + s.fz * (y1 - y0);
+        }
+    }
+
+    VCNAV_HOT inline void gradientAt(const Sample& s, float g[3]) const {
+        if (s.i >= 1 && s.i + 2 < nx && s.j >= 1 && s.j + 2 < ny && s.k >= 1 && s.k + 2 < nz) {
+            // Interior cell (almost every shaded sample): fixed neighbour offsets. The corners'
+            // differences depend on the cell only: kept in this thread's GradCache.
+            [[gnu::tls_model("initial-exec")]] static thread_local detail::GradCache cache;
+            detail::GradCache::Entry& en = cache.e[detail::GradCache::slot(s.base)];
+            if (en.base != s.base || en.frame != frameNumber) {
+                en.base = s.base;
+                en.frame = frameNumber;
+                interiorCornerDifferences(s, en.g);
+            }
+#ifdef VCNAV_CHECK_REUSED_VALUES
+            // Every mode shades with this cache, so comparing modes cannot see a wrong corner:
+            // sanitizer builds compute all eight afresh and compare, bit for bit.
+            {
+                float fresh[24];
+                interiorCornerDifferences(s, fresh);
+                if (std::memcmp(fresh, en.g, sizeof fresh) != 0) {
+                    std::fprintf(stderr, "gradientAt: a kept corner difference is not the one computed afresh\n");
+                    std::abort();
+                }
+            }
+#endif
+            interpolateCorners(en.g, s, g);
+            return;
+        }
+        float q[24];
+        borderCornerDifferences(s, q);
+        interpolateCorners(q, s, g);
     }
 
     // Headlight shading (light at the eye, diffuse + specular), depth cueing, front-to-back
@@ -504,7 +525,7 @@ struct Renderer::Impl {
                                float w, Accum& acc) const {
         ++acc.shaded;
         float g[3];
-        gradientAt(s, g, acc);
+        gradientAt(s, g);
         const float len2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
         float ndl = 1.0f;
         if (len2 > 0.0f) {

@@ -217,6 +217,42 @@ TEST(Renderer, SameImageForAnyThreadCountAndTileSize) {
     }
 }
 
+// The gradient's corner differences are kept per thread across rays (GradCache, keyed by cell
+// index and frame number). A renderer of another volume on the same grid, rendered in between
+// on the same thread, has the same cell indices: its kept differences must not show in this
+// volume's next frame, nor in a new renderer's.
+TEST(Renderer, KeptGradientsNeverCrossVolumesOrFrames) {
+    std::mt19937 rng(23);
+    const Grid g = randomGrid(rng, Kind::Cubic, {16, 14, 12}, false);
+    TestScene a = makeScene(randomVolume(rng, g), randomTf(rng));
+    auto vb = std::make_unique<Volume>(*a.volume);
+    const auto& d = g.dims();
+    for (int k = 0; k < d[2]; ++k)
+        for (int j = 0; j < d[1]; ++j)
+            for (int i = 0; i < d[0]; ++i) // the same walls, other gradients
+                vb->at(i, j, k) = static_cast<std::int16_t>(vb->at(i, j, k) + ((i + 2 * j + 3 * k) % 5) * 40 - 80);
+    TestScene b = makeScene(std::move(vb), a.tf);
+    const ViewParams v = randomView(rng, g, false, 96, 80);
+    for (RenderMode m : {RenderMode::PRC, RenderMode::DFB, RenderMode::ORACLE, RenderMode::LEAP}) {
+        const RenderSettings s = settingsFor(m, 0.4, 1);
+        Frame first, other, again, fresh;
+        Renderer rb(b.scene());
+        rb.render(v, s, first);
+        ASSERT_GT(first.stats.shadedSamples, 1000u) << "the view must shade enough of the wall";
+        Renderer ra(a.scene());
+        ra.render(v, s, other);
+        EXPECT_NE(std::memcmp(first.rgba.data(), other.rgba.data(), first.rgba.size()), 0)
+            << "the two volumes must shade differently";
+        rb.resetHistory();
+        rb.render(v, s, again);
+        expectSameFrame(first, again, std::string(toString(m)) + ": after another volume");
+        ra.render(v, s, other);
+        Renderer rb2(b.scene());
+        rb2.render(v, s, fresh);
+        expectSameFrame(first, fresh, std::string(toString(m)) + ": a new renderer");
+    }
+}
+
 TEST(Renderer, CancelledRenderReturnsEarly) {
     std::mt19937 rng(5);
     const Grid g = randomGrid(rng, Kind::Cubic, {16, 16, 16}, false);
