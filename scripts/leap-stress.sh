@@ -24,35 +24,43 @@ mkdir -p "$OUT"
 cd "$OUT"
 py() { python3 "$TOOLS" "$@"; }
 
-# Volumes: the phantoms with their paths, then every n-th voxel per axis.
-[ -f colon.mha ] || "$CLI" phantom colon -o colon.mha >/dev/null
-[ -f pipe.mha ] || "$CLI" phantom pipe -o pipe.mha >/dev/null
-[ -f floating.mha ] || "$CLI" phantom floating -o floating.mha >/dev/null
-[ -f tagged.mha ] || "$CLI" phantom colon --fluid -o tagged.mha >/dev/null
-[ -f colon113.mha ] || py thin colon.mha colon113.mha 1 1 3
-[ -f colon115.mha ] || py thin colon.mha colon115.mha 1 1 5
-[ -f colon222.mha ] || py thin colon.mha colon222.mha 2 2 2
-[ -f pipe114.mha ] || py thin pipe.mha pipe114.mha 1 1 4
-[ -f pipe222.mha ] || py thin pipe.mha pipe222.mha 2 2 2
-[ -f float113.mha ] || py thin floating.mha float113.mha 1 1 3
-[ -f tagged113.mha ] || py thin tagged.mha tagged113.mha 1 1 3
-
-# Flights (in mm, so they fit the resampled volumes as well).
-py flight colon.path.json c-plain.json --frames 100:160
-py flight colon.path.json c-roll15.json --frames 100:160 --roll 15
-py flight colon.path.json c-roll25.json --frames 100:160 --roll 25
-py flight colon.path.json c-back.json --frames 200:260 --reverse
-py flight colon.path.json c-retro.json --frames 200:260 --reverse --look-back
-py flight colon.path.json c-fast.json --frames 0:240 --stride 4
-py flight colon.path.json c-fastretro.json --frames 0:240 --stride 3 --reverse --look-back
-py flight pipe.path.json p-plain.json --frames 0:60
-py flight pipe.path.json p-retro.json --frames 100:160 --reverse --look-back
-py flight pipe.path.json p-roll.json --frames 0:60 --roll 12
-py flight pipe.path.json p-fast.json --frames 0:180 --stride 3
-py flight floating.path.json f-plain.json
-py flight floating.path.json f-retro.json --reverse --look-back
-py flight tagged.path.json t-retro.json --frames 150:210 --reverse --look-back
-py flight tagged.path.json t-roll.json --frames 40:100 --roll 20
+# Volumes and flights, each made the first time a picked run needs it (so ONLY pays for its
+# own only). Volumes: the phantoms with their paths, then every n-th voxel per axis.
+declare -A PHANTOM=([colon]="colon" [pipe]="pipe" [floating]="floating" [tagged]="colon --fluid")
+declare -A THIN=([colon113]="colon 1 1 3" [colon115]="colon 1 1 5" [colon222]="colon 2 2 2"
+    [pipe114]="pipe 1 1 4" [pipe222]="pipe 2 2 2" [float113]="floating 1 1 3" [tagged113]="tagged 1 1 3")
+volume() { # NAME: NAME.mha (and, for a phantom, NAME.path.json)
+    local n=$1
+    [ -f "$n.mha" ] && return 0
+    if [ -n "${THIN[$n]:-}" ]; then
+        local src sx sy sz
+        read -r src sx sy sz <<<"${THIN[$n]}"
+        volume "$src"
+        py thin "$src.mha" "$n.mha" "$sx" "$sy" "$sz"
+    else
+        # shellcheck disable=SC2086 # the phantom's name and options, word by word
+        "$CLI" phantom ${PHANTOM[$n]} -o "$n.mha" >/dev/null
+    fi
+}
+# Flights (in mm, so they fit the resampled volumes as well): the phantom whose path they
+# take, then leap_stress_tools.py flight's options.
+declare -A FLIGHT=([c-plain]="colon --frames 100:160" [c-roll15]="colon --frames 100:160 --roll 15"
+    [c-roll25]="colon --frames 100:160 --roll 25" [c-back]="colon --frames 200:260 --reverse"
+    [c-retro]="colon --frames 200:260 --reverse --look-back" [c-fast]="colon --frames 0:240 --stride 4"
+    [c-fastretro]="colon --frames 0:240 --stride 3 --reverse --look-back"
+    [p-plain]="pipe --frames 0:60" [p-retro]="pipe --frames 100:160 --reverse --look-back"
+    [p-roll]="pipe --frames 0:60 --roll 12" [p-fast]="pipe --frames 0:180 --stride 3"
+    [f-plain]="floating" [f-retro]="floating --reverse --look-back"
+    [t-retro]="tagged --frames 150:210 --reverse --look-back" [t-roll]="tagged --frames 40:100 --roll 20")
+flight() { # NAME.json, if FLIGHT names it (the chest's flights are made by crun)
+    local n=${1%.json}
+    [ -n "${FLIGHT[$n]:-}" ] && [ ! -f "$1" ] || return 0
+    local src opts
+    read -r src opts <<<"${FLIGHT[$n]}"
+    volume "$src"
+    # shellcheck disable=SC2086 # the flight's options, word by word
+    py flight "$src.path.json" "$1" $opts
+}
 cat >tf-glass.json <<'EOF'
 { "format": "vcnav-tf", "version": 1, "opacity_unit_mm": 1.0,
   "opacity": [[-1024, 0.0], [-700, 0.0], [-500, 0.15], [-300, 0.05], [-100, 0.0], [3071, 0.0]],
@@ -72,6 +80,8 @@ run() { # NAME VOLUME PATH [bench options...]
     shift 3
     [[ $name =~ $ONLY ]] || return 0
     ran=$((ran + 1))
+    [[ $vol == *.mha ]] && volume "${vol%.mha}"
+    flight "$path"
     local leap=()
     [ -n "${LEAP_OPTS:-}" ] && leap=(--leap "$LEAP_OPTS")
     if ! "$CLI" bench "$vol" --path "$path" --modes prc,leap --json "$name.json" "${leap[@]}" "$@" >"$name.txt" 2>&1; then
