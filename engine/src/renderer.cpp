@@ -389,6 +389,12 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
         hasHistory = false;
         return;
     }
+    rayColA.resize(static_cast<std::size_t>(W));
+    rayRowB.resize(static_cast<std::size_t>(H));
+    for (int x = 0; x < W; ++x) rayColA[static_cast<std::size_t>(x)] = ((x + 0.5) - c.W * 0.5) / c.f;
+    for (int y = 0; y < H; ++y) rayRowB[static_cast<std::size_t>(y)] = ((y + 0.5) - c.H * 0.5) / c.f;
+    c.colA = rayColA.data();
+    c.rowB = rayRowB.data();
     buildLut(c.step);
     cellSkip = s.cellSkip;
     static std::atomic<std::uint64_t> frames{0};
@@ -420,6 +426,7 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
     prevCells.assign(out.cells.begin(), out.cells.end());
     prevDepth.assign(out.depth.begin(), out.depth.end());
     prevCtx = c;
+    prevCtx.colA = prevCtx.rowB = nullptr; // the tables are the next frame's by then
     hasHistory = true;
 }
 

@@ -93,6 +93,12 @@ struct FrameCtx {
     float et = 0.98f;
     float cueInv2 = 0.0f; // 1 / depthCueMm^2
     double fovDeg = 90.0;
+    // The ray direction's screen offsets of DESIGN.md sec. 3, ((i + 0.5) - W/2) / f per column
+    // and ((j + 0.5) - H/2) / f per row, the same divisions once per frame instead of twice per
+    // ray (Renderer::Impl::render fills them; a copy of the context kept past its frame, as
+    // prevCtx, must not make rays).
+    const double* colA = nullptr;
+    const double* rowB = nullptr;
 };
 
 struct Ray {
@@ -303,6 +309,7 @@ struct Renderer::Impl {
     } mesh;
     std::vector<float> meshPad, meshRow; // hitMesh: the bordered footprint buffer, the row pass
     FrameCtx prevCtx;
+    std::vector<double> rayColA, rayRowB; // this frame's FrameCtx::colA, rowB
     // LEAP scratch (sized once per image size).
     std::vector<float> depthBuf;            // reprojected depth, +inf = hole
     std::vector<std::uint8_t> pixelDone;    // 1: final colour already written (detection)
@@ -369,8 +376,8 @@ struct Renderer::Impl {
 
     inline Ray makeRay(const FrameCtx& c, int px, int py) const {
         Ray ray;
-        const double a = ((px + 0.5) - c.W * 0.5) / c.f;
-        const double b = ((py + 0.5) - c.H * 0.5) / c.f;
+        const double a = c.colA[px];
+        const double b = c.rowB[py];
         ray.o = c.eye;
         ray.d = glm::normalize(c.F + a * c.R - b * c.U);
         ray.invD = glm::dvec3(1.0) / ray.d;
@@ -383,7 +390,7 @@ struct Renderer::Impl {
                 if (ray.o[q] < 0.0 || ray.o[q] > extent[q]) return ray;
                 continue;
             }
-            const double inv = 1.0 / ray.d[q];
+            const double inv = ray.invD[q];
             double ta = (0.0 - ray.o[q]) * inv, tb = (extent[q] - ray.o[q]) * inv;
             if (ta > tb) std::swap(ta, tb);
             tNear = std::max(tNear, ta);
