@@ -52,9 +52,11 @@ declare -A FLIGHT=([c-plain]="colon --frames 100:160" [c-roll15]="colon --frames
     [p-roll]="pipe --frames 0:60 --roll 12" [p-fast]="pipe --frames 0:180 --stride 3"
     [f-plain]="floating" [f-retro]="floating --reverse --look-back"
     [t-retro]="tagged --frames 150:210 --reverse --look-back" [t-roll]="tagged --frames 40:100 --roll 20")
+declare -A FLOWN=() # the flights made by this invocation (made afresh each time, as the volumes are not)
 flight() { # NAME.json, if FLIGHT names it (the chest's flights are made by crun)
     local n=${1%.json}
-    [ -n "${FLIGHT[$n]:-}" ] && [ ! -f "$1" ] || return 0
+    [ -n "${FLIGHT[$n]:-}" ] && [ -z "${FLOWN[$n]:-}" ] || return 0
+    FLOWN[$n]=1
     local src opts
     read -r src opts <<<"${FLIGHT[$n]}"
     volume "$src"
