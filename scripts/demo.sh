@@ -34,5 +34,10 @@ for n in 30 120 240; do
   run --autopilot antegrade --frames "$n" --size 640x480 --overwrite --quit \
       --screenshot "$OUT/flight-$n.png" --window-screenshot "$OUT/window-$n.png" | tee "$OUT/flight-$n.txt"
 done
+# The same 240 frames with the slice and overview docks hidden. Under xvfb those views and Qt's
+# OpenGL composition of the window are drawn by Mesa's software rasteriser on the same cores as
+# the ray caster; this run shows what the ray caster gives alone in the application.
+run --autopilot antegrade --frames 240 --size 640x480 --endo-only --overwrite --quit \
+    --screenshot "$OUT/flight-240-endo-only.png" | tee "$OUT/flight-240-endo-only.txt"
 echo "demo: screenshots in $OUT/flight-*.png (endoluminal view) and $OUT/window-*.png (whole window);"
-echo "      frame rates in $OUT/flight-*.txt"
+echo "      frame rates in $OUT/flight-*.txt (flight-240-endo-only.txt: the docks hidden)"

@@ -16,6 +16,7 @@ QString usage() {
         "  --screenshot OUT.png   then save the endoluminal view as PNG\n"
         "  --window-screenshot OUT.png   then save the whole window as PNG\n"
         "  --size WxH             size of the endoluminal view (default: the window's layout)\n"
+        "  --endo-only            hide the slice and overview docks (View menu shows them again)\n"
         "  --overwrite            replace existing screenshot files without asking\n"
         "  --quit                 quit when done (exit 0; 2 on an error, with one line on stderr)\n"
         "  --no-cache             preprocess again instead of reading the cache\n"
@@ -68,6 +69,8 @@ CommandLine parseCommandLine(const QStringList& args, bool* help) {
             c.overwrite = true;
         } else if (a == "--quit") {
             c.quit = true;
+        } else if (a == "--endo-only") {
+            c.endoOnly = true;
         } else if (a == "--no-cache") {
             c.noCache = true;
         } else if (a.startsWith(QLatin1Char('-')) && a.size() > 1) {

@@ -1,7 +1,7 @@
 #pragma once
 // vcnav [VOLUME] [--series UID] [--play PATH.json] [--autopilot antegrade|retrograde]
 //       [--frames N] [--screenshot OUT.png] [--window-screenshot OUT.png] [--size WxH]
-//       [--overwrite] [--quit] [--no-cache]
+//       [--endo-only] [--overwrite] [--quit] [--no-cache]
 // Enough to run the application unattended (tests, demos) and check what it shows.
 #include "flight.hpp"
 
@@ -25,6 +25,10 @@ struct CommandLine {
     bool overwrite = false;
     bool quit = false;
     bool noCache = false;
+    // --endo-only: the slice and overview docks hidden. Where OpenGL is drawn in software (no
+    // GPU, or Xvfb) those views and Qt's OpenGL composition of the window take CPU time from
+    // the ray caster; README "Running it" has the measured frame rates with and without them.
+    bool endoOnly = false;
     [[nodiscard]] bool scripted() const {
         return frames > 0 || quit || !screenshot.isEmpty() || !windowScreenshot.isEmpty();
     }

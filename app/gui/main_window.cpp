@@ -558,6 +558,14 @@ void MainWindow::setEndoViewSize(QSize size) {
     app_.setViewSize(endo_->renderSize());
 }
 
+void MainWindow::setSideViewsVisible(bool visible) {
+    for (QDockWidget* d : {slicesDock_, overviewDock_}) d->setVisible(visible);
+}
+
+bool MainWindow::sideViewsVisible() const {
+    return slicesDock_->isVisible() || overviewDock_->isVisible();
+}
+
 void MainWindow::saveSettings() {
     auto& s = app_.mutableSettings();
     s.geometry = saveGeometry();

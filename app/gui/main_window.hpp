@@ -40,6 +40,9 @@ public:
     [[nodiscard]] QString statusText() const; // the status bar's labels joined (tests)
     // Fixes the endoluminal view's size (scripted runs: --size).
     void setEndoViewSize(QSize size);
+    // Shows or hides the slice and overview docks (--endo-only; the View menu does the same).
+    void setSideViewsVisible(bool visible);
+    [[nodiscard]] bool sideViewsVisible() const;
     void saveSettings();
 
     // The actions' slots, public for tests and the script.

@@ -22,6 +22,7 @@ void ScriptRunner::start() {
     }
     if (cl_.noCache) app_.setUseCache(false);
     if (!cl_.viewSize.isEmpty()) window_.setEndoViewSize(cl_.viewSize);
+    if (cl_.endoOnly) window_.setSideViewsVisible(false);
     connect(&app_, &AppController::studyChanged, this, &ScriptRunner::onStudy);
     connect(&app_, &AppController::frameDisplayed, this, &ScriptRunner::onFrame);
     if (cl_.quit)
@@ -75,9 +76,10 @@ void ScriptRunner::finish() {
     if (finishing_) return;
     finishing_ = true;
     const double s = static_cast<double>(clock_.elapsed()) / 1000.0;
-    std::printf("vcnav: %d frames in %.2f s (%.1f frames/s), mean render time %.1f ms, mode %s, view %dx%d\n",
+    std::printf("vcnav: %d frames in %.2f s (%.1f frames/s), mean render time %.1f ms, mode %s, view %dx%d%s\n",
                 rendered_, s, s > 0 ? rendered_ / s : 0.0, rendered_ ? renderMsSum_ / rendered_ : 0.0,
-                modeName(app_.settings().mode), app_.lastImage().width(), app_.lastImage().height());
+                modeName(app_.settings().mode), app_.lastImage().width(), app_.lastImage().height(),
+                window_.sideViewsVisible() ? ", with slices and overview" : ", endoluminal view only");
     if (cl_.autopilot != Autopilot::Off && app_.flight().mode() != FlightController::Mode::Autopilot) {
         const std::string why = app_.flight().stopMessage();
         std::printf("vcnav: the autopilot stopped: %s\n", why.empty() ? "end of the centerline" : why.c_str());

@@ -25,7 +25,7 @@ vcnav_gui_test(test_gui_controller
   commandLine cacheRoundTrip openGood openBadFile preprocessCancel autopilotStartStop
   recordAndPlayBack viewScreenshot tfPresetBuildsOffTheGuiThread eventLoopRespondsWhileRendering)
 vcnav_gui_test(test_gui_window
-  badFileShowsMessageBoxAndAppKeepsWorking flyAndExport mprClickMovesCamera)
+  badFileShowsMessageBoxAndAppKeepsWorking endoOnlyHidesSideViews flyAndExport mprClickMovesCamera)
 
 # The application itself, scripted, on a coarse colon phantom written by vcnav-cli.
 add_test(NAME gui.vcnav_scripted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripted_run.sh)

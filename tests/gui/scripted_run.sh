@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The application as a script runs it (issue 7: "scriptable for tests and demos"): --help, bad
 # arguments, a bad file with --quit (exit 2, one line), a flight with a screenshot, and the
-# refusal to replace an existing screenshot without --overwrite.
+# refusal to replace an existing screenshot without --overwrite, and --endo-only.
 set -u
 exe=${VCNAV_GUI_EXE:?}
 cli=${VCNAV_CLI:?}
@@ -45,9 +45,17 @@ run_app 50 "$tmp/tube.mha" --autopilot antegrade --frames 10 --size 160x120 \
   --screenshot "$tmp/shot.png" --quit
 [ $rc -eq 0 ] || fail "flight gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
 grep -q "10 frames" "$tmp/out" || fail "no frame report: $(cat "$tmp/out")"
+grep -q "with slices and overview" "$tmp/out" || fail "frame report does not name the layout: $(cat "$tmp/out")"
 [ "$(head -c 8 "$tmp/shot.png" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] || fail "no PNG written"
 # PNG IHDR: width and height (big endian) at bytes 16..23.
 [ "$(od -An -tu1 -j16 -N8 "$tmp/shot.png" | tr -s ' ' | sed 's/^ //')" = "0 0 0 160 0 0 0 120" ] || fail "PNG is not 160x120"
+
+# --endo-only: the docks hidden, said so in the report; the window screenshot still written.
+run_app 50 "$tmp/tube.mha" --autopilot antegrade --frames 3 --size 160x120 --endo-only \
+  --window-screenshot "$tmp/window.png" --quit
+[ $rc -eq 0 ] || fail "--endo-only flight gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
+grep -q "3 frames.*endoluminal view only" "$tmp/out" || fail "--endo-only not reported: $(cat "$tmp/out")"
+[ "$(head -c 8 "$tmp/window.png" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] || fail "no window PNG written"
 
 before=$(md5sum <"$tmp/shot.png")
 run_app 50 "$tmp/tube.mha" --frames 2 --size 160x120 --screenshot "$tmp/shot.png" --quit

@@ -52,6 +52,8 @@ private slots:
         QVERIFY(c.autopilot == Autopilot::Retrograde);
         QCOMPARE(c.frames, 12);
         QVERIFY(c.quit && c.scripted());
+        QVERIFY(!c.endoOnly);
+        QVERIFY(parseCommandLine({"vcnav", "--endo-only"}).endoOnly);
         QVERIFY(!parseCommandLine({"vcnav"}).scripted());
         for (const QStringList& bad : {QStringList{"vcnav", "--frames", "0"}, QStringList{"vcnav", "--frames"},
                                        QStringList{"vcnav", "--autopilot", "sideways"}, QStringList{"vcnav", "--bogus"},

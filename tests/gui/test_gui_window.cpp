@@ -1,5 +1,6 @@
 // The main window under a virtual display: a bad file gives a message box and the window keeps
-// working; flying and exporting from the actions; a click in a slice moves the camera.
+// working; --endo-only hides the side views; flying and exporting from the actions; a click in
+// a slice moves the camera.
 #include "app_controller.hpp"
 #include "endo_view.hpp"
 #include "main_window.hpp"
@@ -11,6 +12,7 @@
 
 #include <QAction>
 #include <QApplication>
+#include <QDockWidget>
 #include <QFile>
 #include <QSignalSpy>
 #include <QSurfaceFormat>
@@ -29,6 +31,17 @@ using vcnav::gui::test::waitFor;
         QString why_;                                                                              \
         if (!test::openGlAvailable(&why_)) QSKIP(qPrintable(why_));                                \
     } while (false)
+
+// The main window at 1000x700 on the test backend, shown.
+struct Shown {
+    test::TestBackend b;
+    AppController app{b, AppSettings{}};
+    MainWindow w{app};
+    Shown() {
+        w.resize(1000, 700);
+        w.show();
+    }
+};
 
 class TestGuiWindow : public QObject {
     Q_OBJECT
@@ -74,14 +87,34 @@ private slots:
         QCOMPARE(messages_.size(), 1);
     }
 
+    void endoOnlyHidesSideViews() {
+        REQUIRE_GL();
+        Shown shown;
+        QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
+        AppController& app = shown.app;
+        MainWindow& w = shown.w;
+        QVERIFY(w.sideViewsVisible());
+        QVERIFY(w.mprView(0)->isVisible() && w.overview()->isVisible());
+        // --endo-only: no slice or overview view is shown (so none is drawn), the flight is.
+        w.setSideViewsVisible(false);
+        QVERIFY(!w.sideViewsVisible());
+        QVERIFY(!w.mprView(0)->isVisible() && !w.mprView(2)->isVisible() && !w.overview()->isVisible());
+        app.open(tube_);
+        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
+        QVERIFY(w.endoView()->isVisible());
+        // The View menu brings a dock back.
+        auto* slices = w.findChild<QDockWidget*>(QStringLiteral("slicesDock"));
+        QVERIFY(slices && !slices->toggleViewAction()->isChecked());
+        slices->toggleViewAction()->trigger();
+        QVERIFY(w.sideViewsVisible() && w.mprView(0)->isVisible() && !w.overview()->isVisible());
+    }
+
     void flyAndExport() {
         REQUIRE_GL();
-        test::TestBackend b;
-        AppController app(b, AppSettings{});
-        MainWindow w(app);
-        w.resize(1000, 700);
-        w.show();
-        QVERIFY(QTest::qWaitForWindowExposed(&w));
+        Shown shown;
+        QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
+        AppController& app = shown.app;
+        MainWindow& w = shown.w;
         app.open(tube_);
         QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
         const glm::dvec3 start = app.flight().pose().eye;
@@ -112,12 +145,10 @@ private slots:
 
     void mprClickMovesCamera() {
         REQUIRE_GL();
-        test::TestBackend b;
-        AppController app(b, AppSettings{});
-        MainWindow w(app);
-        w.resize(1000, 700);
-        w.show();
-        QVERIFY(QTest::qWaitForWindowExposed(&w));
+        Shown shown;
+        QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
+        AppController& app = shown.app;
+        MainWindow& w = shown.w;
         app.open(tube_);
         QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
         MprView* axial = w.mprView(0);
