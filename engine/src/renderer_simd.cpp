@@ -24,6 +24,7 @@
 //      engine/CMakeLists.txt turns contraction off for the renderer files),
 //      so they are the very cell and HU that PRC evaluates, and an invisible cell or a kZero
 //      class means that PRC's opacity there is exactly 0.
+// A step where (a) or (b) clears every live ray's sample skips (c), whose HU it does not need.
 // A ray stops at its first sample that none of the three clears (or at its end), and the
 // scalar march resumes there. That sample's cell, fractions and HU, computed here, are handed
 // to march (ApproachStop) rather than computed again: measured, 256x256, 1 thread, 30 frames,
@@ -182,34 +183,45 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
             _mm256_add_pd(cell[0], _mm256_mul_pd(NX, _mm256_add_pd(cell[1], _mm256_mul_pd(NY, cell[2])))));
         const __m128i word = gather4<4>(visibleWords, _mm_srli_epi32(base, 5));
         const __m128i visible = _mm_and_si128(_mm_srlv_epi32(word, _mm_and_si128(base, thirtyOne)), bit1);
-        // Two x-neighbours per 32-bit read: corners (0,0,0)+(1,0,0), (0,1,0)+(1,1,0), ...
-        const __m128i g0 = gather4<2>(voxels, base);
-        const __m128i g1 = gather4<2>(voxels, _mm_add_epi32(base, offY));
-        const __m128i g2 = gather4<2>(voxels, _mm_add_epi32(base, offZ));
-        const __m128i g3 = gather4<2>(voxels, _mm_add_epi32(base, _mm_add_epi32(offY, offZ)));
-        auto lo16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(_mm_slli_epi32(g, 16), 16)); };
-        auto hi16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(g, 16)); };
-        auto lerp = [](__m128 a, __m128 b, __m128 w) __attribute__((target("avx2"), always_inline)) { return _mm_add_ps(a, _mm_mul_ps(w, _mm_sub_ps(b, a))); };
-        const __m128 x00 = lerp(lo16(g0), hi16(g0), f[0]), x10 = lerp(lo16(g1), hi16(g1), f[0]);
-        const __m128 x01 = lerp(lo16(g2), hi16(g2), f[0]), x11 = lerp(lo16(g3), hi16(g3), f[0]);
-        const __m128 hu = lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2]);
-        const __m128i h = _mm_sub_epi32(_mm_cvttps_epi32(_mm_floor_ps(hu)), minH);
-        const __m128i cls = _mm_and_si128(gather4<1>(classes, h), low8);
-        const __m128i zeroOp32 = _mm_or_si128(_mm_cmpeq_epi32(visible, _mm_setzero_si128()),
-                                              _mm_cmpeq_epi32(cls, _mm_setzero_si128()));
-        const __m256d zeroOp = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(zeroOp32));
-        const __m256d adv = _mm256_and_pd(live, _mm256_or_pd(freeOk, zeroOp));
-        if (_mm256_movemask_pd(adv) == 0) {
-            // Every live ray stops here (march resumes at this very sample): hand over what was
-            // computed for it, once per group.
-            for (int q = 0; q < 3; ++q) {
-                _mm_store_si128(reinterpret_cast<__m128i*>(G.cell[q]), _mm256_cvttpd_epi32(cell[q]));
-                _mm_store_ps(G.f[q], f[q]);
+        const __m256d invisible = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm_cmpeq_epi32(visible, _mm_setzero_si128())));
+        __m256d adv = live;
+        // Every live ray's sample cleared by (a) or (b): all of them go on, and the HU (eight
+        // voxel reads and the class lookup per ray) is not needed. Counted over 30 frames at
+        // 256x256: 59% of LEAP's steps on the colon phantom and 53% on the pipe (its rays start
+        // among the invisible cells before the wall: 73% of its approach samples lie in them),
+        // 67% and 72% of DFB's. Measured (minimum of alternating runs, frames 0:30): colon
+        // 256x256 1 thread DFB 26.12 -> 22.04 ms, LEAP 22.47 -> 20.95; pipe 32.33 -> 26.09 and
+        // 26.90 -> 23.88; colon 512x512 2 threads 53.36 -> 41.53 and 44.63 -> 39.18; ORACLE
+        // (no approach) unchanged. The same decisions either way: the images and counters are
+        // bit for bit the same.
+        if (_mm256_movemask_pd(_mm256_and_pd(live, _mm256_or_pd(freeOk, invisible))) != _mm256_movemask_pd(live)) {
+            // Two x-neighbours per 32-bit read: corners (0,0,0)+(1,0,0), (0,1,0)+(1,1,0), ...
+            const __m128i g0 = gather4<2>(voxels, base);
+            const __m128i g1 = gather4<2>(voxels, _mm_add_epi32(base, offY));
+            const __m128i g2 = gather4<2>(voxels, _mm_add_epi32(base, offZ));
+            const __m128i g3 = gather4<2>(voxels, _mm_add_epi32(base, _mm_add_epi32(offY, offZ)));
+            auto lo16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(_mm_slli_epi32(g, 16), 16)); };
+            auto hi16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(g, 16)); };
+            auto lerp = [](__m128 a, __m128 b, __m128 w) __attribute__((target("avx2"), always_inline)) { return _mm_add_ps(a, _mm_mul_ps(w, _mm_sub_ps(b, a))); };
+            const __m128 x00 = lerp(lo16(g0), hi16(g0), f[0]), x10 = lerp(lo16(g1), hi16(g1), f[0]);
+            const __m128 x01 = lerp(lo16(g2), hi16(g2), f[0]), x11 = lerp(lo16(g3), hi16(g3), f[0]);
+            const __m128 hu = lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2]);
+            const __m128i h = _mm_sub_epi32(_mm_cvttps_epi32(_mm_floor_ps(hu)), minH);
+            const __m128i cls = _mm_and_si128(gather4<1>(classes, h), low8);
+            const __m256d zeroClass = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm_cmpeq_epi32(cls, _mm_setzero_si128())));
+            adv = _mm256_and_pd(live, _mm256_or_pd(freeOk, _mm256_or_pd(invisible, zeroClass)));
+            if (_mm256_movemask_pd(adv) == 0) {
+                // Every live ray stops here (march resumes at this very sample): hand over what was
+                // computed for it, once per group.
+                for (int q = 0; q < 3; ++q) {
+                    _mm_store_si128(reinterpret_cast<__m128i*>(G.cell[q]), _mm256_cvttpd_epi32(cell[q]));
+                    _mm_store_ps(G.f[q], f[q]);
+                }
+                _mm_store_si128(reinterpret_cast<__m128i*>(G.base), base);
+                _mm_store_ps(G.hu, hu);
+                G.stopped = _mm256_movemask_pd(live);
+                return false;
             }
-            _mm_store_si128(reinterpret_cast<__m128i*>(G.base), base);
-            _mm_store_ps(G.hu, hu);
-            G.stopped = _mm256_movemask_pd(live);
-            return false;
         }
         // A field jump (floor(free / step), at least 1, at most to the end) where the field
         // proves the sample empty, else one step past the empty sample.
