@@ -27,7 +27,9 @@ struct CommandLine {
     bool noCache = false;
     // --endo-only: the slice and overview docks hidden. Where OpenGL is drawn in software (no
     // GPU, or Xvfb) those views and Qt's OpenGL composition of the window take CPU time from
-    // the ray caster; README "Running it" has the measured frame rates with and without them.
+    // the ray caster; README ("Two commands", the demo; "The application: vcnav") has the
+    // measured frame rates with and without them. The layout saved on closing stays the one the
+    // run started with unless a dock is shown again.
     bool endoOnly = false;
     [[nodiscard]] bool scripted() const {
         return frames > 0 || quit || !screenshot.isEmpty() || !windowScreenshot.isEmpty();

@@ -294,6 +294,11 @@ void MainWindow::buildDocks() {
     overviewDock_->setWidget(overview_);
     addDockWidget(Qt::RightDockWidgetArea, overviewDock_);
     splitDockWidget(slicesDock_, overviewDock_, Qt::Horizontal);
+    // A dock shown again from the View menu: the layout as it is now is the one to keep.
+    for (QDockWidget* d : {slicesDock_, overviewDock_})
+        connect(d->toggleViewAction(), &QAction::triggered, this, [this](bool on) {
+            if (on) keepStartLayout_ = false;
+        });
 
     auto* bar = new QWidget;
     auto* bl = new QHBoxLayout(bar);
@@ -560,16 +565,31 @@ void MainWindow::setEndoViewSize(QSize size) {
 
 void MainWindow::setSideViewsVisible(bool visible) {
     for (QDockWidget* d : {slicesDock_, overviewDock_}) d->setVisible(visible);
+    if (visible) keepStartLayout_ = false;
 }
 
-bool MainWindow::sideViewsVisible() const {
-    return slicesDock_->isVisible() || overviewDock_->isVisible();
+void MainWindow::hideSideViewsForThisRun() {
+    startLayout_ = saveState();
+    setSideViewsVisible(false);
+    keepStartLayout_ = true;
+}
+
+QString MainWindow::sideViewsShown() const {
+    const bool slices = !slicesDock_->isHidden(), overview = !overviewDock_->isHidden();
+    return slices && overview ? QStringLiteral("slices and overview")
+           : slices           ? QStringLiteral("slices")
+           : overview         ? QStringLiteral("overview")
+                              : QString();
+}
+
+QByteArray MainWindow::layoutToSave() const {
+    return keepStartLayout_ ? startLayout_ : saveState();
 }
 
 void MainWindow::saveSettings() {
     auto& s = app_.mutableSettings();
     s.geometry = saveGeometry();
-    s.windowState = saveState();
+    s.windowState = layoutToSave();
     QSettings qs;
     s.save(qs);
 }

@@ -40,9 +40,14 @@ public:
     [[nodiscard]] QString statusText() const; // the status bar's labels joined (tests)
     // Fixes the endoluminal view's size (scripted runs: --size).
     void setEndoViewSize(QSize size);
-    // Shows or hides the slice and overview docks (--endo-only; the View menu does the same).
+    // Shows or hides the slice and overview docks (the View menu does the same for each).
     void setSideViewsVisible(bool visible);
-    [[nodiscard]] bool sideViewsVisible() const;
+    // --endo-only: hides them for this run; the layout saved on closing is then the one the run
+    // started with, unless a dock is shown again.
+    void hideSideViewsForThisRun();
+    // Which of the two docks are shown: "slices and overview", "slices", "overview" or "".
+    [[nodiscard]] QString sideViewsShown() const;
+    [[nodiscard]] QByteArray layoutToSave() const; // what saveSettings stores as the window state
     void saveSettings();
 
     // The actions' slots, public for tests and the script.
@@ -77,6 +82,8 @@ private:
     std::array<MprView*, 3> mpr_{};
     OverviewView* overview_ = nullptr;
     QDockWidget *slicesDock_ = nullptr, *overviewDock_ = nullptr, *playDock_ = nullptr, *helpDock_ = nullptr;
+    QByteArray startLayout_;       // the layout before hideSideViewsForThisRun
+    bool keepStartLayout_ = false; // saved instead of the current one (until a dock is shown)
     QTextBrowser* help_ = nullptr;
     QMenu* recentMenu_ = nullptr;
     QActionGroup *modeGroup_ = nullptr, *tfGroup_ = nullptr, *scaleGroup_ = nullptr;

@@ -22,7 +22,7 @@ void ScriptRunner::start() {
     }
     if (cl_.noCache) app_.setUseCache(false);
     if (!cl_.viewSize.isEmpty()) window_.setEndoViewSize(cl_.viewSize);
-    if (cl_.endoOnly) window_.setSideViewsVisible(false);
+    if (cl_.endoOnly) window_.hideSideViewsForThisRun();
     connect(&app_, &AppController::studyChanged, this, &ScriptRunner::onStudy);
     connect(&app_, &AppController::frameDisplayed, this, &ScriptRunner::onFrame);
     if (cl_.quit)
@@ -79,7 +79,8 @@ void ScriptRunner::finish() {
     std::printf("vcnav: %d frames in %.2f s (%.1f frames/s), mean render time %.1f ms, mode %s, view %dx%d%s\n",
                 rendered_, s, s > 0 ? rendered_ / s : 0.0, rendered_ ? renderMsSum_ / rendered_ : 0.0,
                 modeName(app_.settings().mode), app_.lastImage().width(), app_.lastImage().height(),
-                window_.sideViewsVisible() ? ", with slices and overview" : ", endoluminal view only");
+                qPrintable(window_.sideViewsShown().isEmpty() ? QStringLiteral(", endoluminal view only")
+                                                              : QStringLiteral(", with ") + window_.sideViewsShown()));
     if (cl_.autopilot != Autopilot::Off && app_.flight().mode() != FlightController::Mode::Autopilot) {
         const std::string why = app_.flight().stopMessage();
         std::printf("vcnav: the autopilot stopped: %s\n", why.empty() ? "end of the centerline" : why.c_str());

@@ -187,13 +187,15 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         __m256d adv = live;
         // Every live ray's sample cleared by (a) or (b): all of them go on, and the HU (eight
         // voxel reads and the class lookup per ray) is not needed. Counted over 30 frames at
-        // 256x256: 59% of LEAP's steps on the colon phantom and 53% on the pipe (its rays start
-        // among the invisible cells before the wall: 73% of its approach samples lie in them),
-        // 67% and 72% of DFB's. Measured (minimum of alternating runs, frames 0:30): colon
-        // 256x256 1 thread DFB 26.12 -> 22.04 ms, LEAP 22.47 -> 20.95; pipe 32.33 -> 26.09 and
-        // 26.90 -> 23.88; colon 512x512 2 threads 53.36 -> 41.53 and 44.63 -> 39.18; ORACLE
-        // (no approach) unchanged. The same decisions either way: the images and counters are
-        // bit for bit the same.
+        // 256x256, every live ray of the register was in an invisible cell in 59% of LEAP's
+        // steps on the colon phantom and 53% on the pipe (its rays start among the invisible
+        // cells before the wall, where 73% and 74% of its approach samples lie), and in the field
+        // or an invisible cell in 67% and 72% of DFB's. Measured (minimum of alternating runs,
+        // frames 0:30): colon 256x256 1 thread DFB 26.12 -> 22.04 ms, LEAP 22.47 -> 20.95; pipe
+        // 32.33 -> 26.09 and 26.90 -> 23.88; colon 512x512 2 threads 53.36 -> 41.53 and 44.63 ->
+        // 39.18; ORACLE, which has no approach, +1.3%, -5.6% and -0.3% in the same runs (the
+        // machine's drift). The same decisions either way: the images and counters are bit for
+        // bit the same.
         if (_mm256_movemask_pd(_mm256_and_pd(live, _mm256_or_pd(freeOk, invisible))) != _mm256_movemask_pd(live)) {
             // Two x-neighbours per 32-bit read: corners (0,0,0)+(1,0,0), (0,1,0)+(1,1,0), ...
             const __m128i g0 = gather4<2>(voxels, base);

@@ -10,7 +10,9 @@ trap 'rm -rf "$tmp"' EXIT
 export XDG_CONFIG_HOME=$tmp/config XDG_CACHE_HOME=$tmp/cache XDG_DATA_HOME=$tmp/data XDG_RUNTIME_DIR=$tmp
 fail() { echo "FAIL: $*"; exit 1; }
 
-"$exe" --help | grep -q "usage: vcnav" || fail "--help"
+"$exe" --help >"$tmp/help" || fail "--help gave exit $?"
+grep -q "usage: vcnav" "$tmp/help" || fail "--help"
+grep -q -- "--endo-only" "$tmp/help" || fail "--help does not list --endo-only"
 "$exe" --frames zero 2>"$tmp/err"; rc=$?
 [ $rc -eq 2 ] || fail "bad --frames gave exit $rc"
 [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "bad --frames: not one line: $(cat "$tmp/err")"

@@ -93,20 +93,28 @@ private slots:
         QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
         AppController& app = shown.app;
         MainWindow& w = shown.w;
-        QVERIFY(w.sideViewsVisible());
+        QCOMPARE(w.sideViewsShown(), QString("slices and overview"));
         QVERIFY(w.mprView(0)->isVisible() && w.overview()->isVisible());
+        const QByteArray before = w.saveState();
         // --endo-only: no slice or overview view is shown (so none is drawn), the flight is.
-        w.setSideViewsVisible(false);
-        QVERIFY(!w.sideViewsVisible());
+        w.hideSideViewsForThisRun();
+        QCOMPARE(w.sideViewsShown(), QString());
         QVERIFY(!w.mprView(0)->isVisible() && !w.mprView(2)->isVisible() && !w.overview()->isVisible());
         app.open(tube_);
         QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
         QVERIFY(w.endoView()->isVisible());
-        // The View menu brings a dock back.
+        // Closing now would keep the layout the run started with, not the hidden docks.
+        QVERIFY(w.saveState() != before);
+        QCOMPARE(w.layoutToSave(), before);
+        // The View menu brings a dock back; from then on the layout as it is is the one saved.
         auto* slices = w.findChild<QDockWidget*>(QStringLiteral("slicesDock"));
         QVERIFY(slices && !slices->toggleViewAction()->isChecked());
         slices->toggleViewAction()->trigger();
-        QVERIFY(w.sideViewsVisible() && w.mprView(0)->isVisible() && !w.overview()->isVisible());
+        QCOMPARE(w.sideViewsShown(), QString("slices"));
+        QVERIFY(w.mprView(0)->isVisible() && !w.overview()->isVisible());
+        QCOMPARE(w.layoutToSave(), w.saveState());
+        w.saveSettings();
+        QCOMPARE(app.settings().windowState, w.saveState());
     }
 
     void flyAndExport() {
