@@ -91,8 +91,7 @@ private slots:
         REQUIRE_GL();
         Shown shown;
         QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
-        AppController& app = shown.app;
-        MainWindow& w = shown.w;
+        auto& [backend, app, w] = shown;
         QCOMPARE(w.sideViewsShown(), QString("slices and overview"));
         QVERIFY(w.mprView(0)->isVisible() && w.overview()->isVisible());
         const QByteArray before = w.saveState();
@@ -121,8 +120,7 @@ private slots:
         REQUIRE_GL();
         Shown shown;
         QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
-        AppController& app = shown.app;
-        MainWindow& w = shown.w;
+        auto& [backend, app, w] = shown;
         app.open(tube_);
         QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
         const glm::dvec3 start = app.flight().pose().eye;
@@ -155,8 +153,7 @@ private slots:
         REQUIRE_GL();
         Shown shown;
         QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
-        AppController& app = shown.app;
-        MainWindow& w = shown.w;
+        auto& [backend, app, w] = shown;
         app.open(tube_);
         QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
         MprView* axial = w.mprView(0);
