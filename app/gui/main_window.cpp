@@ -563,14 +563,9 @@ void MainWindow::setEndoViewSize(QSize size) {
     app_.setViewSize(endo_->renderSize());
 }
 
-void MainWindow::setSideViewsVisible(bool visible) {
-    for (QDockWidget* d : {slicesDock_, overviewDock_}) d->setVisible(visible);
-    if (visible) keepStartLayout_ = false;
-}
-
 void MainWindow::hideSideViewsForThisRun() {
     startLayout_ = saveState();
-    setSideViewsVisible(false);
+    for (QDockWidget* d : {slicesDock_, overviewDock_}) d->hide();
     keepStartLayout_ = true;
 }
 

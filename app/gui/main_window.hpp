@@ -40,10 +40,9 @@ public:
     [[nodiscard]] QString statusText() const; // the status bar's labels joined (tests)
     // Fixes the endoluminal view's size (scripted runs: --size).
     void setEndoViewSize(QSize size);
-    // Shows or hides the slice and overview docks (the View menu does the same for each).
-    void setSideViewsVisible(bool visible);
-    // --endo-only: hides them for this run; the layout saved on closing is then the one the run
-    // started with, unless a dock is shown again.
+    // --endo-only: hides the slice and overview docks for this run (the View menu shows them
+    // again); the layout saved on closing is then the one the run started with, unless a dock
+    // is shown again.
     void hideSideViewsForThisRun();
     // Which of the two docks are shown: "slices and overview", "slices", "overview" or "".
     [[nodiscard]] QString sideViewsShown() const;

@@ -76,11 +76,11 @@ void ScriptRunner::finish() {
     if (finishing_) return;
     finishing_ = true;
     const double s = static_cast<double>(clock_.elapsed()) / 1000.0;
+    const QString shown = window_.sideViewsShown();
     std::printf("vcnav: %d frames in %.2f s (%.1f frames/s), mean render time %.1f ms, mode %s, view %dx%d%s\n",
                 rendered_, s, s > 0 ? rendered_ / s : 0.0, rendered_ ? renderMsSum_ / rendered_ : 0.0,
                 modeName(app_.settings().mode), app_.lastImage().width(), app_.lastImage().height(),
-                qPrintable(window_.sideViewsShown().isEmpty() ? QStringLiteral(", endoluminal view only")
-                                                              : QStringLiteral(", with ") + window_.sideViewsShown()));
+                qPrintable(shown.isEmpty() ? QStringLiteral(", endoluminal view only") : ", with " + shown));
     if (cl_.autopilot != Autopilot::Off && app_.flight().mode() != FlightController::Mode::Autopilot) {
         const std::string why = app_.flight().stopMessage();
         std::printf("vcnav: the autopilot stopped: %s\n", why.empty() ? "end of the centerline" : why.c_str());
