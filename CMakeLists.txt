@@ -34,7 +34,8 @@ if(VCNAV_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
   # The renderer checks every value it reuses instead of computing it again against a fresh
   # computation, bit for bit: the sample the AVX2 approach hands the scalar march
-  # (checkApproachStop) and the gradient's kept corner differences (gradientAt).
+  # (checkApproachStop), the AVX2 approach's cell in every step (against locate()) and the
+  # gradient's kept corner differences (gradientAt).
   add_compile_definitions(VCNAV_CHECK_REUSED_VALUES)
 endif()
 if(VCNAV_BUILD_FUZZERS)

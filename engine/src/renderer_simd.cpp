@@ -18,13 +18,20 @@
 //      (useField false, see dfbTile): it clears next to nothing there.
 //  (b) The cell's visibility bit, and (c) the LUT class of the interpolated HU (kZero: the
 //      transfer function is 0 on the whole HU bucket, so alphaOf returns 0). For these the
-//      position, cell, fractions and HU are computed operation for operation as locate() and
-//      huAt() compute them (double p = o + t*d, xi = p * (1/s), cell min(trunc(xi), n-2),
-//      float fraction, the same clamps; float lerps in the same order, no fused multiply-add:
-//      engine/CMakeLists.txt turns contraction off for the renderer files),
-//      so they are the very cell and HU that PRC evaluates, and an invisible cell or a kZero
-//      class means that PRC's opacity there is exactly 0.
-// A step where (a) or (b) clears every live ray's sample skips (c), whose HU it does not need.
+//      position, fractions and HU are computed operation for operation as locate() and huAt()
+//      compute them (double p = o + t*d, xi = p * (1/s), float fraction, the same clamps;
+//      float lerps in the same order, no fused multiply-add: engine/CMakeLists.txt turns
+//      contraction off for the renderer files), and the cell as min(max(trunc(xi), 0), n-2),
+//      which is locate()'s cell for every p (the proof is beside the code), so they are the
+//      very cell and HU that PRC evaluates, and an invisible cell or a kZero class means that
+//      PRC's opacity there is exactly 0.
+// A step where (a) or (b) clears every live ray's sample skips (c), whose HU it does not need,
+// and the fractions, which only (c) needs. Measured (2026-12-20, session 14, against the
+// version that computed locate()'s two clamps with blends for the cell and the fractions in
+// every step, tested visibility through 64-bit masks and counted samples per step; four
+// alternating rounds, 256x256, 1 thread, frames 0:30, medians of each run's ratio to ORACLE):
+// colon LEAP/ORACLE 1.524 -> 1.422, DFB/ORACLE 1.601 -> 1.534; pipe 1.538 -> 1.492 and 1.662 ->
+// 1.591; the same images and counters (docs/bench/experiments.md sec. 21).
 // A ray stops at its first sample that none of the three clears (or at its end), and the
 // scalar march resumes there. That sample's cell, fractions and HU, computed here, are handed
 // to march (ApproachStop) rather than computed again: measured, 256x256, 1 thread, 30 frames,
@@ -55,10 +62,10 @@ template <int S>
 __attribute__((target("avx2"), always_inline)) inline __m128i gather4(const int* base, __m128i idx) {
     const char* b = reinterpret_cast<const char*>(base);
     int v0, v1, v2, v3;
-    std::memcpy(&v0, b + static_cast<std::ptrdiff_t>(_mm_cvtsi128_si32(idx)) * S, 4);
-    std::memcpy(&v1, b + static_cast<std::ptrdiff_t>(_mm_extract_epi32(idx, 1)) * S, 4);
-    std::memcpy(&v2, b + static_cast<std::ptrdiff_t>(_mm_extract_epi32(idx, 2)) * S, 4);
-    std::memcpy(&v3, b + static_cast<std::ptrdiff_t>(_mm_extract_epi32(idx, 3)) * S, 4);
+    std::memcpy(&v0, b + static_cast<std::size_t>(static_cast<unsigned>(_mm_cvtsi128_si32(idx))) * S, 4);
+    std::memcpy(&v1, b + static_cast<std::size_t>(static_cast<unsigned>(_mm_extract_epi32(idx, 1))) * S, 4);
+    std::memcpy(&v2, b + static_cast<std::size_t>(static_cast<unsigned>(_mm_extract_epi32(idx, 2))) * S, 4);
+    std::memcpy(&v3, b + static_cast<std::size_t>(static_cast<unsigned>(_mm_extract_epi32(idx, 3))) * S, 4);
     return _mm_setr_epi32(v0, v1, v2, v3);
 }
 } // namespace
@@ -80,7 +87,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
     // kGroups groups of four rays, stepped in turn: each group's loop is a chain of dependent
     // steps (the next k needs this sample's field and cell), so two chains keep the core busy.
     struct Group {
-        __m256d Ox, Oy, Oz, Dx, Dy, Dz, T0, KE, K, samples, jumps;
+        __m256d Ox, Oy, Oz, Dx, Dy, Dz, T0, KE, K, K0, samples, jumps;
         bool active;
         // The group's last step, where none of its rays went on: the live rays' samples there.
         alignas(16) int cell[3][4], base[4];
@@ -112,6 +119,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         G.T0 = _mm256_load_pd(t0);
         G.KE = _mm256_load_pd(ke);
         G.K = _mm256_load_pd(kd);
+        G.K0 = G.K;
         G.samples = _mm256_setzero_pd();
         G.jumps = _mm256_setzero_pd();
         G.active = true;
@@ -143,26 +151,43 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
     auto stepGroup = [&]<bool kField>(Group& G) __attribute__((target("avx2"), always_inline)) -> bool {
         const __m256d K = G.K, KE = G.KE, T0 = G.T0, Ox = G.Ox, Oy = G.Oy, Oz = G.Oz, Dx = G.Dx, Dy = G.Dy, Dz = G.Dz;
         const __m256d live = _mm256_cmp_pd(K, KE, _CMP_LT_OQ);
-        if (_mm256_movemask_pd(live) == 0) return false;
+        const int liveBits = _mm256_movemask_pd(live);
+        if (liveBits == 0) return false;
         // The sample's position and locate(), operation for operation (bit-identical cell and
         // fractions: p = o + t*d, xi = p/s, cell = min(trunc(xi), n-2), f = min(float(xi - cell), 1),
         // p <= 0 (or NaN) -> cell 0, f 0; p >= extent -> cell n-2, f 1).
         const __m256d t = _mm256_add_pd(T0, _mm256_mul_pd(K, step));
         const __m256d p[3] = {_mm256_add_pd(Ox, _mm256_mul_pd(t, Dx)), _mm256_add_pd(Oy, _mm256_mul_pd(t, Dy)),
                               _mm256_add_pd(Oz, _mm256_mul_pd(t, Dz))};
+        // The cell is min(max(trunc(xi), 0), n-2), which is locate()'s cell for every p: for
+        // 0 < p < extent, trunc(xi) >= 0 and this is locate()'s min(trunc(xi), n-2); p <= 0 gives
+        // trunc(xi) <= 0 and so 0; NaN gives 0 too (max_pd returns its second operand, 0, when
+        // the first is NaN); p >= extent gives xi >= extent/s = n-1 up to an ulp, trunc(xi) >=
+        // n-2 and so n-2 (every axis has n >= 2 here). The fractions, which need the two ends'
+        // clamps, are only computed where the HU is (below).
         __m256d cell[3], xi[3];
-        __m128 f[3];
         for (int q = 0; q < 3; ++q) {
             xi[q] = _mm256_mul_pd(p[q], inv[q]);
-            __m256d cq = _mm256_min_pd(_mm256_round_pd(xi[q], rz), lastC[q]);
-            __m128 fq = _mm_min_ps(_mm256_cvtpd_ps(_mm256_sub_pd(xi[q], cq)), oneF);
-            const __m256d lo = _mm256_cmp_pd(p[q], zero, _CMP_NGT_UQ); // !(p > 0), NaN included
-            const __m256d hi = _mm256_andnot_pd(lo, _mm256_cmp_pd(p[q], ext[q], _CMP_GE_OQ));
-            cq = _mm256_blendv_pd(_mm256_blendv_pd(cq, zero, lo), lastC[q], hi);
-            fq = _mm_blendv_ps(_mm_blendv_ps(fq, _mm_setzero_ps(), _mm256_cvtpd_ps(lo)), oneF, _mm256_cvtpd_ps(hi));
-            cell[q] = cq;
-            f[q] = fq;
+            cell[q] = _mm256_min_pd(_mm256_max_pd(_mm256_round_pd(xi[q], rz), zero), lastC[q]);
         }
+#ifdef VCNAV_CHECK_REUSED_VALUES
+        // Sanitizer builds: every live ray's cell, in every step, is the one locate() gives.
+        for (int q = 0; q < 3; ++q) {
+            alignas(32) double pq[4], cq[4];
+            _mm256_store_pd(pq, p[q]);
+            _mm256_store_pd(cq, cell[q]);
+            for (int r = 0; r < 4; ++r) {
+                if (!((liveBits >> r) & 1)) continue;
+                int i = 0;
+                float fr = 0.0f;
+                ax[q].locate(pq[r], i, fr);
+                if (static_cast<double>(i) != cq[r]) {
+                    std::fprintf(stderr, "approach8's cell is not the one locate() gives\n");
+                    std::abort();
+                }
+            }
+        }
+#endif
         // (a) The field (the bound at the head of this file) at the voxel nearest to p.
         __m256d free = zero, freeOk = zero;
         if constexpr (kField) {
@@ -183,7 +208,10 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
             _mm256_add_pd(cell[0], _mm256_mul_pd(NX, _mm256_add_pd(cell[1], _mm256_mul_pd(NY, cell[2])))));
         const __m128i word = gather4<4>(visibleWords, _mm_srli_epi32(base, 5));
         const __m128i visible = _mm_and_si128(_mm_srlv_epi32(word, _mm_and_si128(base, thirtyOne)), bit1);
-        const __m256d invisible = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm_cmpeq_epi32(visible, _mm_setzero_si128())));
+        const __m128i invisible32 = _mm_cmpeq_epi32(visible, _mm_setzero_si128());
+        // Lane r of the four 32-bit lanes is lane r of the four doubles: one bit per ray either way.
+        int clearBits = _mm_movemask_ps(_mm_castsi128_ps(invisible32));
+        if constexpr (kField) clearBits |= _mm256_movemask_pd(freeOk);
         __m256d adv = live;
         // Every live ray's sample cleared by (a) or (b): all of them go on, and the HU (eight
         // voxel reads and the class lookup per ray) is not needed. Counted over 30 frames at
@@ -196,7 +224,16 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         // 39.18; ORACLE, which has no approach, +1.3%, -5.6% and -0.3% in the same runs (the
         // machine's drift). The same decisions either way: the images and counters are bit for
         // bit the same.
-        if (_mm256_movemask_pd(_mm256_and_pd(live, _mm256_or_pd(freeOk, invisible))) != _mm256_movemask_pd(live)) {
+        if ((clearBits & liveBits) != liveBits) {
+            const __m256d invisible = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(invisible32));
+            // locate()'s fractions: min(float(xi - cell), 1); p <= 0 (or NaN) -> 0, p >= extent -> 1.
+            __m128 f[3];
+            for (int q = 0; q < 3; ++q) {
+                const __m128 fq = _mm_min_ps(_mm256_cvtpd_ps(_mm256_sub_pd(xi[q], cell[q])), oneF);
+                const __m256d lo = _mm256_cmp_pd(p[q], zero, _CMP_NGT_UQ); // !(p > 0), NaN included
+                const __m256d hi = _mm256_andnot_pd(lo, _mm256_cmp_pd(p[q], ext[q], _CMP_GE_OQ));
+                f[q] = _mm_blendv_ps(_mm_blendv_ps(fq, _mm_setzero_ps(), _mm256_cvtpd_ps(lo)), oneF, _mm256_cvtpd_ps(hi));
+            }
             // Two x-neighbours per 32-bit read: corners (0,0,0)+(1,0,0), (0,1,0)+(1,1,0), ...
             const __m128i g0 = gather4<2>(voxels, base);
             const __m128i g1 = gather4<2>(voxels, _mm_add_epi32(base, offY));
@@ -221,17 +258,23 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
                 }
                 _mm_store_si128(reinterpret_cast<__m128i*>(G.base), base);
                 _mm_store_ps(G.hu, hu);
-                G.stopped = _mm256_movemask_pd(live);
+                G.stopped = liveBits;
                 return false;
             }
         }
         // A field jump (floor(free / step), at least 1, at most to the end) where the field
         // proves the sample empty, else one step past the empty sample.
-        const __m256d jump = _mm256_max_pd(_mm256_floor_pd(_mm256_min_pd(_mm256_mul_pd(free, invS), _mm256_sub_pd(KE, K))), one);
-        const __m256d dk = _mm256_blendv_pd(one, jump, freeOk);
-        G.K = _mm256_add_pd(K, _mm256_and_pd(adv, dk));
-        G.samples = _mm256_add_pd(G.samples, _mm256_and_pd(adv, one));
-        G.jumps = _mm256_add_pd(G.jumps, _mm256_and_pd(_mm256_and_pd(adv, freeOk), _mm256_and_pd(_mm256_cmp_pd(dk, two, _CMP_GE_OQ), one)));
+        if constexpr (kField) {
+            const __m256d jump = _mm256_max_pd(_mm256_floor_pd(_mm256_min_pd(_mm256_mul_pd(free, invS), _mm256_sub_pd(KE, K))), one);
+            const __m256d dk = _mm256_blendv_pd(one, jump, freeOk);
+            G.K = _mm256_add_pd(K, _mm256_and_pd(adv, dk));
+            G.samples = _mm256_add_pd(G.samples, _mm256_and_pd(adv, one));
+            G.jumps = _mm256_add_pd(G.jumps, _mm256_and_pd(_mm256_and_pd(adv, freeOk), _mm256_and_pd(_mm256_cmp_pd(dk, two, _CMP_GE_OQ), one)));
+        } else {
+            // Without the field every step that goes on is one sample: the samples passed over
+            // are the rise in k (counted once at the end), and there are no jumps.
+            G.K = _mm256_add_pd(K, _mm256_and_pd(adv, one));
+        }
         return true;
     };
     auto run = [&]<bool kField>() __attribute__((target("avx2"), always_inline)) {
@@ -246,7 +289,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
     for (int gI = 0; gI < kGroups; ++gI) {
         alignas(32) double ks[4], ss[4], js[4];
         _mm256_store_pd(ks, grp[gI].K);
-        _mm256_store_pd(ss, grp[gI].samples);
+        _mm256_store_pd(ss, useField ? grp[gI].samples : _mm256_sub_pd(grp[gI].K, grp[gI].K0));
         _mm256_store_pd(js, grp[gI].jumps);
         for (int r = 0; r < 4; ++r) {
             k[4 * gI + r] = static_cast<std::int64_t>(ks[r]);
