@@ -153,9 +153,8 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         const __m256d live = _mm256_cmp_pd(K, KE, _CMP_LT_OQ);
         const int liveBits = _mm256_movemask_pd(live);
         if (liveBits == 0) return false;
-        // The sample's position and locate(), operation for operation (bit-identical cell and
-        // fractions: p = o + t*d, xi = p/s, cell = min(trunc(xi), n-2), f = min(float(xi - cell), 1),
-        // p <= 0 (or NaN) -> cell 0, f 0; p >= extent -> cell n-2, f 1).
+        // The sample's position as march computes it, operation for operation (p = o + t*d with
+        // t = t0 + k*step, xi = p/s); locate()'s cell and fractions from it below.
         const __m256d t = _mm256_add_pd(T0, _mm256_mul_pd(K, step));
         const __m256d p[3] = {_mm256_add_pd(Ox, _mm256_mul_pd(t, Dx)), _mm256_add_pd(Oy, _mm256_mul_pd(t, Dy)),
                               _mm256_add_pd(Oz, _mm256_mul_pd(t, Dz))};
