@@ -57,7 +57,9 @@ namespace {
 // colon 256x256, 1 thread, frames 0:30, three alternating rounds each against the hardware
 // gather): DFB 2.04-2.07 -> 1.96-1.98 and LEAP 1.88-1.92 -> 1.81-1.84 times ORACLE's time on
 // the pipe, no change beyond noise on the colon (docs/bench/experiments.md sec. 13). The
-// same bytes are read either way, so the images are unchanged.
+// same bytes are read either way, so the images are unchanged. Every index passed here is
+// non-negative (cells, voxels, words of the cell bits, HU buckets), so it is widened as unsigned
+// (a plain move, where a signed one needs a sign extension per lane).
 template <int S>
 __attribute__((target("avx2"), always_inline)) inline __m128i gather4(const int* base, __m128i idx) {
     const char* b = reinterpret_cast<const char*>(base);
