@@ -297,7 +297,7 @@ void MainWindow::buildDocks() {
     // A dock shown again from the View menu: the layout as it is now is the one to keep.
     for (QDockWidget* d : {slicesDock_, overviewDock_})
         connect(d->toggleViewAction(), &QAction::triggered, this, [this](bool on) {
-            if (on) keepStartLayout_ = false;
+            if (on) startLayout_.clear();
         });
 
     auto* bar = new QWidget;
@@ -566,7 +566,6 @@ void MainWindow::setEndoViewSize(QSize size) {
 void MainWindow::hideSideViewsForThisRun() {
     startLayout_ = saveState();
     for (QDockWidget* d : {slicesDock_, overviewDock_}) d->hide();
-    keepStartLayout_ = true;
 }
 
 QString MainWindow::sideViewsShown() const {
@@ -578,7 +577,7 @@ QString MainWindow::sideViewsShown() const {
 }
 
 QByteArray MainWindow::layoutToSave() const {
-    return keepStartLayout_ ? startLayout_ : saveState();
+    return startLayout_.isEmpty() ? saveState() : startLayout_;
 }
 
 void MainWindow::saveSettings() {

@@ -81,8 +81,9 @@ private:
     std::array<MprView*, 3> mpr_{};
     OverviewView* overview_ = nullptr;
     QDockWidget *slicesDock_ = nullptr, *overviewDock_ = nullptr, *playDock_ = nullptr, *helpDock_ = nullptr;
-    QByteArray startLayout_;       // the layout before hideSideViewsForThisRun
-    bool keepStartLayout_ = false; // saved instead of the current one (until a dock is shown)
+    // The layout before hideSideViewsForThisRun, saved instead of the current one until a dock
+    // is shown again (empty: save the current one).
+    QByteArray startLayout_;
     QTextBrowser* help_ = nullptr;
     QMenu* recentMenu_ = nullptr;
     QActionGroup *modeGroup_ = nullptr, *tfGroup_ = nullptr, *scaleGroup_ = nullptr;
