@@ -39,20 +39,41 @@ for ph in $PHANTOMS; do
   done
 done
 
+# One line per row of the table: the jq program $1 run on each row's JSON (with $ph, $sz, $th).
+table_rows() {
+  for ph in $PHANTOMS; do
+    for th in $THREADS; do
+      for sz in $SIZES; do
+        jq -r --arg ph "$ph" --arg sz "$sz" --arg th "$th" "$1" "$OUT/$ph-$sz-t$th.json"
+      done
+    done
+  done
+}
+
 # Markdown: median ms per frame per mode, then the ratios that the issues' goals name.
 {
   echo "| phantom | image | threads | frames | PRC ms | DFB ms | LEAP ms | ORACLE ms | VTK ms | PRC/LEAP | DFB/LEAP | LEAP/ORACLE | VTK/LEAP | saving DFB | saving LEAP | LEAP missed first hits | LEAP wrong px | load avg |"
   echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-  for ph in $PHANTOMS; do
-    for th in $THREADS; do
-      for sz in $SIZES; do
-        jq -r --arg ph "$ph" --arg sz "$sz" --arg th "$th" '
-          def f(x): if x == null then "-" else (x * 100 | round / 100 | tostring) end;
-          def e(x): if x == null then "-" elif x == 0 then "0" else (x | tostring) end;
-          .modes as $m |
-          "| \($ph) | \($sz) | \($th) | \($m.prc.frames) | \(f($m.prc.median_ms)) | \(f($m.dfb.median_ms)) | \(f($m.leap.median_ms)) | \(f($m.oracle.median_ms)) | \(f($m.vtk.median_ms)) | \(f($m.leap.speedup_vs_prc)) | \(f($m.leap.speedup_vs_dfb)) | \(f($m.leap.time_vs_oracle)) | \(f($m.leap.speedup_vs_vtk)) | \(f($m.dfb.saving)) | \(f($m.leap.saving)) | \(e($m.leap.missed_first_hits)) | \(e($m.leap.wrong_pixel_fraction)) | \(f(.load_average_1m.start)) -> \(f(.load_average_1m.end)) |"
-        ' "$OUT/$ph-$sz-t$th.json"
-      done
-    done
-  done
+  table_rows '
+    def f(x): if x == null then "-" else (x * 100 | round / 100 | tostring) end;
+    def e(x): if x == null then "-" elif x == 0 then "0" else (x | tostring) end;
+    .modes as $m |
+    "| \($ph) | \($sz) | \($th) | \($m.prc.frames) | \(f($m.prc.median_ms)) | \(f($m.dfb.median_ms)) | \(f($m.leap.median_ms)) | \(f($m.oracle.median_ms)) | \(f($m.vtk.median_ms)) | \(f($m.leap.speedup_vs_prc)) | \(f($m.leap.speedup_vs_dfb)) | \(f($m.leap.time_vs_oracle)) | \(f($m.leap.speedup_vs_vtk)) | \(f($m.dfb.saving)) | \(f($m.leap.saving)) | \(e($m.leap.missed_first_hits)) | \(e($m.leap.wrong_pixel_fraction)) | \(f(.load_average_1m.start)) -> \(f(.load_average_1m.end)) |"'
+
+  # The same ratios frame by frame: the median over frames of the two modes' times of one frame
+  # (bench's paired ratios, recomputed from frame_ms so that older JSONs give them too). The
+  # modes take turns on every frame, so these cancel a drift of the machine's speed during a run.
+  echo
+  echo "Per-frame ratios (median over the frames of the two modes' times of the same frame; three digits, as the goals sit at round numbers):"
+  echo
+  echo "| phantom | image | threads | PRC/LEAP | DFB/LEAP | LEAP/ORACLE | VTK/LEAP |"
+  echo "|---|---|---|---|---|---|---|"
+  table_rows '
+    def f(x): if x == null then "-" else (x * 1000 | round / 1000 | tostring) end;
+    def median: sort | if length == 0 then null elif length % 2 == 1 then .[length / 2 | floor]
+                                                else (.[length / 2 - 1] + .[length / 2]) / 2 end;
+    def paired(a; b): if a == null or b == null then null else
+      [a, b] | transpose | map(select(.[0] > 0 and .[1] > 0) | .[0] / .[1]) | median end;
+    .modes as $m |
+    "| \($ph) | \($sz) | \($th) | \(f(paired($m.prc.frame_ms; $m.leap.frame_ms))) | \(f(paired($m.dfb.frame_ms; $m.leap.frame_ms))) | \(f(paired($m.leap.frame_ms; $m.oracle.frame_ms))) | \(f(paired($m.vtk.frame_ms; $m.leap.frame_ms))) |"'
 } | tee "$OUT/table.md"

@@ -169,7 +169,9 @@ one step beyond PRC's, or that PRC hit and the mode did not; summed over frames)
 hole_pixels, reprojected_cells, new_object_pixels (means per frame), fallback_frames, and
 reprojection_ms, detection_ms (mean wall time per frame of those stages, first repeat; the rest
 of LEAP's time is the final cast). Each mode also gets
-saving = (PRC - mode) / (PRC - ORACLE) and speed-ups, from the median times.
+saving = (PRC - mode) / (PRC - ORACLE) and speed-ups, from the median times, and
+paired_vs_oracle, paired_vs_leap: the median over frames of its time over ORACLE's (LEAP's)
+in the same frame, which a drift of the machine's speed during the run moves less.
 
 VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flight path:
           phantom:pipe[:seed=N,scale=S,noise=0|1]   phantom:floating[:seed=N]
@@ -617,8 +619,27 @@ int cmdBench(const ArgList& argv) {
                         "cast %.2f\n",
                         r.reprojectMs / n, r.detectMs / n, (r.leapMs - r.reprojectMs - r.detectMs) / n);
         }
+    const ModeRun* leapRun = find("leap");
+    {
+        // Each frame's two times were measured seconds apart (the modes take turns per frame),
+        // so their ratio cancels a drift of the machine's speed that the medians' ratio keeps.
+        std::string line;
+        auto add = [&](const ModeRun* a, const ModeRun* b) {
+            if (!a || !b || a == b) return;
+            if (const auto q = pairedRatio(a->frameMedianMs, b->frameMedianMs))
+                line += " " + a->name + "/" + b->name + " " + fmt(*q, 3);
+        };
+        add(leapRun, oracle);
+        add(dfb, oracle);
+        add(&prc, leapRun);
+        add(dfb, leapRun);
+        add(vtk, leapRun);
+        if (!line.empty())
+            std::printf("per-frame time ratios (median over frames of the two modes' times of the same frame):%s\n",
+                        line.c_str());
+    }
     if (vtk) {
-        const ModeRun* leap = find("leap");
+        const ModeRun* leap = leapRun;
         if (leap && leap->t.median > 0)
             std::printf("vtk / leap median time: %.2fx\n", vtk->t.median / leap->t.median);
 #ifdef VCNAV_HAVE_VTKBENCH
@@ -672,7 +693,9 @@ int cmdBench(const ArgList& argv) {
                          .set("max_abs_diff", "8-bit levels (0..255) of R, G, B")
                          .set("psnr_db", "over all frames' RGB; null when identical (infinite)")
                          .set("missed_first_hits", "pixels, summed over all frames")
-                         .set("leap_statistics", "means per frame"));
+                         .set("leap_statistics", "means per frame")
+                         .set("paired_vs_oracle", "median over frames of this mode's time over ORACLE's in the same frame")
+                         .set("paired_vs_leap", "median over frames of this mode's time over LEAP's in the same frame"));
     Json modesJson = Json::object();
     for (const auto& r : runs) {
         Json m = Json::object();
@@ -684,6 +707,15 @@ int cmdBench(const ArgList& argv) {
         m.set("speedup_vs_dfb", dfb && med > 0 ? Json(dfb->t.median / med) : Json());
         m.set("time_vs_oracle", oracle && oracle->t.median > 0 ? Json(med / oracle->t.median) : Json());
         m.set("speedup_vs_vtk", vtk && med > 0 ? Json(vtk->t.median / med) : Json());
+        // The same comparisons frame by frame (pairedRatio): this mode's time over ORACLE's and
+        // over LEAP's, the median over frames of the two times of one frame.
+        auto paired = [&](const ModeRun* other) {
+            if (!other) return Json();
+            const auto q = pairedRatio(r.frameMedianMs, other->frameMedianMs);
+            return q ? Json(*q) : Json();
+        };
+        m.set("paired_vs_oracle", paired(oracle));
+        m.set("paired_vs_leap", paired(find("leap")));
         if (r.vtk) {
             m.set("timing", "vtkFixedPointVolumeRayCastMapper::GetTimeToDraw (the mapper's own render time)");
             std::vector<double> wall(r.callMs.begin(), r.callMs.end());

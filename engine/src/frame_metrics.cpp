@@ -102,4 +102,14 @@ std::optional<double> leapSaving(double prcMs, double modeMs, double oracleMs) {
     return (prcMs - modeMs) / room;
 }
 
+std::optional<double> pairedRatio(const std::vector<double>& a, const std::vector<double>& b) {
+    if (a.size() != b.size()) return std::nullopt;
+    std::vector<double> r;
+    r.reserve(a.size());
+    for (std::size_t i = 0; i < a.size(); ++i)
+        if (a[i] > 0.0 && b[i] > 0.0 && std::isfinite(a[i]) && std::isfinite(b[i])) r.push_back(a[i] / b[i]);
+    if (r.empty()) return std::nullopt;
+    return summarizeTimes(std::move(r)).median;
+}
+
 } // namespace vcnav

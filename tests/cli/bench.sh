@@ -71,6 +71,14 @@ jq -e '.modes as $m | if $m.prc.median_ms > $m.oracle.median_ms
              | fabs < 1e-6)
        else $m.prc.saving == null and $m.oracle.saving == null end' "$J" >/dev/null || fail "saving of PRC/ORACLE/DFB"
 jq -e '.modes.prc.jumps_per_ray == 0 and .modes.dfb.jumps_per_ray > 0' "$J" >/dev/null || fail "jumps_per_ray"
+# Paired ratios: the median over frames of the two modes' times of one frame (a mode against
+# itself is exactly 1), recomputed here from frame_ms.
+jq -e '.modes as $m | $m.leap.paired_vs_leap == 1 and $m.oracle.paired_vs_oracle == 1 and
+       ([$m.dfb.frame_ms, $m.oracle.frame_ms] | transpose | map(.[0] / .[1]) | sort | (.[1] + .[2]) / 2) as $q |
+       ($m.dfb.paired_vs_oracle - $q | fabs) < 1e-6 * $q' "$J" >/dev/null ||
+    fail "paired ratios: $(jq -c '.modes | map_values({paired_vs_oracle, paired_vs_leap})' "$J")"
+grep -q "^per-frame time ratios .*leap/oracle [0-9.]* .*dfb/leap [0-9.]*" "$TMP/table.txt" ||
+    fail "the table does not print the per-frame ratios"
 jq -e '.modes.oracle.samples_per_ray < .modes.dfb.samples_per_ray' "$J" >/dev/null ||
     fail "ORACLE visits no fewer samples than DFB"
 

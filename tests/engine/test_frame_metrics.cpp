@@ -119,3 +119,19 @@ TEST(FrameMetrics, Saving) {
     EXPECT_FALSE(leapSaving(20.0, 10.0, 20.0).has_value());
     EXPECT_FALSE(leapSaving(10.0, 10.0, 20.0).has_value());
 }
+
+TEST(FrameMetrics, PairedRatio) {
+    // Mode a takes 1.5 times as long as mode b in every frame, but the machine slowed down
+    // during a's fourth frame (twice as slow); the ratio of the two medians sees the drift, each
+    // frame's ratio does not, apart from that one frame.
+    const std::vector<double> a{30.0, 30.0, 30.0, 30.0, 15.0, 15.0, 15.0};
+    const std::vector<double> b{20.0, 20.0, 20.0, 10.0, 10.0, 10.0, 10.0};
+    EXPECT_DOUBLE_EQ(summarizeTimes(a).median / summarizeTimes(b).median, 3.0);
+    EXPECT_DOUBLE_EQ(*pairedRatio(a, b), 1.5);
+    EXPECT_DOUBLE_EQ(*pairedRatio({1.0, 2.0, 9.0}, {1.0, 1.0, 1.0}), 2.0); // the median of 1, 2, 9
+    // Frames without a usable time are left out; nothing left, or lists of unequal length: no ratio.
+    EXPECT_DOUBLE_EQ(*pairedRatio({4.0, 0.0, std::nan(""), 6.0}, {2.0, 5.0, 1.0, 0.0}), 2.0);
+    EXPECT_FALSE(pairedRatio({}, {}).has_value());
+    EXPECT_FALSE(pairedRatio({1.0}, {0.0}).has_value());
+    EXPECT_FALSE(pairedRatio({1.0, 2.0}, {1.0}).has_value());
+}

@@ -64,4 +64,11 @@ struct TimingSummary {
 // cost that a mode removes. nullopt when PRC is not slower than ORACLE (no cost to remove).
 [[nodiscard]] std::optional<double> leapSaving(double prcMs, double modeMs, double oracleMs);
 
+// The paired ratio of two modes' per-frame times: the median over frames i of a[i] / b[i]
+// (frames where either time is not positive and finite are left out; nullopt when none is
+// left or the lists differ in length). bench's modes take turns on every frame, so the two
+// times of one frame were measured seconds apart at most: their ratio cancels a drift of the
+// machine's speed that the ratio of the two medians (each over the whole run) does not.
+[[nodiscard]] std::optional<double> pairedRatio(const std::vector<double>& a, const std::vector<double>& b);
+
 } // namespace vcnav
