@@ -185,7 +185,8 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
 --threads render threads (default 0: OpenMP's default)
 --step    sample spacing along rays in mm (default 0.5)
 --simd    1 (default): DFB's and LEAP's approach to the first hit eight rays at a time with AVX2
-          where the CPU has it (uniform grids); 0: one ray at a time. The same images either way
+          where the CPU has it (uniform grids), and every mode's ray setup four rays at a time;
+          0: one ray at a time. The same images either way
 --early-termination  accumulated opacity that ends a ray (default 0.98)
 --tf      transfer function file (default: the colon preset)
 --frames  A:B renders frames A..B-1 of the path (either side may be left out; default all)

@@ -106,6 +106,7 @@ Renderer::Impl::Impl(const Scene& scene) {
     oz = nz > 1 ? static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) : 0;
     extent = g.extent();
     // approach8's gathers index the volume and the field with int32.
+    simdRays = cpuHasAvx2();
     simdApproach = dist && cpuHasAvx2() && nx >= 2 && ny >= 2 && nz >= 2 && ax[0].uniform && ax[1].uniform && ax[2].uniform &&
                vol->size() < (std::size_t{1} << 31);
     // H: the largest cell half-diagonal (blockSkipBeaten), from the largest gap per
@@ -322,25 +323,42 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
         detail::forEachTileRect(c.W, c.H, s.tileSize, threads, cancel, [&](int, int x0, int y0, int x1, int y1) {
             return dfbTile(
                 c, out, x0, y0, x1, y1, [](std::size_t) { return false; },
-                [](const Ray&, std::size_t) { return std::int64_t{0}; }, simdApproach && s.simd);
+                [](const Ray&, std::size_t) { return std::int64_t{0}; }, simdApproach && s.simd, false, s.simd);
         }).addTo(out.stats);
         return;
     }
-    const detail::RayTotals totals = detail::forEachTile(
-        c.W, c.H, s.tileSize, threads, cancel, [](int) {},
-        [&](int tile, int x, int y, std::size_t idx) {
-            const Ray ray = makeRay(c, x, y);
-            Accum acc;
-            if (mode == RenderMode::PRC) {
-                march<false>(c, ray, 0, acc);
-            } else { // ORACLE: exactly the visible samples PRC found
-                const auto& ks = oracleK[static_cast<std::size_t>(tile)];
-                const std::uint32_t b = oracleBegin[idx], e = b + oracleCount[idx];
-                for (std::uint32_t q = b; q < e; ++q)
-                    if (visit(c, ray, ks[q], acc)) break;
-            }
-            writePixel(out, idx, acc);
-            return acc;
+    // Four neighbouring pixels of a row at a time, for makeRays (the same rays as one by one).
+    const bool rays4 = s.simd && simdRays;
+    const detail::RayTotals totals = detail::forEachTileRect(
+        c.W, c.H, s.tileSize, threads, cancel, [&](int tile, int x0, int y0, int x1, int y1) {
+            detail::RayTotals t;
+            for (int y = y0; y < y1; ++y)
+                for (int xs = x0; xs < x1; xs += 4) {
+                    const int m = std::min(4, x1 - xs);
+                    int px[4], py[4];
+                    for (int r = 0; r < m; ++r) {
+                        px[r] = xs + r;
+                        py[r] = y;
+                    }
+                    Ray rays[4];
+                    makeRays(c, px, py, m, rays, rays4);
+                    for (int r = 0; r < m; ++r) {
+                        const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) +
+                                                static_cast<std::size_t>(xs + r);
+                        Accum acc;
+                        if (mode == RenderMode::PRC) {
+                            march<false>(c, rays[r], 0, acc);
+                        } else { // ORACLE: exactly the visible samples PRC found
+                            const auto& ks = oracleK[static_cast<std::size_t>(tile)];
+                            const std::uint32_t b = oracleBegin[idx], e = b + oracleCount[idx];
+                            for (std::uint32_t q = b; q < e; ++q)
+                                if (visit(c, rays[r], ks[q], acc)) break;
+                        }
+                        writePixel(out, idx, acc);
+                        t.add(acc);
+                    }
+                }
+            return t;
         });
     totals.addTo(out.stats);
 }

@@ -769,6 +769,20 @@ struct Renderer::Impl {
                    ApproachStop* stop) const;
     static bool cpuHasAvx2();
     bool simdApproach = false; // approach8 usable: AVX2, render field, uniform grid, every axis n >= 2
+    bool simdRays = false;     // makeRays4 usable: AVX2
+
+    // The rays of the pixels (px[r], py[r]), r < m <= 4, each bit for bit makeRay's, four to an
+    // AVX2 register (renderer_simd.cpp).
+    void makeRays4(const FrameCtx& c, const int* px, const int* py, int m, Ray* out) const;
+    // The rays of m pixels: through makeRays4 four at a time when simd (RenderSettings::simd) and
+    // the CPU has AVX2, else by makeRay. The same rays either way.
+    VCNAV_HOT inline void makeRays(const FrameCtx& c, const int* px, const int* py, int m, Ray* out, bool simd) const {
+        if (simd && simdRays) {
+            for (int r = 0; r < m; r += 4) makeRays4(c, px + r, py + r, std::min(4, m - r), out + r);
+            return;
+        }
+        for (int r = 0; r < m; ++r) out[r] = makeRay(c, px[r], py[r]);
+    }
 
     // DFB for the m <= kSimdRays rays (the rest of the arrays unused): through approach8 when
     // simd (useField: with the field test), then each by march from where it stopped, with the
@@ -790,9 +804,10 @@ struct Renderer::Impl {
     // DFB on the pipe, 1.02x -> 1.02-1.04x on the colon (approach samples per ray 6.3 -> 6.7
     // and 8.8 -> 9.9).
     // A group holding a ray that starts at k = 0 (hole pixels) keeps the field.
+    // raysSimd: the rays through makeRays (RenderSettings::simd; the same rays either way).
     template <class Skip, class StartK>
     detail::RayTotals dfbTile(const FrameCtx& c, Frame& out, int x0, int y0, int x1, int y1, Skip&& skip,
-                              StartK&& startK, bool simd, bool reprojectedStarts = false) const {
+                              StartK&& startK, bool simd, bool reprojectedStarts = false, bool raysSimd = false) const {
         detail::RayTotals tot;
         for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1;) {
@@ -800,15 +815,18 @@ struct Renderer::Impl {
                 Accum acc[kSimdRays];
                 std::int64_t k[kSimdRays] = {};
                 std::size_t idx[kSimdRays] = {};
+                int px[kSimdRays], py[kSimdRays];
                 int m = 0;
                 for (; m < kSimdRays && x < x1; ++x) {
                     const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) + static_cast<std::size_t>(x);
                     if (skip(i)) continue;
-                    rays[m] = makeRay(c, x, y);
-                    k[m] = startK(rays[m], i);
+                    px[m] = x;
+                    py[m] = y;
                     idx[m] = i;
                     ++m;
                 }
+                makeRays(c, px, py, m, rays, raysSimd);
+                for (int r = 0; r < m; ++r) k[r] = startK(rays[r], idx[r]);
                 bool fromStart = false;
                 for (int r = 0; r < m; ++r) fromStart |= k[r] == 0;
                 castGroup(c, rays, k, acc, m, simd, !reprojectedStarts || fromStart);

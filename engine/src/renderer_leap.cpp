@@ -580,11 +580,13 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 Accum acc[kSimdRays];
                 std::int64_t k[kSimdRays] = {};
                 std::size_t px[kSimdRays] = {};
+                int rx[kSimdRays], ry[kSimdRays];
                 for (int r = 0; r < m; ++r) {
                     px[r] = static_cast<std::size_t>(frontier[static_cast<std::size_t>(q0 + r)]);
-                    rays[r] = makeRay(c, static_cast<int>(px[r] % static_cast<std::size_t>(c.W)),
-                                      static_cast<int>(px[r] / static_cast<std::size_t>(c.W)));
+                    rx[r] = static_cast<int>(px[r] % static_cast<std::size_t>(c.W));
+                    ry[r] = static_cast<int>(px[r] / static_cast<std::size_t>(c.W));
                 }
+                makeRays(c, rx, ry, m, rays, s.simd);
                 castGroup(c, rays, k, acc, m, simd, true);
                 for (int r = 0; r < m; ++r) {
                     const std::size_t p = px[r];
@@ -628,7 +630,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 c, out, x0, y0, x1, y1,
                 [&](std::size_t idx) { return pixelDone[idx] != 0; }, // rendered (and counted) by the detection
                 [&](const Ray& ray, std::size_t idx) { return kStartOf(ray, depthBuf[idx]); },
-                simdApproach && s.simd, /*reprojectedStarts=*/true);
+                simdApproach && s.simd, /*reprojectedStarts=*/true, s.simd);
         });
     totals.samples += samples;
     totals.shaded += shaded;

@@ -311,8 +311,101 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         }
     }
 }
+
+// makeRay for four pixels at once. Every operation is makeRay's own, in its order, in double
+// (AVX2 has the same correctly rounded add, multiply, divide and square root; contraction is off
+// for this file, so no multiply and add are fused): the direction ((F + a R) - b U, normalised
+// by glm's v * (1 / sqrt((vx vx + vy vy) + vz vz))), 1/d, the slab clipping (0 - o, not -o, which
+// differs at o = +0; std::max(tNear, t) and std::min(tFar, t) as max_pd(t, tNear) and
+// min_pd(t, tFar), which return their second operand exactly where std::max and std::min return
+// their first: when neither is greater, NaN included), and the last sample (floor of the
+// quotient, then down while past tFar). A ray that misses keeps t0 = 0 and kEnd = 0, as
+// makeRay's. A group with a direction component exactly 0 (makeRay's branch for an axis the ray
+// runs parallel to) is left to makeRay. Sanitizer builds compare every ray with makeRay's, bit for
+// bit (VCNAV_CHECK_REUSED_VALUES).
+__attribute__((target("avx2"))) void Renderer::Impl::makeRays4(const FrameCtx& c, const int* px, const int* py, int m,
+                                                                 Ray* out) const {
+    alignas(32) double a4[4], b4[4];
+    for (int r = 0; r < 4; ++r) {
+        const int q = r < m ? r : 0; // unused lanes repeat the first ray
+        a4[r] = c.colA[px[q]];
+        b4[r] = c.rowB[py[q]];
+    }
+    const __m256d A = _mm256_load_pd(a4), B = _mm256_load_pd(b4);
+    __m256d v[3];
+    for (int q = 0; q < 3; ++q)
+        v[q] = _mm256_sub_pd(_mm256_add_pd(_mm256_set1_pd(c.F[q]), _mm256_mul_pd(A, _mm256_set1_pd(c.R[q]))),
+                             _mm256_mul_pd(B, _mm256_set1_pd(c.U[q])));
+    const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
+    const __m256d len2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(v[0], v[0]), _mm256_mul_pd(v[1], v[1])),
+                                       _mm256_mul_pd(v[2], v[2]));
+    const __m256d inv = _mm256_div_pd(one, _mm256_sqrt_pd(len2));
+    __m256d d[3], invD[3];
+    int zeroBits = 0;
+    for (int q = 0; q < 3; ++q) {
+        d[q] = _mm256_mul_pd(v[q], inv);
+        invD[q] = _mm256_div_pd(one, d[q]);
+        zeroBits |= _mm256_movemask_pd(_mm256_cmp_pd(d[q], zero, _CMP_EQ_OQ));
+    }
+    if (zeroBits & ((1 << m) - 1)) {
+        for (int r = 0; r < m; ++r) out[r] = makeRay(c, px[r], py[r]);
+        return;
+    }
+    __m256d tNear = _mm256_set1_pd(-std::numeric_limits<double>::infinity());
+    __m256d tFar = _mm256_set1_pd(std::numeric_limits<double>::infinity());
+    for (int q = 0; q < 3; ++q) {
+        const __m256d o = _mm256_set1_pd(c.eye[q]);
+        const __m256d ta = _mm256_mul_pd(_mm256_sub_pd(zero, o), invD[q]);
+        const __m256d tb = _mm256_mul_pd(_mm256_sub_pd(_mm256_set1_pd(extent[q]), o), invD[q]);
+        const __m256d swap = _mm256_cmp_pd(ta, tb, _CMP_GT_OQ); // if (ta > tb) std::swap(ta, tb)
+        const __m256d lo = _mm256_blendv_pd(ta, tb, swap), hi = _mm256_blendv_pd(tb, ta, swap);
+        tNear = _mm256_max_pd(lo, tNear);
+        tFar = _mm256_min_pd(hi, tFar);
+    }
+    const __m256d t0 = _mm256_max_pd(tNear, zero); // std::max(0.0, tNear)
+    const __m256d hit = _mm256_cmp_pd(t0, tFar, _CMP_LE_OQ);
+    const __m256d step = _mm256_set1_pd(c.step);
+    __m256d last = _mm256_floor_pd(_mm256_div_pd(_mm256_sub_pd(tFar, t0), step));
+    for (;;) {
+        const __m256d back = _mm256_and_pd(
+            hit, _mm256_and_pd(_mm256_cmp_pd(last, zero, _CMP_GT_OQ),
+                               _mm256_cmp_pd(_mm256_add_pd(t0, _mm256_mul_pd(last, step)), tFar, _CMP_GT_OQ)));
+        if (_mm256_movemask_pd(back) == 0) break;
+        last = _mm256_sub_pd(last, _mm256_and_pd(back, one));
+    }
+    alignas(32) double dd[3][4], id[3][4], t0s[4], lasts[4];
+    for (int q = 0; q < 3; ++q) {
+        _mm256_store_pd(dd[q], d[q]);
+        _mm256_store_pd(id[q], invD[q]);
+    }
+    _mm256_store_pd(t0s, t0);
+    _mm256_store_pd(lasts, last);
+    const int hits = _mm256_movemask_pd(hit);
+    for (int r = 0; r < m; ++r) {
+        Ray& ray = out[r];
+        ray.o = c.eye;
+        ray.d = glm::dvec3(dd[0][r], dd[1][r], dd[2][r]);
+        ray.invD = glm::dvec3(id[0][r], id[1][r], id[2][r]);
+        const bool h = (hits >> r) & 1;
+        ray.t0 = h ? t0s[r] : 0.0;
+        ray.kEnd = h ? static_cast<std::int64_t>(lasts[r]) + 1 : 0;
+#ifdef VCNAV_CHECK_REUSED_VALUES
+        const Ray ref = makeRay(c, px[r], py[r]);
+        auto same = [](double x, double y) { return std::bit_cast<std::uint64_t>(x) == std::bit_cast<std::uint64_t>(y); };
+        bool ok = ref.kEnd == ray.kEnd && same(ref.t0, ray.t0);
+        for (int q = 0; q < 3; ++q) ok = ok && same(ref.o[q], ray.o[q]) && same(ref.d[q], ray.d[q]) && same(ref.invD[q], ray.invD[q]);
+        if (!ok) {
+            std::fprintf(stderr, "makeRays4 made a ray that makeRay does not\n");
+            std::abort();
+        }
+#endif
+    }
+}
 #else
 void Renderer::Impl::approach8(const FrameCtx&, const Ray*, std::int64_t*, Accum*, bool, ApproachStop*) const {}
+void Renderer::Impl::makeRays4(const FrameCtx& c, const int* px, const int* py, int m, Ray* out) const {
+    for (int r = 0; r < m; ++r) out[r] = makeRay(c, px[r], py[r]);
+}
 #endif
 
 } // namespace vcnav

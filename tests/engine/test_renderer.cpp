@@ -137,12 +137,17 @@ TEST(Renderer, DfbAndOracleBitIdenticalToPrcOnRandomScenes) {
             RenderSettings ss = settingsFor(RenderMode::DFB, step);
             ss.simd = false;
             dfb.render(v, ss, scalar);
+            Frame prcScalar; // rays made one at a time (makeRay) instead of four to a register
+            RenderSettings pss = settingsFor(RenderMode::PRC, step);
+            pss.simd = false;
+            prc.render(v, pss, prcScalar);
             const std::string what = "trial " + std::to_string(trial) + " cam " + std::to_string(cam) + " kind " +
                                      toString(g.kind()) + " fov " + std::to_string(v.fovDeg);
             expectSameFrame(a, b, what + " DFB");
             expectSameFrame(a, o, what + " ORACLE");
             expectSameFrame(a, pure, what + " DFB without cell skip");
             expectSameFrame(a, scalar, what + " DFB one ray at a time");
+            expectSameFrame(a, prcScalar, what + " PRC with scalar ray setup");
             EXPECT_GE(pure.stats.samples, b.stats.samples) << what;
             EXPECT_EQ(o.stats.samples, a.stats.shadedSamples) << what;
             EXPECT_EQ(o.stats.shadedSamples, a.stats.shadedSamples) << what;

@@ -146,7 +146,8 @@ struct RenderSettings {
     // DFB and LEAP: each ray's approach to its first possibly visible sample (field jumps,
     // invisible cells, zero-opacity samples) eight rays at a time with AVX2, where the CPU has
     // it and the grid is uniform with at least two voxels per axis; the same images
-    // (tests/engine). false: one ray at a time.
+    // (tests/engine); and every mode's ray setup (direction, 1/d, clipping to the volume) four
+    // rays at a time with AVX2, the same rays bit for bit. false: one ray at a time.
     bool simd = true;
     LeapOptions leap;
 };
