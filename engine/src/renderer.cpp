@@ -105,8 +105,8 @@ Renderer::Impl::Impl(const Scene& scene) {
     oy = ny > 1 ? static_cast<std::size_t>(nx) : 0;
     oz = nz > 1 ? static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) : 0;
     extent = g.extent();
-    // approach8's gathers index the volume and the field with int32.
     simdRays = cpuHasAvx2();
+    // approach8's gathers index the volume and the field with int32.
     simdApproach = dist && cpuHasAvx2() && nx >= 2 && ny >= 2 && nz >= 2 && ax[0].uniform && ax[1].uniform && ax[2].uniform &&
                vol->size() < (std::size_t{1} << 31);
     // H: the largest cell half-diagonal (blockSkipBeaten), from the largest gap per
