@@ -328,7 +328,6 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
         return;
     }
     // Four neighbouring pixels of a row at a time, for makeRays (the same rays as one by one).
-    const bool rays4 = s.simd && simdRays;
     const detail::RayTotals totals = detail::forEachTileRect(
         c.W, c.H, s.tileSize, threads, cancel, [&](int tile, int x0, int y0, int x1, int y1) {
             detail::RayTotals t;
@@ -341,7 +340,7 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
                         py[r] = y;
                     }
                     Ray rays[4];
-                    makeRays(c, px, py, m, rays, rays4);
+                    makeRays(c, px, py, m, rays, s.simd);
                     for (int r = 0; r < m; ++r) {
                         const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) +
                                                 static_cast<std::size_t>(xs + r);
