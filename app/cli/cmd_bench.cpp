@@ -640,9 +640,8 @@ int cmdBench(const ArgList& argv) {
                         line.c_str());
     }
     if (vtk) {
-        const ModeRun* leap = leapRun;
-        if (leap && leap->t.median > 0)
-            std::printf("vtk / leap median time: %.2fx\n", vtk->t.median / leap->t.median);
+        if (leapRun && leapRun->t.median > 0)
+            std::printf("vtk / leap median time: %.2fx\n", vtk->t.median / leapRun->t.median);
 #ifdef VCNAV_HAVE_VTKBENCH
         for (const auto& n : peer->notes()) std::printf("vtk note: %s\n", n.c_str());
 #endif
@@ -716,7 +715,7 @@ int cmdBench(const ArgList& argv) {
             return q ? Json(*q) : Json();
         };
         m.set("paired_vs_oracle", paired(oracle));
-        m.set("paired_vs_leap", paired(find("leap")));
+        m.set("paired_vs_leap", paired(leapRun));
         if (r.vtk) {
             m.set("timing", "vtkFixedPointVolumeRayCastMapper::GetTimeToDraw (the mapper's own render time)");
             std::vector<double> wall(r.callMs.begin(), r.callMs.end());

@@ -323,7 +323,7 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
         detail::forEachTileRect(c.W, c.H, s.tileSize, threads, cancel, [&](int, int x0, int y0, int x1, int y1) {
             return dfbTile(
                 c, out, x0, y0, x1, y1, [](std::size_t) { return false; },
-                [](const Ray&, std::size_t) { return std::int64_t{0}; }, simdApproach && s.simd, false, s.simd);
+                [](const Ray&, std::size_t) { return std::int64_t{0}; }, s.simd);
         }).addTo(out.stats);
         return;
     }

@@ -794,8 +794,9 @@ struct Renderer::Impl {
         for (int r = 0; r < m; ++r) march<true>(c, rays[r], k[r], acc[r], nullptr, !simd, &stop[r]);
     }
 
-    // DFB for the pixels [x0, x1) x [y0, y1): kSimdRays rays of a row at a time through
-    // approach8 when simd, then each through march from where it stopped (cell bit first).
+    // DFB for the pixels [x0, x1) x [y0, y1): kSimdRays rays of a row at a time, made by
+    // makeRays and, where simd (RenderSettings::simd) and approach8 is usable, approached through
+    // approach8, then each through march from where it stopped (cell bit first).
     // reprojectedStarts (LEAP): a group whose rays all start past their first sample starts in
     // the wall's shell, where the field has nothing to give (a visible cell's corners have
     // D = 0), so approach8 leaves the field out for it (fewer gathers; exact either way, the
@@ -804,10 +805,9 @@ struct Renderer::Impl {
     // DFB on the pipe, 1.02x -> 1.02-1.04x on the colon (approach samples per ray 6.3 -> 6.7
     // and 8.8 -> 9.9).
     // A group holding a ray that starts at k = 0 (hole pixels) keeps the field.
-    // raysSimd: the rays through makeRays (RenderSettings::simd; the same rays either way).
     template <class Skip, class StartK>
     detail::RayTotals dfbTile(const FrameCtx& c, Frame& out, int x0, int y0, int x1, int y1, Skip&& skip,
-                              StartK&& startK, bool simd, bool reprojectedStarts = false, bool raysSimd = false) const {
+                              StartK&& startK, bool simd, bool reprojectedStarts = false) const {
         detail::RayTotals tot;
         for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1;) {
@@ -825,11 +825,11 @@ struct Renderer::Impl {
                     idx[m] = i;
                     ++m;
                 }
-                makeRays(c, px, py, m, rays, raysSimd);
+                makeRays(c, px, py, m, rays, simd);
                 for (int r = 0; r < m; ++r) k[r] = startK(rays[r], idx[r]);
                 bool fromStart = false;
                 for (int r = 0; r < m; ++r) fromStart |= k[r] == 0;
-                castGroup(c, rays, k, acc, m, simd, !reprojectedStarts || fromStart);
+                castGroup(c, rays, k, acc, m, simdApproach && simd, !reprojectedStarts || fromStart);
                 for (int r = 0; r < m; ++r) {
                     writePixel(out, idx[r], acc[r]);
                     tot.add(acc[r]);

@@ -630,7 +630,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 c, out, x0, y0, x1, y1,
                 [&](std::size_t idx) { return pixelDone[idx] != 0; }, // rendered (and counted) by the detection
                 [&](const Ray& ray, std::size_t idx) { return kStartOf(ray, depthBuf[idx]); },
-                simdApproach && s.simd, /*reprojectedStarts=*/true, s.simd);
+                s.simd, /*reprojectedStarts=*/true);
         });
     totals.samples += samples;
     totals.shaded += shaded;
