@@ -341,6 +341,21 @@ void Renderer::Impl::renderTiles(const FrameCtx& c, const RenderSettings& s, Fra
                     }
                     Ray rays[4];
                     makeRays(c, px, py, m, rays, s.simd);
+                    if (mode == RenderMode::ORACLE && simdApproach && s.simd) {
+                        std::uint32_t b[4], n[4];
+                        Accum acc[4];
+                        const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W);
+                        for (int r = 0; r < m; ++r) {
+                            b[r] = oracleBegin[row + static_cast<std::size_t>(xs + r)];
+                            n[r] = oracleCount[row + static_cast<std::size_t>(xs + r)];
+                        }
+                        oracle4(c, rays, oracleK[static_cast<std::size_t>(tile)].data(), b, n, acc, m);
+                        for (int r = 0; r < m; ++r) {
+                            writePixel(out, row + static_cast<std::size_t>(xs + r), acc[r]);
+                            t.add(acc[r]);
+                        }
+                        continue;
+                    }
                     for (int r = 0; r < m; ++r) {
                         const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.W) +
                                                 static_cast<std::size_t>(xs + r);

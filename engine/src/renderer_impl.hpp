@@ -771,6 +771,11 @@ struct Renderer::Impl {
     bool simdApproach = false; // approach8 usable: AVX2, render field, uniform grid, every axis n >= 2
     bool simdRays = false;     // makeRays4 usable: AVX2
 
+    // ORACLE's timed pass for m <= 4 rays, four to an AVX2 register: ray r's recorded samples
+    // ks[begin[r]] .. ks[begin[r] + count[r] - 1], the same colours, depth, cell and counters as
+    // visit() gives them one by one (renderer_simd.cpp). Where simdApproach holds.
+    void oracle4(const FrameCtx& c, const Ray* rays, const std::int32_t* ks, const std::uint32_t* begin,
+                 const std::uint32_t* count, Accum* acc, int m) const;
     // The rays of the pixels (px[r], py[r]), r < m <= 4, each bit for bit makeRay's, four to an
     // AVX2 register (renderer_simd.cpp).
     void makeRays4(const FrameCtx& c, const int* px, const int* py, int m, Ray* out) const;

@@ -70,6 +70,51 @@ __attribute__((target("avx2"), always_inline)) inline __m128i gather4(const int*
     std::memcpy(&v3, b + static_cast<std::size_t>(static_cast<unsigned>(_mm_extract_epi32(idx, 3))) * S, 4);
     return _mm_setr_epi32(v0, v1, v2, v3);
 }
+
+// A uniform grid's sample arithmetic for four rays, shared by approach8 and lanes4, each step
+// as march's locate() and huAt() compute it (see the head of this file).
+struct Lanes {
+    __m256d inv[3], lastC[3], ext[3], NX, NY;
+    __m128i offY, offZ;
+    const int* voxels;
+    // The cell, min(max(trunc(xi), 0), n-2): locate()'s cell for every p (approach8 has the proof).
+    __attribute__((target("avx2"), always_inline)) void cells(const __m256d* p, __m256d* xi, __m256d* cell) const {
+        for (int q = 0; q < 3; ++q) {
+            xi[q] = _mm256_mul_pd(p[q], inv[q]);
+            cell[q] = _mm256_min_pd(_mm256_max_pd(_mm256_round_pd(xi[q], _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC),
+                                                  _mm256_setzero_pd()),
+                                    lastC[q]);
+        }
+    }
+    __attribute__((target("avx2"), always_inline)) __m128i base(const __m256d* cell) const {
+        return _mm256_cvttpd_epi32(_mm256_add_pd(cell[0], _mm256_mul_pd(NX, _mm256_add_pd(cell[1], _mm256_mul_pd(NY, cell[2])))));
+    }
+    // locate()'s fractions, min(float(xi - cell), 1), with its ends: p <= 0 (or NaN) -> 0, p >= extent -> 1;
+    // then huAt()'s HU from the cell's corners (two x-neighbours per 32-bit read).
+    __attribute__((target("avx2"), always_inline)) __m128 hu(const __m256d* p, const __m256d* xi, const __m256d* cell,
+                                                             __m128i b, __m128* f) const {
+        const __m128 oneF = _mm_set1_ps(1.0f);
+        for (int q = 0; q < 3; ++q) {
+            const __m128 fq = _mm_min_ps(_mm256_cvtpd_ps(_mm256_sub_pd(xi[q], cell[q])), oneF);
+            const __m256d lo = _mm256_cmp_pd(p[q], _mm256_setzero_pd(), _CMP_NGT_UQ); // !(p > 0), NaN included
+            const __m256d hi = _mm256_andnot_pd(lo, _mm256_cmp_pd(p[q], ext[q], _CMP_GE_OQ));
+            f[q] = _mm_blendv_ps(_mm_blendv_ps(fq, _mm_setzero_ps(), _mm256_cvtpd_ps(lo)), oneF, _mm256_cvtpd_ps(hi));
+        }
+        const __m128i g0 = gather4<2>(voxels, b);
+        const __m128i g1 = gather4<2>(voxels, _mm_add_epi32(b, offY));
+        const __m128i g2 = gather4<2>(voxels, _mm_add_epi32(b, offZ));
+        const __m128i g3 = gather4<2>(voxels, _mm_add_epi32(b, _mm_add_epi32(offY, offZ)));
+        auto lo16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(_mm_slli_epi32(g, 16), 16)); };
+        auto hi16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(g, 16)); };
+        const __m128 x00 = lerp(lo16(g0), hi16(g0), f[0]), x10 = lerp(lo16(g1), hi16(g1), f[0]);
+        const __m128 x01 = lerp(lo16(g2), hi16(g2), f[0]), x11 = lerp(lo16(g3), hi16(g3), f[0]);
+        return lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2]);
+    }
+    // a + w (b - a), huAt's and the LUTs' lerp.
+    __attribute__((target("avx2"), always_inline)) static __m128 lerp(__m128 a, __m128 b, __m128 w) {
+        return _mm_add_ps(a, _mm_mul_ps(w, _mm_sub_ps(b, a)));
+    }
+};
 } // namespace
 #endif
 
@@ -84,6 +129,46 @@ bool Renderer::Impl::cpuHasAvx2() {
 }
 
 #ifdef VCNAV_HAVE_AVX2_PATH
+namespace {
+// (A template: Renderer::Impl is private to Renderer; its members are what it reads.)
+template <class Impl>
+__attribute__((target("avx2"), always_inline)) inline Lanes lanesOf(const Impl& im) {
+    Lanes L;
+    for (int q = 0; q < 3; ++q) {
+        L.inv[q] = _mm256_set1_pd(im.ax[q].inv);
+        L.lastC[q] = _mm256_set1_pd(im.ax[q].n - 2);
+        L.ext[q] = _mm256_set1_pd(im.ax[q].extent);
+    }
+    L.NX = _mm256_set1_pd(im.nx);
+    L.NY = _mm256_set1_pd(im.ny);
+    L.offY = _mm_set1_epi32(static_cast<int>(im.oy));
+    L.offZ = _mm_set1_epi32(static_cast<int>(im.oz));
+    L.voxels = reinterpret_cast<const int*>(im.vol->data());
+    return L;
+}
+// The origins, directions and t0 of rays[0 .. m-1] (m <= 4) in AVX2 lanes; lanes m.. are 0.
+struct RayLanes {
+    __m256d O[3], D[3], T0;
+};
+__attribute__((target("avx2"), always_inline)) inline RayLanes rayLanes(const detail::Ray* rays, int m) {
+    alignas(32) double v[7][4] = {};
+    for (int r = 0; r < m; ++r) {
+        for (int q = 0; q < 3; ++q) {
+            v[q][r] = rays[r].o[q];
+            v[3 + q][r] = rays[r].d[q];
+        }
+        v[6][r] = rays[r].t0;
+    }
+    RayLanes L;
+    for (int q = 0; q < 3; ++q) {
+        L.O[q] = _mm256_load_pd(v[q]);
+        L.D[q] = _mm256_load_pd(v[3 + q]);
+    }
+    L.T0 = _mm256_load_pd(v[6]);
+    return L;
+}
+} // namespace
+
 __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c, const Ray* rays, std::int64_t* k,
                                                                  Accum* acc, bool useField, ApproachStop* stop) const {
     // kGroups groups of four rays, stepped in turn: each group's loop is a chain of dependent
@@ -98,27 +183,20 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
     };
     Group grp[kGroups];
     for (int gI = 0; gI < kGroups; ++gI) {
-        alignas(32) double rox[4], roy[4], roz[4], dx[4], dy[4], dz[4], t0[4], kd[4], ke[4];
+        alignas(32) double kd[4], ke[4];
         for (int r = 0; r < 4; ++r) {
-            const Ray& ray = rays[4 * gI + r];
-            rox[r] = ray.o.x;
-            roy[r] = ray.o.y;
-            roz[r] = ray.o.z;
-            dx[r] = ray.d.x;
-            dy[r] = ray.d.y;
-            dz[r] = ray.d.z;
-            t0[r] = ray.t0;
             kd[r] = static_cast<double>(k[4 * gI + r]);
-            ke[r] = static_cast<double>(ray.kEnd);
+            ke[r] = static_cast<double>(rays[4 * gI + r].kEnd);
         }
         Group& G = grp[gI];
-        G.Ox = _mm256_load_pd(rox);
-        G.Oy = _mm256_load_pd(roy);
-        G.Oz = _mm256_load_pd(roz);
-        G.Dx = _mm256_load_pd(dx);
-        G.Dy = _mm256_load_pd(dy);
-        G.Dz = _mm256_load_pd(dz);
-        G.T0 = _mm256_load_pd(t0);
+        const RayLanes RL = rayLanes(rays + 4 * gI, 4);
+        G.Ox = RL.O[0];
+        G.Oy = RL.O[1];
+        G.Oz = RL.O[2];
+        G.Dx = RL.D[0];
+        G.Dy = RL.D[1];
+        G.Dz = RL.D[2];
+        G.T0 = RL.T0;
         G.KE = _mm256_load_pd(ke);
         G.K = _mm256_load_pd(kd);
         G.K0 = G.K;
@@ -131,24 +209,19 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
     const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0);
     const __m256d NX = _mm256_set1_pd(nx), NY = _mm256_set1_pd(ny);
     const __m256d q32 = _mm256_set1_pd(1.0 / 32.0);
-    // Per axis: 1/spacing, spacing, the last voxel and the last cell (n-2), the extent.
-    __m256d inv[3], gap[3], lastV[3], lastC[3], ext[3];
+    // Per axis (the field's test): spacing and the last voxel. The cell's and the HU's constants: L.
+    __m256d gap[3], lastV[3];
     for (int q = 0; q < 3; ++q) {
-        inv[q] = _mm256_set1_pd(ax[q].inv);
         gap[q] = _mm256_set1_pd(ax[q].gap[0]);
         lastV[q] = _mm256_set1_pd(ax[q].n - 1);
-        lastC[q] = _mm256_set1_pd(ax[q].n - 2);
-        ext[q] = _mm256_set1_pd(ax[q].extent);
     }
-    const __m128 oneF = _mm_set1_ps(1.0f);
+    const Lanes L = lanesOf(*this);
     const __m128i low16 = _mm_set1_epi32(0xFFFF), low8 = _mm_set1_epi32(0xFF), bit1 = _mm_set1_epi32(1);
     const __m128i minH = _mm_set1_epi32(minHU), thirtyOne = _mm_set1_epi32(31);
-    const __m128i offY = _mm_set1_epi32(static_cast<int>(oy)), offZ = _mm_set1_epi32(static_cast<int>(oz));
     const int* field = reinterpret_cast<const int*>(distQ.data());
-    const int* voxels = reinterpret_cast<const int*>(vol->data());
     const int* visibleWords = reinterpret_cast<const int*>(cellVisible.data());
     const int* classes = reinterpret_cast<const int*>(lutClass.data());
-    const int rn = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC, rz = _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC;
+    const int rn = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
     // One step of a group; false when none of its rays can go on.
     auto stepGroup = [&]<bool kField>(Group& G) __attribute__((target("avx2"), always_inline)) -> bool {
         const __m256d K = G.K, KE = G.KE, T0 = G.T0, Ox = G.Ox, Oy = G.Oy, Oz = G.Oz, Dx = G.Dx, Dy = G.Dy, Dz = G.Dz;
@@ -167,10 +240,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         // n-2 and so n-2 (every axis has n >= 2 here). The fractions, which need the two ends'
         // clamps, are only computed where the HU is (below).
         __m256d cell[3], xi[3];
-        for (int q = 0; q < 3; ++q) {
-            xi[q] = _mm256_mul_pd(p[q], inv[q]);
-            cell[q] = _mm256_min_pd(_mm256_max_pd(_mm256_round_pd(xi[q], rz), zero), lastC[q]);
-        }
+        L.cells(p, xi, cell);
 #ifdef VCNAV_CHECK_REUSED_VALUES
         // Sanitizer builds: every live ray's cell, in every step, is the one locate() gives.
         for (int q = 0; q < 3; ++q) {
@@ -205,8 +275,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         }
         // (b) The cell's visibility bit and (c) the LUT class of the interpolated HU, exactly as
         // march computes them: opacity 0 when the cell is invisible or the class is kZero.
-        const __m128i base = _mm256_cvttpd_epi32(
-            _mm256_add_pd(cell[0], _mm256_mul_pd(NX, _mm256_add_pd(cell[1], _mm256_mul_pd(NY, cell[2])))));
+        const __m128i base = L.base(cell);
         const __m128i word = gather4<4>(visibleWords, _mm_srli_epi32(base, 5));
         const __m128i visible = _mm_and_si128(_mm_srlv_epi32(word, _mm_and_si128(base, thirtyOne)), bit1);
         const __m128i invisible32 = _mm_cmpeq_epi32(visible, _mm_setzero_si128());
@@ -227,25 +296,8 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         // bit the same.
         if ((clearBits & liveBits) != liveBits) {
             const __m256d invisible = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(invisible32));
-            // locate()'s fractions: min(float(xi - cell), 1); p <= 0 (or NaN) -> 0, p >= extent -> 1.
             __m128 f[3];
-            for (int q = 0; q < 3; ++q) {
-                const __m128 fq = _mm_min_ps(_mm256_cvtpd_ps(_mm256_sub_pd(xi[q], cell[q])), oneF);
-                const __m256d lo = _mm256_cmp_pd(p[q], zero, _CMP_NGT_UQ); // !(p > 0), NaN included
-                const __m256d hi = _mm256_andnot_pd(lo, _mm256_cmp_pd(p[q], ext[q], _CMP_GE_OQ));
-                f[q] = _mm_blendv_ps(_mm_blendv_ps(fq, _mm_setzero_ps(), _mm256_cvtpd_ps(lo)), oneF, _mm256_cvtpd_ps(hi));
-            }
-            // Two x-neighbours per 32-bit read: corners (0,0,0)+(1,0,0), (0,1,0)+(1,1,0), ...
-            const __m128i g0 = gather4<2>(voxels, base);
-            const __m128i g1 = gather4<2>(voxels, _mm_add_epi32(base, offY));
-            const __m128i g2 = gather4<2>(voxels, _mm_add_epi32(base, offZ));
-            const __m128i g3 = gather4<2>(voxels, _mm_add_epi32(base, _mm_add_epi32(offY, offZ)));
-            auto lo16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(_mm_slli_epi32(g, 16), 16)); };
-            auto hi16 = [](__m128i g) __attribute__((target("avx2"), always_inline)) { return _mm_cvtepi32_ps(_mm_srai_epi32(g, 16)); };
-            auto lerp = [](__m128 a, __m128 b, __m128 w) __attribute__((target("avx2"), always_inline)) { return _mm_add_ps(a, _mm_mul_ps(w, _mm_sub_ps(b, a))); };
-            const __m128 x00 = lerp(lo16(g0), hi16(g0), f[0]), x10 = lerp(lo16(g1), hi16(g1), f[0]);
-            const __m128 x01 = lerp(lo16(g2), hi16(g2), f[0]), x11 = lerp(lo16(g3), hi16(g3), f[0]);
-            const __m128 hu = lerp(lerp(x00, x10, f[1]), lerp(x01, x11, f[1]), f[2]);
+            const __m128 hu = L.hu(p, xi, cell, base, f);
             const __m128i h = _mm_sub_epi32(_mm_cvttps_epi32(_mm_floor_ps(hu)), minH);
             const __m128i cls = _mm_and_si128(gather4<1>(classes, h), low8);
             const __m256d zeroClass = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm_cmpeq_epi32(cls, _mm_setzero_si128())));
@@ -401,11 +453,176 @@ __attribute__((target("avx2"))) void Renderer::Impl::makeRays4(const FrameCtx& c
 #endif
     }
 }
+
+// ORACLE's timed pass, four rays to a register (RenderSettings::simd): each ray's recorded
+// samples (the k of every sample with opacity > 0 that PRC visits) evaluated as visit()
+// evaluates them, operation for operation: the position, cell and fractions as approach8
+// computes them (locate()'s), huAt's HU, alphaOf's opacity, the gradient by gradientAt itself
+// (per ray), and shadeComposite's light and compositing in the same float operations in the same
+// order (no fused multiply-add: engine/CMakeLists.txt); each ray stops where visit's loop stops
+// it (its list's end or early termination). So the image, depth, cells and counters are
+// visit's, bit for bit (tests/engine/test_renderer.cpp compares it with RenderSettings::simd
+// off and with PRC). Measured against the scalar loop, three alternating rounds each, 256x256,
+// 1 thread, frames 0:30, ORACLE's time over VTK's frame by frame: colon 0.276-0.288 -> 0.212-0.220,
+// pipe 0.266-0.281 -> 0.230-0.250 (docs/bench/experiments.md sec. 24). The same code after
+// DFB's and LEAP's approach (a ray leaving the register for march at its first sample of
+// opacity 0 or in an invisible cell) took LEAP/VTK from 0.386-0.416 to 0.380-0.385 on the colon
+// and from 0.378-0.386 to 0.391-0.408 on the pipe: no gain, so DFB and LEAP keep march.
+__attribute__((target("avx2"))) void Renderer::Impl::oracle4(const FrameCtx& c, const Ray* rays, const std::int32_t* ks,
+                                                               const std::uint32_t* begin, const std::uint32_t* count,
+                                                               Accum* acc, int m) const {
+    std::uint32_t it[4] = {};
+    int live = 0;
+    for (int r = 0; r < m; ++r)
+        if (count[r] > 0) live |= 1 << r;
+    const RayLanes RL = rayLanes(rays, m);
+    const __m256d Ox = RL.O[0], Oy = RL.O[1], Oz = RL.O[2], Dx = RL.D[0], Dy = RL.D[1], Dz = RL.D[2], T0 = RL.T0;
+    // shadeComposite's float(d): the same conversion lane for lane.
+    const __m128 DFx = _mm256_cvtpd_ps(Dx), DFy = _mm256_cvtpd_ps(Dy), DFz = _mm256_cvtpd_ps(Dz);
+    const __m256d step = _mm256_set1_pd(c.step);
+    const Lanes L = lanesOf(*this);
+    const __m128 oneF = _mm_set1_ps(1.0f), zeroF = _mm_setzero_ps(), signMask = _mm_set1_ps(-0.0f);
+    const __m128 et = _mm_set1_ps(c.et), cueInv2 = _mm_set1_ps(c.cueInv2);
+    const __m128i low8 = _mm_set1_epi32(0xFF), minH = _mm_set1_epi32(minHU);
+    const int* classes = reinterpret_cast<const int*>(lutClass.data());
+    __m128 R = zeroF, G = zeroF, B = zeroF, A = zeroF; // every Accum starts empty
+    std::int64_t kk[4] = {};
+    while (live != 0) {
+        alignas(32) double kd[4] = {};
+        for (int r = 0; r < 4; ++r)
+            if ((live >> r) & 1) {
+                kk[r] = ks[begin[r] + it[r]];
+                kd[r] = static_cast<double>(kk[r]);
+            }
+        // The sample: t = t0 + k*step, p = o + t*d, locate()'s cell and fractions, huAt's HU.
+        const __m256d t = _mm256_add_pd(T0, _mm256_mul_pd(_mm256_load_pd(kd), step));
+        const __m256d p[3] = {_mm256_add_pd(Ox, _mm256_mul_pd(t, Dx)), _mm256_add_pd(Oy, _mm256_mul_pd(t, Dy)),
+                              _mm256_add_pd(Oz, _mm256_mul_pd(t, Dz))};
+        __m256d xi[3], cell[3];
+        __m128 f[3];
+        L.cells(p, xi, cell);
+        const __m128i base = L.base(cell);
+        const __m128 hu = L.hu(p, xi, cell, base, f);
+        Sample smp[4];
+        {
+            alignas(16) int ci[3][4], bi[4];
+            alignas(16) float fi[3][4];
+            for (int q = 0; q < 3; ++q) {
+                _mm_store_si128(reinterpret_cast<__m128i*>(ci[q]), _mm256_cvttpd_epi32(cell[q]));
+                _mm_store_ps(fi[q], f[q]);
+            }
+            _mm_store_si128(reinterpret_cast<__m128i*>(bi), base);
+            for (int r = 0; r < 4; ++r) {
+                smp[r].i = ci[0][r];
+                smp[r].j = ci[1][r];
+                smp[r].k = ci[2][r];
+                smp[r].fx = fi[0][r];
+                smp[r].fy = fi[1][r];
+                smp[r].fz = fi[2][r];
+                smp[r].base = static_cast<std::size_t>(static_cast<unsigned>(bi[r]));
+            }
+        }
+        alignas(16) float huA[4], wA[4], aA[4];
+        _mm_store_ps(huA, hu);
+        alignas(32) double tA[4];
+        _mm256_store_pd(tA, t);
+#ifdef VCNAV_CHECK_REUSED_VALUES
+        // Sanitizer builds: every live ray's sample is the one locate() and huAt() give.
+        for (int r = 0; r < 4; ++r) {
+            if (!((live >> r) & 1)) continue;
+            ApproachStop st;
+            st.s = smp[r];
+            st.hu = huA[r];
+            checkApproachStop(rays[r].o + tA[r] * rays[r].d, st);
+        }
+#endif
+        // alphaOf: the bucket h, its weight w, the class; the opacity per ray (kMixed: exactAlpha).
+        const __m128 fl = _mm_floor_ps(hu);
+        const __m128 w = _mm_sub_ps(hu, fl);
+        _mm_store_ps(wA, w);
+        alignas(16) int hI[4], clsA[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(hI), _mm_sub_epi32(_mm_cvttps_epi32(fl), minH));
+        for (int r = 0; r < 4; ++r)
+            if (!((live >> r) & 1)) hI[r] = 0; // a lane without a sample reads a valid entry
+        _mm_store_si128(reinterpret_cast<__m128i*>(clsA),
+                        _mm_and_si128(gather4<1>(classes, _mm_load_si128(reinterpret_cast<const __m128i*>(hI))), low8));
+        // The gradient and the bookkeeping per ray (visit's), the light and compositing in the register.
+        alignas(16) float gx[4] = {}, gy[4] = {}, gz[4] = {}, tfl[4] = {}, cr0[4] = {}, cr1[4] = {}, cg0[4] = {},
+                          cg1[4] = {}, cb0[4] = {}, cb1[4] = {};
+        for (int r = 0; r < 4; ++r) {
+            aA[r] = 0.0f;
+            if (!((live >> r) & 1)) continue;
+            const std::size_t hh = static_cast<std::size_t>(hI[r]);
+            switch (clsA[r]) {
+            case detail::kZero: break;
+            case detail::kPositive: aA[r] = lutA[hh] + wA[r] * (lutA[hh + 1] - lutA[hh]); break;
+            default: aA[r] = exactAlpha(huA[r]);
+            }
+            Accum& a = acc[r];
+            ++a.samples;
+            if (a.cell < 0) {
+                a.cell = static_cast<std::int64_t>(smp[r].base);
+                a.depth = static_cast<float>(tA[r]);
+                a.firstK = kk[r];
+            }
+            ++a.shaded;
+            float g[3];
+            gradientAt(smp[r], g);
+            gx[r] = g[0];
+            gy[r] = g[1];
+            gz[r] = g[2];
+            tfl[r] = static_cast<float>(tA[r]);
+            cr0[r] = lutR[hh];
+            cr1[r] = lutR[hh + 1];
+            cg0[r] = lutG[hh];
+            cg1[r] = lutG[hh + 1];
+            cb0[r] = lutB[hh];
+            cb1[r] = lutB[hh + 1];
+        }
+        const __m128 Gx = _mm_load_ps(gx), Gy = _mm_load_ps(gy), Gz = _mm_load_ps(gz);
+        const __m128 len2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(Gx, Gx), _mm_mul_ps(Gy, Gy)), _mm_mul_ps(Gz, Gz));
+        const __m128 dot = _mm_add_ps(_mm_add_ps(_mm_mul_ps(Gx, DFx), _mm_mul_ps(Gy, DFy)), _mm_mul_ps(Gz, DFz));
+        // std::min(1.0f, q) is (q < 1) ? q : 1, which is _mm_min_ps(q, 1) (NaN included); len2 == 0: 1.
+        const __m128 q = _mm_min_ps(_mm_div_ps(_mm_andnot_ps(signMask, dot), _mm_sqrt_ps(len2)), oneF);
+        const __m128 ndl = _mm_blendv_ps(oneF, q, _mm_cmpgt_ps(len2, zeroF));
+        const __m128 n2 = _mm_mul_ps(ndl, ndl), n4 = _mm_mul_ps(n2, n2), n8 = _mm_mul_ps(n4, n4), n16 = _mm_mul_ps(n8, n8);
+        const __m128 spec = _mm_mul_ps(n16, n4);
+        const __m128 T = _mm_load_ps(tfl);
+        const __m128 cue = _mm_div_ps(oneF, _mm_add_ps(oneF, _mm_mul_ps(_mm_mul_ps(T, T), cueInv2)));
+        const __m128 cr = Lanes::lerp(_mm_load_ps(cr0), _mm_load_ps(cr1), w);
+        const __m128 cg = Lanes::lerp(_mm_load_ps(cg0), _mm_load_ps(cg1), w);
+        const __m128 cb = Lanes::lerp(_mm_load_ps(cb0), _mm_load_ps(cb1), w);
+        const __m128 lit = _mm_mul_ps(_mm_add_ps(_mm_set1_ps(0.15f), _mm_mul_ps(_mm_set1_ps(0.85f), ndl)), cue);
+        const __m128 sp = _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(0.25f), spec), cue);
+        const __m128 wgt = _mm_mul_ps(_mm_sub_ps(oneF, A), _mm_load_ps(aA));
+        const __m128 mask = _mm_castsi128_ps(_mm_setr_epi32(live & 1 ? -1 : 0, live & 2 ? -1 : 0, live & 4 ? -1 : 0, live & 8 ? -1 : 0));
+        R = _mm_blendv_ps(R, _mm_add_ps(R, _mm_mul_ps(wgt, _mm_add_ps(_mm_mul_ps(cr, lit), sp))), mask);
+        G = _mm_blendv_ps(G, _mm_add_ps(G, _mm_mul_ps(wgt, _mm_add_ps(_mm_mul_ps(cg, lit), sp))), mask);
+        B = _mm_blendv_ps(B, _mm_add_ps(B, _mm_mul_ps(wgt, _mm_add_ps(_mm_mul_ps(cb, lit), sp))), mask);
+        A = _mm_blendv_ps(A, _mm_add_ps(A, wgt), mask);
+        const int terminated = _mm_movemask_ps(_mm_cmpge_ps(A, et)) & live;
+        for (int r = 0; r < 4; ++r)
+            if (((live >> r) & 1) && (((terminated >> r) & 1) || ++it[r] >= count[r])) live &= ~(1 << r);
+    }
+    alignas(16) float rr[4], gg[4], bb[4], aa[4];
+    _mm_store_ps(rr, R);
+    _mm_store_ps(gg, G);
+    _mm_store_ps(bb, B);
+    _mm_store_ps(aa, A);
+    for (int r = 0; r < m; ++r) {
+        acc[r].r = rr[r];
+        acc[r].g = gg[r];
+        acc[r].b = bb[r];
+        acc[r].a = aa[r];
+    }
+}
 #else
 void Renderer::Impl::approach8(const FrameCtx&, const Ray*, std::int64_t*, Accum*, bool, ApproachStop*) const {}
 void Renderer::Impl::makeRays4(const FrameCtx& c, const int* px, const int* py, int m, Ray* out) const {
     for (int r = 0; r < m; ++r) out[r] = makeRay(c, px[r], py[r]);
 }
+void Renderer::Impl::oracle4(const FrameCtx&, const Ray*, const std::int32_t*, const std::uint32_t*, const std::uint32_t*,
+                             Accum*, int) const {}
 #endif
 
 } // namespace vcnav

@@ -137,6 +137,10 @@ TEST(Renderer, DfbAndOracleBitIdenticalToPrcOnRandomScenes) {
             RenderSettings ss = settingsFor(RenderMode::DFB, step);
             ss.simd = false;
             dfb.render(v, ss, scalar);
+            Frame oracleScalar; // visit() sample by sample instead of lanes4's four rays to a register
+            RenderSettings os = settingsFor(RenderMode::ORACLE, step);
+            os.simd = false;
+            oracle.render(v, os, oracleScalar);
             Frame prcScalar; // rays made one at a time (makeRay) instead of four to a register
             RenderSettings pss = settingsFor(RenderMode::PRC, step);
             pss.simd = false;
@@ -148,6 +152,9 @@ TEST(Renderer, DfbAndOracleBitIdenticalToPrcOnRandomScenes) {
             expectSameFrame(a, pure, what + " DFB without cell skip");
             expectSameFrame(a, scalar, what + " DFB one ray at a time");
             expectSameFrame(a, prcScalar, what + " PRC with scalar ray setup");
+            expectSameFrame(a, oracleScalar, what + " ORACLE one sample at a time");
+            EXPECT_EQ(oracleScalar.stats.samples, o.stats.samples) << what;
+            EXPECT_EQ(oracleScalar.stats.shadedSamples, o.stats.shadedSamples) << what;
             EXPECT_GE(pure.stats.samples, b.stats.samples) << what;
             EXPECT_EQ(o.stats.samples, a.stats.shadedSamples) << what;
             EXPECT_EQ(o.stats.shadedSamples, a.stats.shadedSamples) << what;
