@@ -71,7 +71,7 @@ __attribute__((target("avx2"), always_inline)) inline __m128i gather4(const int*
     return _mm_setr_epi32(v0, v1, v2, v3);
 }
 
-// A uniform grid's sample arithmetic for four rays, shared by approach8 and lanes4, each step
+// A uniform grid's sample arithmetic for four rays, shared by approach8 and oracle4, each step
 // as march's locate() and huAt() compute it (see the head of this file).
 struct Lanes {
     __m256d inv[3], lastC[3], ext[3], NX, NY;

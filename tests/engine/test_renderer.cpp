@@ -137,7 +137,7 @@ TEST(Renderer, DfbAndOracleBitIdenticalToPrcOnRandomScenes) {
             RenderSettings ss = settingsFor(RenderMode::DFB, step);
             ss.simd = false;
             dfb.render(v, ss, scalar);
-            Frame oracleScalar; // visit() sample by sample instead of lanes4's four rays to a register
+            Frame oracleScalar; // visit() sample by sample instead of oracle4's four rays to a register
             RenderSettings os = settingsFor(RenderMode::ORACLE, step);
             os.simd = false;
             oracle.render(v, os, oracleScalar);
