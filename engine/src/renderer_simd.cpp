@@ -483,8 +483,6 @@ __attribute__((target("avx2"))) void Renderer::Impl::oracle4(const FrameCtx& c, 
     const Lanes L = lanesOf(*this);
     const __m128 oneF = _mm_set1_ps(1.0f), zeroF = _mm_setzero_ps(), signMask = _mm_set1_ps(-0.0f);
     const __m128 et = _mm_set1_ps(c.et), cueInv2 = _mm_set1_ps(c.cueInv2);
-    const __m128i low8 = _mm_set1_epi32(0xFF), minH = _mm_set1_epi32(minHU);
-    const int* classes = reinterpret_cast<const int*>(lutClass.data());
     __m128 R = zeroF, G = zeroF, B = zeroF, A = zeroF; // every Accum starts empty
     std::int64_t kk[4] = {};
     while (live != 0) {
@@ -536,28 +534,17 @@ __attribute__((target("avx2"))) void Renderer::Impl::oracle4(const FrameCtx& c, 
             checkApproachStop(rays[r].o + tA[r] * rays[r].d, st);
         }
 #endif
-        // alphaOf: the bucket h, its weight w, the class; the opacity per ray (kMixed: exactAlpha).
-        const __m128 fl = _mm_floor_ps(hu);
-        const __m128 w = _mm_sub_ps(hu, fl);
-        _mm_store_ps(wA, w);
-        alignas(16) int hI[4], clsA[4];
-        _mm_store_si128(reinterpret_cast<__m128i*>(hI), _mm_sub_epi32(_mm_cvttps_epi32(fl), minH));
-        for (int r = 0; r < 4; ++r)
-            if (!((live >> r) & 1)) hI[r] = 0; // a lane without a sample reads a valid entry
-        _mm_store_si128(reinterpret_cast<__m128i*>(clsA),
-                        _mm_and_si128(gather4<1>(classes, _mm_load_si128(reinterpret_cast<const __m128i*>(hI))), low8));
-        // The gradient and the bookkeeping per ray (visit's), the light and compositing in the register.
+        // The gradient, the opacity (alphaOf itself) and the bookkeeping per ray, as visit has them;
+        // the light and compositing in the register.
         alignas(16) float gx[4] = {}, gy[4] = {}, gz[4] = {}, tfl[4] = {}, cr0[4] = {}, cr1[4] = {}, cg0[4] = {},
                           cg1[4] = {}, cb0[4] = {}, cb1[4] = {};
         for (int r = 0; r < 4; ++r) {
             aA[r] = 0.0f;
+            wA[r] = 0.0f;
             if (!((live >> r) & 1)) continue;
-            const std::size_t hh = static_cast<std::size_t>(hI[r]);
-            switch (clsA[r]) {
-            case detail::kZero: break;
-            case detail::kPositive: aA[r] = lutA[hh] + wA[r] * (lutA[hh + 1] - lutA[hh]); break;
-            default: aA[r] = exactAlpha(huA[r]);
-            }
+            int h = 0;
+            aA[r] = alphaOf(huA[r], h, wA[r]);
+            const std::size_t hh = static_cast<std::size_t>(h);
             Accum& a = acc[r];
             ++a.samples;
             if (a.cell < 0) {
@@ -589,6 +576,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::oracle4(const FrameCtx& c, 
         const __m128 spec = _mm_mul_ps(n16, n4);
         const __m128 T = _mm_load_ps(tfl);
         const __m128 cue = _mm_div_ps(oneF, _mm_add_ps(oneF, _mm_mul_ps(_mm_mul_ps(T, T), cueInv2)));
+        const __m128 w = _mm_load_ps(wA);
         const __m128 cr = Lanes::lerp(_mm_load_ps(cr0), _mm_load_ps(cr1), w);
         const __m128 cg = Lanes::lerp(_mm_load_ps(cg0), _mm_load_ps(cg1), w);
         const __m128 cb = Lanes::lerp(_mm_load_ps(cb0), _mm_load_ps(cb1), w);
