@@ -21,6 +21,10 @@
 #include <limits>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 // The per-sample functions inline into every pass's ray loop: left to itself GCC kept march
 // (and gradientAt inside it) out of line in LEAP's cast (perf, pipe 256x256), a call per ray
 // and per shaded sample; PRC's and DFB's loops had them inline.
@@ -449,7 +453,60 @@ struct Renderer::Impl {
     // at (i+a, j+b, k+d).
     // The central differences at the 8 corners of the interior cell of s (its neighbours one
     // voxel out exist on every axis: fixed offsets).
+    //
+    // Four corners to an SSE2 register (x86-64's baseline, so no dispatch): per slice d of the
+    // cell, the x differences of its two rows (b = 0, 1) from one 64-bit read per row (voxels
+    // i-1 .. i+2), the y differences from four 32-bit reads (rows j-1 .. j+2, voxels i and i+1)
+    // and the z differences from four more (slices k+d-1 and k+d+1, rows j and j+1): 20 reads
+    // instead of 48. Each value is the scalar formula's, bit for bit: the int16 voxels widened
+    // to int32 and subtracted in integers (as the scalar code's int promotion does), the
+    // difference converted to float (exact: |difference| < 2^17) and multiplied by the same
+    // float cdInv (a correctly rounded single-precision product either way; no contraction in
+    // the renderer's files). Sanitizer builds compare every call with the scalar formula
+    // (gradientAt). Measured (256x256, 1 thread, frames 0:30, three alternating rounds, each
+    // mode's time over VTK's frame by frame; docs/bench/experiments.md sec. 25): pipe ORACLE/VTK
+    // 0.221-0.224 -> 0.205-0.210, LEAP/VTK 0.376-0.382 -> 0.360-0.377, DFB/VTK 0.400-0.410 ->
+    // 0.379-0.396; colon LEAP/VTK 0.391-0.406 -> 0.389-0.396 (the pipe's cells are smaller in
+    // the image: 40% of its gradient lookups compute the differences afresh, the colon's 6%).
     VCNAV_HOT inline void interiorCornerDifferences(const Sample& s, float* q) const {
+#if defined(__SSE2__)
+        const std::int16_t* p = vol->data() + s.base;
+        const std::ptrdiff_t Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
+        auto read64 = [](const std::int16_t* a) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(a)); };
+        auto read32 = [](const std::int16_t* a) {
+            std::int32_t v;
+            std::memcpy(&v, a, sizeof v);
+            return _mm_cvtsi32_si128(v);
+        };
+        // The low four int16 lanes, sign-extended to int32.
+        auto widen = [](__m128i x) { return _mm_srai_epi32(_mm_unpacklo_epi16(x, x), 16); };
+        const float* ix = ax[0].cdInv.data() + s.i;
+        const float* iy = ax[1].cdInv.data() + s.j;
+        const float* iz = ax[2].cdInv.data() + s.k;
+        const __m128 IX = _mm_setr_ps(ix[0], ix[1], ix[0], ix[1]); // corners a + 2b: a = 0, 1, 0, 1
+        const __m128 IY = _mm_setr_ps(iy[0], iy[0], iy[1], iy[1]); // b = 0, 0, 1, 1
+        for (int d = 0; d < 2; ++d) {
+            const std::int16_t* r = p + d * Z; // voxel (i, j, k+d)
+            // x: rows j (b = 0) and j+1 (b = 1), voxels i-1 .. i+2; corner a: v[i+a+1] - v[i+a-1].
+            const __m128i row0 = widen(read64(r - 1)), row1 = widen(read64(r + Y - 1));
+            const __m128i dx = _mm_sub_epi32(_mm_unpackhi_epi64(row0, row1), _mm_unpacklo_epi64(row0, row1));
+            _mm_storeu_ps(q + 4 * d, _mm_mul_ps(_mm_cvtepi32_ps(dx), IX));
+            // y: corner (a, b): v[row j+b+1] - v[row j+b-1] at voxel i+a.
+            const __m128i yHi = widen(_mm_unpacklo_epi32(read32(r + Y), read32(r + 2 * Y)));
+            const __m128i yLo = widen(_mm_unpacklo_epi32(read32(r - Y), read32(r)));
+            _mm_storeu_ps(q + 8 + 4 * d, _mm_mul_ps(_mm_cvtepi32_ps(_mm_sub_epi32(yHi, yLo)), IY));
+            // z: corner (a, b): v[slice k+d+1] - v[slice k+d-1] at voxel (i+a, j+b).
+            const __m128i zHi = widen(_mm_unpacklo_epi32(read32(r + Z), read32(r + Z + Y)));
+            const __m128i zLo = widen(_mm_unpacklo_epi32(read32(r - Z), read32(r - Z + Y)));
+            _mm_storeu_ps(q + 16 + 4 * d, _mm_mul_ps(_mm_cvtepi32_ps(_mm_sub_epi32(zHi, zLo)), _mm_set1_ps(iz[d])));
+        }
+#else
+        interiorCornerDifferencesScalar(s, q);
+#endif
+    }
+    // The same differences one by one: the reference interiorCornerDifferences is checked
+    // against, and the code where SSE2 is not there.
+    VCNAV_HOT inline void interiorCornerDifferencesScalar(const Sample& s, float* q) const {
         const std::int16_t* p = vol->data() + s.base;
         const std::ptrdiff_t X = 1, Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
         const float* ix = ax[0].cdInv.data() + s.i;
@@ -507,11 +564,12 @@ struct Renderer::Impl {
                 interiorCornerDifferences(s, en.g);
             }
 #ifdef VCNAV_CHECK_REUSED_VALUES
-            // Every mode shades with this cache, so comparing modes cannot see a wrong corner:
-            // sanitizer builds compute all eight afresh and compare, bit for bit.
+            // Every mode shades with this cache and these differences, so comparing modes cannot
+            // see a wrong corner: sanitizer builds compute all eight afresh, one by one (the
+            // scalar formula), and compare, bit for bit.
             {
                 float fresh[24];
-                interiorCornerDifferences(s, fresh);
+                interiorCornerDifferencesScalar(s, fresh);
                 if (std::memcmp(fresh, en.g, sizeof fresh) != 0) {
                     std::fprintf(stderr, "gradientAt: a kept corner difference is not the one computed afresh\n");
                     std::abort();
