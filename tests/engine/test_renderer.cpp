@@ -4,6 +4,7 @@
 
 #include "vcnav/engine/errors.hpp"
 
+#include <array>
 #include <cstring>
 #include <gtest/gtest.h>
 #include <thread>
@@ -58,44 +59,133 @@ void expectSameFrame(const Frame& a, const Frame& b, const std::string& what) {
     EXPECT_EQ(diffCells, 0u) << what;
 }
 
-// Independent first-hit sampler: the ray of DESIGN.md sec. 3 in world space, the box clipped
-// in index space by bisection-free slabs on the local box, every t_k evaluated by the
-// engine's reference trilinear (volume.cpp, double) and the transfer function itself.
+// The ray of DESIGN.md sec. 3 for pixel (px, py), computed independently of the renderer: in
+// world space, then taken to the grid's local frame and clipped against the local box by slabs.
+struct RefRay {
+    glm::dvec3 o{0.0}, d{0.0}; // local
+    double t0 = 0.0, t1 = -1.0;
+    bool hit = false;
+};
+RefRay referenceRay(const Grid& g, const ViewParams& v, int px, int py) {
+    const CameraPose p = v.pose.orthonormalized();
+    const glm::dvec3 R = glm::cross(p.forward, p.up);
+    const double f = (v.height / 2.0) / std::tan(v.fovDeg / 2.0 * M_PI / 180.0);
+    const glm::dvec3 dir = glm::normalize(p.forward + ((px + 0.5) - v.width / 2.0) / f * R -
+                                          ((py + 0.5) - v.height / 2.0) / f * p.up);
+    RefRay r;
+    r.o = g.worldToLocal(p.eye);
+    r.d = glm::transpose(g.direction()) * dir;
+    const glm::dvec3 ext = g.extent();
+    double t0 = 0.0, t1 = 1e300;
+    for (int a = 0; a < 3; ++a) {
+        if (std::abs(r.d[a]) < 1e-300) {
+            if (r.o[a] < 0 || r.o[a] > ext[a]) return r;
+            continue;
+        }
+        double ta = -r.o[a] / r.d[a], tb = (ext[a] - r.o[a]) / r.d[a];
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+    }
+    r.t0 = t0;
+    r.t1 = t1;
+    r.hit = t0 <= t1;
+    return r;
+}
+
+// Independent first-hit sampler: every t_k of referenceRay evaluated by the engine's reference
+// trilinear (volume.cpp, double) and the transfer function itself.
 struct Exhaustive {
     float depth = -1.0f;
     double huAtHit = 0.0;
 };
 Exhaustive exhaustiveFirstHit(const Volume& vol, const TransferFunction& tf, const ViewParams& v, int px, int py,
                               double step) {
-    const CameraPose p = v.pose.orthonormalized();
-    const glm::dvec3 R = glm::cross(p.forward, p.up);
-    const double f = (v.height / 2.0) / std::tan(v.fovDeg / 2.0 * M_PI / 180.0);
-    const glm::dvec3 dir = glm::normalize(p.forward + ((px + 0.5) - v.width / 2.0) / f * R -
-                                          ((py + 0.5) - v.height / 2.0) / f * p.up);
     const Grid& g = vol.grid();
-    const glm::dvec3 o = g.worldToLocal(p.eye);
-    const glm::dvec3 d = glm::transpose(g.direction()) * dir;
-    const glm::dvec3 ext = g.extent();
-    double t0 = 0.0, t1 = 1e300;
-    for (int a = 0; a < 3; ++a) {
-        if (std::abs(d[a]) < 1e-300) {
-            if (o[a] < 0 || o[a] > ext[a]) return {};
-            continue;
-        }
-        double ta = -o[a] / d[a], tb = (ext[a] - o[a]) / d[a];
-        if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
-    }
-    if (t0 > t1) return {};
+    const RefRay r = referenceRay(g, v, px, py);
+    if (!r.hit) return {};
     for (long k = 0;; ++k) {
-        const double t = t0 + k * step;
-        if (t > t1) break;
-        const glm::dvec3 local = o + t * d;
-        const double hu = sampleTrilinear(vol, g.localToIndex(local));
+        const double t = r.t0 + k * step;
+        if (t > r.t1) break;
+        const double hu = sampleTrilinear(vol, g.localToIndex(r.o + t * r.d));
         if (tf.opacityAt(hu) > 0.0) return {static_cast<float>(t), hu};
     }
     return {};
+}
+
+// A shaded pixel computed independently, in double: DESIGN.md sec. 3's samples on
+// referenceRay, the reference trilinear HU, the transfer function's opacity corrected to the
+// step (1 - (1 - a)^(step / unit)) and its colour, the gradient as the trilinear interpolation
+// of the central differences (HU per mm) at the cell's 8 corners (one-sided at the volume's
+// faces), a two-sided headlight (0.15 + 0.85 N.L, specular 0.25 (N.L)^20), depth cueing
+// 1 / (1 + (t / depthCue)^2) and front-to-back compositing up to the early-termination
+// opacity; RGBA in [0, 1].
+std::array<double, 4> referencePixel(const Volume& vol, const TransferFunction& tf, const ViewParams& v,
+                                     const RenderSettings& s, int px, int py) {
+    const Grid& g = vol.grid();
+    const RefRay r = referenceRay(g, v, px, py);
+    std::array<double, 4> acc{0.0, 0.0, 0.0, 0.0};
+    if (!r.hit) return acc;
+    const auto& n = g.dims();
+    auto centralDifference = [&](int axis, std::array<int, 3> at) {
+        std::array<int, 3> lo = at, hi = at;
+        lo[axis] = std::max(0, at[axis] - 1);
+        hi[axis] = std::min(n[axis] - 1, at[axis] + 1);
+        return (static_cast<double>(vol.at(hi[0], hi[1], hi[2])) - static_cast<double>(vol.at(lo[0], lo[1], lo[2]))) /
+               (g.coord(axis, hi[axis]) - g.coord(axis, lo[axis]));
+    };
+    const glm::dvec3 d = glm::normalize(r.d);
+    for (long k = 0;; ++k) {
+        const double t = r.t0 + k * s.stepMm;
+        if (t > r.t1) break;
+        const glm::dvec3 idx = g.localToIndex(r.o + t * r.d);
+        const double hu = sampleTrilinear(vol, idx);
+        const double a0 = std::min(1.0, tf.opacityAt(hu));
+        if (!(a0 > 0.0)) continue;
+        const double alpha = 1.0 - std::pow(1.0 - a0, s.stepMm / tf.opacityUnitMm);
+        std::array<int, 3> cell{};
+        std::array<double, 3> frac{};
+        for (int q = 0; q < 3; ++q) {
+            cell[q] = std::clamp(static_cast<int>(std::floor(idx[q])), 0, n[q] - 2);
+            frac[q] = std::clamp(idx[q] - cell[q], 0.0, 1.0);
+        }
+        glm::dvec3 grad(0.0);
+        for (int corner = 0; corner < 8; ++corner) {
+            std::array<int, 3> at{};
+            double w = 1.0;
+            for (int q = 0; q < 3; ++q) {
+                const int o = (corner >> q) & 1;
+                at[q] = cell[q] + o;
+                w *= o ? frac[q] : 1.0 - frac[q];
+            }
+            for (int q = 0; q < 3; ++q) grad[q] += w * centralDifference(q, at);
+        }
+        const double len = glm::length(grad);
+        const double ndl = len > 0.0 ? std::min(1.0, std::abs(glm::dot(grad, d)) / len) : 1.0;
+        const double cue = 1.0 / (1.0 + (t / s.depthCueMm) * (t / s.depthCueMm));
+        const double lit = (0.15 + 0.85 * ndl) * cue, spec = 0.25 * std::pow(ndl, 20.0) * cue;
+        const glm::dvec3 col = tf.colorAt(hu);
+        const double wgt = (1.0 - acc[3]) * alpha;
+        for (int q = 0; q < 3; ++q) acc[static_cast<std::size_t>(q)] += wgt * (col[q] * lit + spec);
+        acc[3] += wgt;
+        if (acc[3] >= s.earlyTermination) break;
+    }
+    return acc;
+}
+
+// A transfer function whose breakpoints lie at whole HU, so that the renderer's tables (the
+// opacity and colour at every integer HU, interpolated linearly between them) are the function
+// itself: the reference and the renderer then differ only by float rounding.
+TransferFunction wholeHuTf(std::mt19937& rng) {
+    std::uniform_int_distribution<int> at(-900, -100), width(20, 300);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const double a = at(rng), w = width(rng), top = 0.1 + 0.9 * u(rng);
+    TransferFunction tf;
+    tf.opacityUnitMm = 0.5 + u(rng);
+    if (u(rng) < 0.3) tf.opacity = {{-1024, 0.0}, {a, 0.0}, {a + w, top}, {a + 2 * w, 0.0}, {3071, 0.0}};
+    else tf.opacity = {{-1024, 0.0}, {a, 0.0}, {a + w, top}, {3071, top}};
+    tf.color = {{-1024, {u(rng), u(rng), u(rng)}}, {a + w, {u(rng), u(rng), u(rng)}}, {3071, {u(rng), u(rng), u(rng)}}};
+    return tf;
 }
 
 // Distance in HU from the transfer function's zero set boundary (for borderline samples).
@@ -206,6 +296,48 @@ TEST(Renderer, FirstHitDepthMatchesExhaustiveSampler) {
     }
     EXPECT_GT(hitsCount, compared / 10);
     EXPECT_GE(exact, compared * 995 / 1000);
+}
+
+// The shading itself against referencePixel, written apart from the renderer (every mode shades
+// with the same code, so the property tests comparing modes with PRC cannot see an error in
+// it): the gradient's corner differences and their interpolation, the light, the depth cue,
+// the opacity correction and the compositing, on random scenes of all grid kinds, rotated or
+// not, from inside and outside the volume.
+TEST(Renderer, ShadingMatchesAnIndependentReference) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::size_t channels = 0, close = 0, shaded = 0;
+    int worst = 0;
+    for (int trial = 0; trial < 12; ++trial) {
+        const Kind kind = static_cast<Kind>(trial % 3);
+        const Grid g = randomGrid(rng, kind, {14, 12, 10}, trial % 2 == 1);
+        TestScene ts = makeScene(randomVolume(rng, g), wholeHuTf(rng));
+        Renderer r(ts.scene());
+        const RenderSettings s = settingsFor(RenderMode::PRC, 0.3 + 0.5 * u(rng), 2);
+        const ViewParams v = randomView(rng, g, trial % 3 != 0, 24, 20);
+        Frame fr;
+        r.render(v, s, fr);
+        for (int y = 0; y < v.height; ++y)
+            for (int x = 0; x < v.width; ++x) {
+                const std::array<double, 4> ref = referencePixel(*ts.volume, ts.tf, v, s, x, y);
+                shaded += ref[3] > 0.0;
+                for (std::size_t q = 0; q < 4; ++q) {
+                    const int want = static_cast<int>(std::clamp(ref[q], 0.0, 1.0) * 255.0 + 0.5);
+                    const int got = fr.rgba[4 * static_cast<std::size_t>(y * v.width + x) + q];
+                    ++channels;
+                    close += std::abs(got - want) <= 1;
+                    worst = std::max(worst, std::abs(got - want));
+                    // Float against double moves a level at most, except where the opacity
+                    // crosses the early-termination threshold a sample apart (at most (1 - et) of
+                    // a sample's colour: a few levels).
+                    EXPECT_LE(std::abs(got - want), 6) << "trial " << trial << " pixel " << x << "," << y << " channel " << q;
+                }
+            }
+    }
+    EXPECT_GT(shaded, channels / 4 / 4) << "the views must shade enough pixels";
+    // Measured at b5f23c0: every channel equal (worst 0); a light weight of 0.84 instead of 0.85
+    // in shadeComposite puts 0.19% of the channels two levels off, which this fails.
+    EXPECT_GE(close, channels * 999 / 1000) << "worst difference " << worst;
 }
 
 TEST(Renderer, SameImageForAnyThreadCountAndTileSize) {
