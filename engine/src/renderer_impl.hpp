@@ -552,8 +552,12 @@ struct Renderer::Impl {
         }
     }
 
+    // The cell's neighbours one voxel out exist on every axis (interiorCornerDifferences applies).
+    inline bool isInteriorCell(const Sample& s) const {
+        return s.i >= 1 && s.i + 2 < nx && s.j >= 1 && s.j + 2 < ny && s.k >= 1 && s.k + 2 < nz;
+    }
     VCNAV_HOT inline void gradientAt(const Sample& s, float g[3]) const {
-        if (s.i >= 1 && s.i + 2 < nx && s.j >= 1 && s.j + 2 < ny && s.k >= 1 && s.k + 2 < nz) {
+        if (isInteriorCell(s)) {
             // Interior cell (almost every shaded sample): fixed neighbour offsets. The corners'
             // differences depend on the cell only: kept in this thread's GradCache.
             [[gnu::tls_model("initial-exec")]] static thread_local detail::GradCache cache;
@@ -853,8 +857,31 @@ struct Renderer::Impl {
     VCNAV_HOT inline void castGroup(const FrameCtx& c, const Ray* rays, std::int64_t* k, Accum* acc, int m, bool simd,
                                     bool useField) const {
         ApproachStop stop[kSimdRays];
-        if (simd && m > 0) approach8(c, rays, k, acc, useField, stop);
+        if (simd && m > 0) {
+            approach8(c, rays, k, acc, useField, stop);
+            // While ray 0 marches, the volume rows that the other rays' first gradients read
+            // beyond their sample's own cell (interiorCornerDifferences: rows j-1 and j+2 of
+            // slices k and k+1, slices k-1 and k+2 of rows j and j+1) are fetched: no sample of
+            // those rays has read them, and a gradient-cache miss waits for them (40% of the
+            // pipe's gradient lookups miss, 6% of the colon's; docs/bench/experiments.md sec.
+            // 25). A prefetch changes no value. Measured (256x256, 1 thread, frames 0:30,
+            // alternating rounds, each mode's time over ORACLE's frame by frame): pipe LEAP
+            // 1.766-1.846 -> 1.648-1.789, DFB 1.903-1.976 -> 1.792-1.880 in six rounds; colon
+            // LEAP 1.868-1.909 -> 1.857-1.904 in three. Skipping the rays whose cell the
+            // gradient cache already holds (a lookup per ray) was slower on the pipe.
+            for (int r = 1; r < m; ++r)
+                if (stop[r].valid) prefetchGradientRows(stop[r].s);
+        }
         for (int r = 0; r < m; ++r) march<true>(c, rays[r], k[r], acc[r], nullptr, !simd, &stop[r]);
+    }
+    // The eight volume rows interiorCornerDifferences reads outside the rows of s's own cell,
+    // for an interior cell (the others take borderCornerDifferences).
+    inline void prefetchGradientRows(const Sample& s) const {
+        if (!isInteriorCell(s)) return;
+        const std::int16_t* v = vol->data() + s.base;
+        const std::ptrdiff_t Y = nx, Z = static_cast<std::ptrdiff_t>(nx) * ny;
+        for (const std::ptrdiff_t off : {-Y, 2 * Y, Z - Y, Z + 2 * Y, -Z, Y - Z, 2 * Z, 2 * Z + Y})
+            __builtin_prefetch(v + off, 0, 3);
     }
 
     // DFB for the pixels [x0, x1) x [y0, y1): kSimdRays rays of a row at a time, made by
