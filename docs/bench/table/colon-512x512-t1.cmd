@@ -1,1 +1,1 @@
-build/app/vcnav-cli bench phantom:colon --size 512x512 --threads 1 --modes prc,dfb,leap,oracle,vtk --repeat 3 --frames 0:30 --json /tmp/t1/colon-512x512-t1.json
+build/app/vcnav-cli bench phantom:colon --size 512x512 --threads 1 --modes prc,dfb,leap,oracle,vtk --repeat 3 --frames 0:30 --json /tmp/t2/colon-512x512-t1.json

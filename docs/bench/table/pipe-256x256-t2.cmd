@@ -1,1 +1,1 @@
-build/app/vcnav-cli bench phantom:pipe --size 256x256 --threads 2 --modes prc,dfb,leap,oracle,vtk --repeat 3 --frames 0:60 --json /tmp/t1/pipe-256x256-t2.json
+build/app/vcnav-cli bench phantom:pipe --size 256x256 --threads 2 --modes prc,dfb,leap,oracle,vtk --repeat 3 --frames 0:60 --json /tmp/t2/pipe-256x256-t2.json

@@ -1,1 +1,1 @@
-build/app/vcnav-cli bench phantom:pipe --size 512x512 --threads 2 --modes prc,dfb,leap,oracle,vtk --repeat 3 --frames 0:30 --json /tmp/t1/pipe-512x512-t2.json
+build/app/vcnav-cli bench phantom:pipe --size 512x512 --threads 2 --modes prc,dfb,leap,oracle,vtk --repeat 3 --frames 0:30 --json /tmp/t2/pipe-512x512-t2.json
