@@ -24,12 +24,14 @@ endif()
 find_package(ITK REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIOGDCM ITKIOMeta ITKIONRRD ITKIONIFTI
              ITKIOPNG ITKImageIntensity)
 include(${ITK_USE_FILE})
+# zlib: the PNG encoder and the checks of compressed volume data (gzip and MetaImage streams).
+find_package(ZLIB REQUIRED)
 file(GLOB _io_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM _io_srcs ${_formats_srcs})
 add_library(vcnav_io STATIC ${_io_srcs})
 target_include_directories(vcnav_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 set_target_properties(vcnav_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_link_libraries(vcnav_io PUBLIC vcnav_engine vcnav_io_formats PRIVATE ${ITK_LIBRARIES} nlohmann_json::nlohmann_json)
+target_link_libraries(vcnav_io PUBLIC vcnav_engine vcnav_io_formats PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB nlohmann_json::nlohmann_json)
 vcnav_strict_warnings(vcnav_io)
 # GDCM is used directly for DICOM series discovery and decoding (ITK links the system GDCM).
 target_include_directories(vcnav_io SYSTEM PRIVATE ${ITKGDCM_INCLUDE_DIRS} ${GDCM_INCLUDE_DIRS})

@@ -8,7 +8,7 @@ PACKAGES=(
   qtbase5-dev libqt5opengl5-dev libqt5svg5-dev
   libvtk9-dev libvtk9-qt-dev
   libinsighttoolkit5-dev libgdcm-dev
-  libglm-dev nlohmann-json3-dev libpng-dev
+  libglm-dev nlohmann-json3-dev libpng-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   xvfb xauth jq python3
   clang libclang-rt-14-dev libomp-dev
