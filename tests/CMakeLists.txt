@@ -28,7 +28,8 @@ endfunction()
 
 vcnav_unit_tests(engine vcnav_engine)
 vcnav_unit_tests(camera vcnav_camera vcnav_io)
-vcnav_unit_tests(io vcnav_io)
+find_package(ZLIB REQUIRED) # the io tests write gzip and zlib streams of their own
+vcnav_unit_tests(io vcnav_io ZLIB::ZLIB)
 vcnav_unit_tests(preprocess vcnav_io) # preprocessing on real CT (needs io to load it) and on the phantoms
 
 # CLI integration tests: tests/cli/*.sh, each run with VCNAV_CLI and VCNAV_SHARED_DATA set.

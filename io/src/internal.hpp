@@ -46,6 +46,14 @@ private:
     std::streambuf* savedCerr_ = nullptr;
 };
 
+// Checks made before ITK reads a file (volume_checks.cpp), FormatError naming the file and the
+// field: a NIfTI file's header (sizes, datatype, voxel size, vox_offset, the orientation fields
+// ITK reads), its length, every float voxel finite, and a .nii.gz's whole gzip stream
+// (truncation, CRC); a compressed MetaImage data stream from `offset` in `dataFile` inflating
+// without error to exactly `need` bytes.
+void checkNifti(const std::filesystem::path& path);
+void checkCompressedMeta(const std::filesystem::path& dataFile, std::uint64_t offset, std::uint64_t need);
+
 // "12.5" style number formatting with round-trip precision.
 std::string formatDouble(double v);
 

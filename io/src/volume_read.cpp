@@ -237,6 +237,7 @@ LoadedVolume loadItkVolume(const fs::path& path, const std::string& format) {
     else io = itk::NiftiImageIO::New();
     MetaHeader meta;
     if (format == "mha") meta = readMetaHeader(path);
+    if (format == "nifti") checkNifti(path);
     StderrSilencer quiet;
     itk::Object::GlobalWarningDisplayOff();
     try {
@@ -247,6 +248,9 @@ LoadedVolume loadItkVolume(const fs::path& path, const std::string& format) {
     } catch (const itk::ExceptionObject& e) {
         throw FormatError(path.string() + ": cannot read the header: " + oneLine(e.GetDescription()));
     }
+    if (io->GetComponentType() == itk::IOComponentEnum::UNKNOWNCOMPONENTTYPE)
+        throw FormatError(path.string() + ": unsupported pixel type" +
+                          (format == "mha" ? std::string(" (ElementType)") : std::string()));
     const unsigned nd = io->GetNumberOfDimensions();
     if (nd < 2) throw FormatError(path.string() + ": a volume needs 3 dimensions, the file has " + std::to_string(nd));
     if (io->GetNumberOfComponents() != 1)
@@ -281,6 +285,16 @@ LoadedVolume loadItkVolume(const fs::path& path, const std::string& format) {
     // Uncompressed MetaImage data must be as large as the header says (MetaIO itself accepts
     // a short file); checked before the voxel buffer is allocated.
     const std::size_t count = static_cast<std::size_t>(dims64[0] * dims64[1] * dims64[2]);
+    if (format == "mha" && meta.compressed && meta.dataFile.find('%') == std::string::npos &&
+        meta.dataFile.rfind("LIST", 0) != 0) {
+        // MetaIO inflates without checking the result: damaged or uncompressed data came back
+        // as uninitialised memory. The stream must inflate to exactly the voxels.
+        const auto need = static_cast<std::uint64_t>(count) * io->GetComponentSize();
+        if (meta.local) checkCompressedMeta(path, meta.headerBytes, need);
+        else
+            checkCompressedMeta(path.parent_path() / meta.dataFile,
+                                meta.headerSize > 0 ? static_cast<std::uint64_t>(meta.headerSize) : 0, need);
+    }
     if (format == "mha" && !meta.compressed) {
         const auto need = static_cast<std::uintmax_t>(count) * io->GetComponentSize();
         std::uintmax_t have = 0;

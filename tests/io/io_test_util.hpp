@@ -1,6 +1,10 @@
 #pragma once
 // Small helpers shared by the io tests: volumes generated in code, file surgery.
 #include "vcnav/engine/volume.hpp"
+#include "vcnav/io/errors.hpp"
+#include "vcnav/io/volume_io.hpp"
+
+#include <gtest/gtest.h>
 
 #include <cstdint>
 #include <filesystem>
@@ -40,6 +44,20 @@ inline glm::dmat3 obliqueDirection() {
     rx[1] = {0, c2, s2};
     rx[2] = {0, -s2, c2};
     return rz * rx;
+}
+
+// loadVolume(p) must throw an InputError whose message is one line and holds `fragment`.
+inline void expectInputError(const std::filesystem::path& p, const std::string& fragment = "") {
+    try {
+        (void)io::loadVolume(p);
+        ADD_FAILURE() << "no error for " << p;
+    } catch (const vcnav::InputError& e) {
+        const std::string msg = e.what();
+        EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+        if (!fragment.empty()) {
+            EXPECT_NE(msg.find(fragment), std::string::npos) << "'" << fragment << "' not in: " << msg;
+        }
+    }
 }
 
 } // namespace vcnav::test

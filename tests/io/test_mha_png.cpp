@@ -13,6 +13,7 @@
 using namespace vcnav;
 using namespace vcnav::io;
 using vcnav::test::TempDir;
+using vcnav::test::expectInputError;
 
 namespace {
 
@@ -160,18 +161,6 @@ std::string header(const std::string& dims, const std::string& spacing, const st
     return "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
            "ElementSpacing = " + spacing + "\nDimSize = " + dims + "\nElementType = " + type +
            "\nElementDataFile = LOCAL\n";
-}
-void expectInputError(const std::filesystem::path& p, const std::string& fragment = "") {
-    try {
-        (void)loadVolume(p);
-        ADD_FAILURE() << "no error for " << p;
-    } catch (const InputError& e) {
-        const std::string msg = e.what();
-        EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-        if (!fragment.empty()) {
-            EXPECT_NE(msg.find(fragment), std::string::npos) << msg;
-        }
-    }
 }
 } // namespace
 
