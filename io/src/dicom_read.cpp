@@ -544,6 +544,11 @@ std::size_t decodeSlice(const SliceHeader& h, int rows, int columns, std::int16_
 
 bool isDicomFile(const fs::path& file) { return hasDicmMagic(file); }
 
+bool hasDicomExtension(const fs::path& file) {
+    const std::string e = lowerExtension(file);
+    return e == ".dcm" || e == ".dicom" || e == ".ima";
+}
+
 // One slice file given: the series it belongs to, from the files in its folder.
 LoadedVolume loadDicomFile(const fs::path& file, const LoadOptions& options) {
     std::optional<SliceHeader> h;
@@ -578,11 +583,22 @@ LoadedVolume loadDicomFolder(const fs::path& dir, const LoadOptions& options) {
     std::sort(files.begin(), files.end());
 
     std::map<std::string, std::vector<SliceHeader>> groups;
+    // Files that are named as DICOM files but are empty or lack the DICM magic: a slice of the
+    // series that was cut to nothing or overwritten. Skipped like other files, the series would
+    // load with a silent gap (a rectilinear z axis where a slice is missing), so they are an
+    // error; files of any other name that are not DICOM are ignored (README.txt, thumbnails).
+    std::vector<fs::path> damaged;
     {
         StderrSilencer quiet;
-        for (const auto& f : files)
+        for (const auto& f : files) {
             if (auto h = readHeader(f)) groups[groupKey(*h)].push_back(std::move(*h));
+            else if (hasDicomExtension(f) && !hasDicmMagic(f)) damaged.push_back(f);
+        }
     }
+    if (!damaged.empty())
+        throw DicomError(damaged.front().string() + ": named as a DICOM file but empty or not DICOM (truncated or damaged?)" +
+                         (damaged.size() > 1 ? " and " + std::to_string(damaged.size() - 1) + " more such files" : std::string()) +
+                         "; remove or replace it to load the folder");
     if (groups.empty())
         throw DicomError(dir.string() + ": no DICOM images found (" + std::to_string(files.size()) + " files looked at)");
 

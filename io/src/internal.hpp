@@ -24,6 +24,7 @@ LoadedVolume loadDicomFolder(const std::filesystem::path& dir, const LoadOptions
 // A single slice file: the series it belongs to, read from its folder.
 LoadedVolume loadDicomFile(const std::filesystem::path& file, const LoadOptions& options);
 bool isDicomFile(const std::filesystem::path& file); // DICM magic after the preamble
+bool hasDicomExtension(const std::filesystem::path& file); // .dcm, .dicom, .ima (any case)
 
 // Lower-case file extension including the dot, ".nii.gz" recognised as one.
 std::string lowerExtension(const std::filesystem::path& path);

@@ -381,6 +381,20 @@ TEST(DicomBroken, Refusals) {
         EXPECT_CONTAINS(dicomError(empty.path()), "no DICOM images");
     }
     {
+        // A slice file emptied or overwritten with other bytes: once it was skipped as "not
+        // DICOM" and the series loaded with a gap where the slice was.
+        for (const std::string& bytes : {std::string(), std::string(3000, '\x5c')}) {
+            TempDir dir;
+            writeSeries(dir.path(), "2.13", {0, 1, 2, 3}, rng);
+            test::spit(dir / "slice-0004.DCM", bytes);
+            const std::string m = dicomError(dir.path());
+            EXPECT_CONTAINS(m, "slice-0004.DCM");
+            EXPECT_CONTAINS(m, "named as a DICOM file");
+            fs::rename(dir / "slice-0004.DCM", dir / "slice-0004.bak"); // another name: ignored
+            EXPECT_EQ(loadVolume(dir.path()).volume.dims()[2], 4);
+        }
+    }
+    {
         TempDir dir; // NaN in a position
         writeSeries(dir.path(), "2.11", {0, 1}, rng, [](DicomSliceSpec& s, std::size_t k) {
             if (k == 1) (*s.imagePosition)[0] = std::nan("");
