@@ -1,5 +1,7 @@
 #include "flight.hpp"
 
+#include "vcnav/camera/flight_camera.hpp" // CameraParams::maxSpeed, the speed cap
+
 #include <algorithm>
 #include <cmath>
 
@@ -107,7 +109,9 @@ void FlightController::toggleAutopilot() {
 }
 
 void FlightController::setSpeed(double mmPerS) {
-    speed_ = std::clamp(mmPerS, 1.0, 200.0);
+    // 1 mm/s up to the camera's own hard cap, so that the status bar never shows a speed the
+    // camera does not fly.
+    speed_ = std::clamp(mmPerS, 1.0, vcnav::camera::CameraParams{}.maxSpeed);
     if (camera_ && mode_ == Mode::Autopilot) camera_->setAutopilot(direction_, speed_);
 }
 

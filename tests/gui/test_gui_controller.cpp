@@ -177,6 +177,11 @@ private slots:
         QVERIFY(app);
         auto& fl = app->flight();
         const glm::dvec3 start = fl.pose().eye;
+        // The speed shown is the speed flown: 1 mm/s up to the camera's hard cap (150 mm/s).
+        fl.setSpeed(1000.0);
+        QCOMPARE(fl.speed(), 150.0);
+        fl.setSpeed(0.001);
+        QCOMPARE(fl.speed(), 1.0);
         fl.setSpeed(30.0);
         fl.startAutopilot(Autopilot::Antegrade);
         QVERIFY(fl.mode() == FlightController::Mode::Autopilot);
