@@ -22,7 +22,7 @@ if(VCNAV_BUILD_FUZZERS)
 endif()
 
 find_package(ITK REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIOGDCM ITKIOMeta ITKIONRRD ITKIONIFTI
-             ITKIOPNG ITKImageIntensity)
+             ITKImageIntensity)
 include(${ITK_USE_FILE})
 # zlib: the PNG encoder and the checks of compressed volume data (gzip and MetaImage streams).
 find_package(ZLIB REQUIRED)

@@ -28,7 +28,9 @@ endfunction()
 
 vcnav_unit_tests(engine vcnav_engine)
 vcnav_unit_tests(camera vcnav_camera vcnav_io)
-vcnav_unit_tests(io vcnav_io)
+# tests/io decode the PNG encoder's files with libpng, a decoder independent of it.
+find_package(PNG REQUIRED)
+vcnav_unit_tests(io vcnav_io PNG::PNG)
 vcnav_unit_tests(preprocess vcnav_io) # preprocessing on real CT (needs io to load it) and on the phantoms
 
 # CLI integration tests: tests/cli/*.sh, each run with VCNAV_CLI and VCNAV_SHARED_DATA set.

@@ -2,6 +2,7 @@
 
 #include "vcnav/io/errors.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fcntl.h>
@@ -13,11 +14,11 @@ namespace vcnav::io {
 namespace fs = std::filesystem;
 
 namespace {
+fs::path folderOf(const fs::path& path) { return path.has_parent_path() ? path.parent_path() : fs::path("."); }
 fs::path temporaryNameFor(const fs::path& path) {
     static thread_local std::mt19937_64 rng{std::random_device{}()};
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    return dir / ("." + path.filename().string() + ".tmp" + std::to_string(::getpid()) + "-" +
-                  std::to_string(rng() % 1000000007ULL));
+    return folderOf(path) / ("." + path.filename().string() + ".tmp" + std::to_string(::getpid()) + "-" +
+                             std::to_string(rng() % 1000000007ULL));
 }
 void fsyncPath(const fs::path& p) {
     const int fd = ::open(p.c_str(), O_RDONLY);
@@ -26,15 +27,28 @@ void fsyncPath(const fs::path& p) {
         ::close(fd);
     }
 }
+// The same file or folder whether named relative, absolute or through "..".
+fs::path identity(const fs::path& p) {
+    std::error_code ec;
+    fs::path abs = fs::absolute(p, ec);
+    if (ec) return p.lexically_normal();
+    fs::path canon = fs::weakly_canonical(abs, ec);
+    return ec ? abs.lexically_normal() : canon;
+}
 } // namespace
 
-void writeViaTemporary(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {
+void checkFileTarget(const fs::path& path) {
     if (path.empty()) throw FileError("output path is empty");
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
     std::error_code ec;
-    if (!fs::is_directory(dir, ec)) throw FileError("cannot write " + path.string() + ": folder does not exist");
+    if (!fs::is_directory(folderOf(path), ec))
+        throw FileError("cannot write " + path.string() + ": folder does not exist");
     if (fs::is_directory(path, ec)) throw FileError("cannot write " + path.string() + ": it is a folder");
+}
+
+void writeViaTemporary(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {
+    checkFileTarget(path);
     const fs::path tmp = temporaryNameFor(path);
+    std::error_code ec;
     try {
         write(tmp);
     } catch (...) {
@@ -47,27 +61,139 @@ void writeViaTemporary(const fs::path& path, const std::function<void(const fs::
         fs::remove(tmp, ec);
         throw FileError("cannot write " + path.string() + ": " + ec.message());
     }
-    fsyncPath(dir);
+    fsyncPath(folderOf(path));
+}
+
+void writeAllOrThrow(int fd, std::string_view bytes, const fs::path& target) {
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) // 0 for a non-empty request: no progress possible (treated as a full device)
+            throw FileError("cannot write " + target.string() + ": " + std::strerror(n < 0 ? errno : ENOSPC));
+        done += static_cast<std::size_t>(n);
+    }
 }
 
 void writeFileAtomic(const fs::path& path, std::string_view bytes) {
     writeViaTemporary(path, [&](const fs::path& tmp) {
         const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
         if (fd < 0) throw FileError("cannot write " + path.string() + ": " + std::strerror(errno));
-        std::size_t done = 0;
-        while (done < bytes.size()) {
-            const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-            if (n < 0) {
-                if (errno == EINTR) continue;
-                const std::string msg = std::strerror(errno);
-                ::close(fd);
-                throw FileError("cannot write " + path.string() + ": " + msg);
-            }
-            done += static_cast<std::size_t>(n);
+        try {
+            writeAllOrThrow(fd, bytes, path);
+        } catch (...) {
+            ::close(fd);
+            throw;
         }
-        if (::fsync(fd) != 0 || ::close(fd) != 0)
-            throw FileError("cannot write " + path.string() + ": " + std::strerror(errno));
+        // Delayed allocation can report a full disk only here.
+        const bool synced = ::fsync(fd) == 0;
+        const int syncErrno = errno;
+        const bool closed = ::close(fd) == 0;
+        if (!synced || !closed)
+            throw FileError("cannot write " + path.string() + ": " + std::strerror(!synced ? syncErrno : errno));
     });
+}
+
+// ---------------------------------------------------------------------------------------------
+// OutputTransaction
+
+OutputTransaction::~OutputTransaction() {
+    std::error_code ec;
+    for (const Staged& s : staged_) {
+        if (s.temporary.empty()) continue; // committed, or inside a staged folder
+        if (s.folder)
+            fs::remove_all(s.temporary, ec);
+        else
+            fs::remove(s.temporary, ec);
+    }
+}
+
+void OutputTransaction::refuseSecondOutput(const fs::path& target, const fs::path& key,
+                                           std::string_view option) const {
+    for (const Staged& s : staged_) {
+        if (s.key != key) continue;
+        if (!option.empty() && !s.option.empty())
+            throw FileError(std::string(option) + " " + target.string() + ": the same file as " + s.option +
+                            (s.target == target ? "" : " " + s.target.string()));
+        throw FileError("cannot write " + target.string() + ": it is already an output of this command");
+    }
+}
+
+fs::path OutputTransaction::stageFile(const fs::path& target, std::string_view option) {
+    const fs::path key = identity(target);
+    refuseSecondOutput(target, key, option);
+    const fs::path folderKey = identity(folderOf(target));
+    for (const Staged& s : staged_) {
+        if (s.folder && s.key == folderKey) {
+            fs::path inside = s.temporary / target.filename();
+            // Renamed with its folder: listed only so that a second output of that name is refused.
+            staged_.push_back({target, fs::path(), key, false, std::string(option)});
+            return inside;
+        }
+    }
+    checkFileTarget(target);
+    staged_.push_back({target, temporaryNameFor(target), key, false, std::string(option)});
+    return staged_.back().temporary;
+}
+
+fs::path OutputTransaction::stageFolder(const fs::path& target, std::string_view option) {
+    if (target.empty()) throw FileError("output folder path is empty");
+    const fs::path key = identity(target);
+    refuseSecondOutput(target, key, option);
+    std::error_code ec;
+    if (!fs::is_directory(folderOf(target), ec))
+        throw FileError("cannot create the folder " + target.string() + ": its parent folder does not exist");
+    if (fs::exists(target, ec) && !fs::is_directory(target, ec))
+        throw FileError("cannot create the folder " + target.string() + ": a file of that name exists");
+    if (fs::is_directory(target, ec) && !fs::is_empty(target, ec))
+        throw FileError("cannot write the folder " + target.string() + ": it exists and is not empty");
+    const fs::path tmp = temporaryNameFor(target);
+    if (!fs::create_directory(tmp, ec) || ec)
+        throw FileError("cannot create a folder beside " + target.string() + ": " +
+                        (ec ? ec.message() : std::string("it exists")));
+    staged_.push_back({target, tmp, key, true, std::string(option)});
+    return tmp;
+}
+
+void OutputTransaction::stageOutputFolder(const fs::path& target, std::string_view option) {
+    std::error_code ec;
+    if (fs::is_directory(target, ec)) {
+        refuseSecondOutput(target, identity(target), option);
+        return;
+    }
+    (void)stageFolder(target, option);
+}
+
+void OutputTransaction::commit() {
+    for (Staged& s : staged_) {
+        if (s.temporary.empty()) continue; // inside a staged folder
+        std::error_code ec;
+        fs::rename(s.temporary, s.target, ec);
+        if (ec) {
+            const bool notEmpty = s.folder && (ec == std::errc::directory_not_empty || ec == std::errc::file_exists);
+            throw FileError("cannot write " + s.target.string() + ": " +
+                            (notEmpty ? std::string("the folder is no longer empty") : ec.message()));
+        }
+        s.temporary.clear();
+        fsyncPath(folderOf(s.target));
+    }
+    staged_.clear();
+}
+
+void OutputTransaction::write(const std::function<void()>& writeOutputs) {
+    try {
+        writeOutputs();
+    } catch (const FileError& e) {
+        std::string msg = e.what();
+        for (const Staged& s : staged_) {
+            if (s.temporary.empty()) continue;
+            const std::string from = s.temporary.string(), to = s.target.string();
+            for (auto at = msg.find(from); at != std::string::npos; at = msg.find(from, at + to.size()))
+                msg.replace(at, from.size(), to);
+        }
+        throw FileError(msg);
+    }
+    commit();
 }
 
 } // namespace vcnav::io

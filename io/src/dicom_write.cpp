@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <sstream>
 
 namespace vcnav::io {
 namespace fs = std::filesystem;
@@ -106,10 +107,12 @@ void writeDicomSlice(const fs::path& file, const DicomSliceSpec& s) {
     }
     gdcm::FileMetaInformation& meta = f.GetHeader();
     meta.SetDataSetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
-    writeViaTemporary(file, [&](const fs::path& tmp) {
-        writer.SetFileName(tmp.string().c_str());
-        if (!writer.Write()) throw FileError("cannot write DICOM file " + file.string());
-    });
+    // Serialised in memory and written by writeFileAtomic: GDCM asserts (aborts) when its file
+    // stream fails mid-element, as on a full disk; a string stream fails only for lack of memory.
+    std::ostringstream bytes;
+    writer.SetStream(bytes);
+    if (!writer.Write() || !bytes) throw FileError("cannot write " + file.string() + ": GDCM could not encode the slice");
+    writeFileAtomic(file, bytes.view());
 }
 
 void writeDicomSeries(const fs::path& dir, const Volume& volume, const std::string& seriesDescription) {
@@ -120,9 +123,9 @@ void writeDicomSeries(const fs::path& dir, const Volume& volume, const std::stri
                         ": DICOM slices need uniform in-plane spacing (this volume is rectilinear in x or y)");
     if (g.dim(0) > 65535 || g.dim(1) > 65535)
         throw FileError("cannot write a DICOM series to " + dir.string() + ": slices larger than 65535 pixels");
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (!fs::is_directory(dir, ec)) throw FileError("cannot create the folder " + dir.string());
+    // Into a fresh folder beside dir, renamed to dir when every slice is written.
+    OutputTransaction output;
+    const fs::path staged = output.stageFolder(dir);
     DicomSliceSpec s;
     s.studyUid = newDicomUid();
     s.seriesUid = newDicomUid();
@@ -139,18 +142,20 @@ void writeDicomSeries(const fs::path& dir, const Volume& volume, const std::stri
     // points the other way its slices read back in reverse order, with the same world geometry.
     const std::size_t sliceVoxels = static_cast<std::size_t>(g.dim(0)) * static_cast<std::size_t>(g.dim(1));
     std::vector<std::uint8_t> bytes(sliceVoxels * 2);
-    for (int k = 0; k < g.dim(2); ++k) {
-        const glm::dvec3 ipp = g.indexToWorld({0.0, 0.0, static_cast<double>(k)});
-        s.imagePosition = std::array<double, 3>{ipp.x, ipp.y, ipp.z};
-        s.sliceThickness = g.voxelWidthAt({0.0, 0.0, static_cast<double>(k)});
-        s.instanceNumber = k + 1;
-        s.sopInstanceUid.clear();
-        std::memcpy(bytes.data(), volume.data() + static_cast<std::size_t>(k) * sliceVoxels, bytes.size());
-        s.pixelData = bytes;
-        char name[32];
-        std::snprintf(name, sizeof name, "slice%05d.dcm", k + 1);
-        writeDicomSlice(dir / name, s);
-    }
+    output.write([&] {
+        for (int k = 0; k < g.dim(2); ++k) {
+            const glm::dvec3 ipp = g.indexToWorld({0.0, 0.0, static_cast<double>(k)});
+            s.imagePosition = std::array<double, 3>{ipp.x, ipp.y, ipp.z};
+            s.sliceThickness = g.voxelWidthAt({0.0, 0.0, static_cast<double>(k)});
+            s.instanceNumber = k + 1;
+            s.sopInstanceUid.clear();
+            std::memcpy(bytes.data(), volume.data() + static_cast<std::size_t>(k) * sliceVoxels, bytes.size());
+            s.pixelData = bytes;
+            char name[32];
+            std::snprintf(name, sizeof name, "slice%05d.dcm", k + 1);
+            writeDicomSlice(staged / name, s);
+        }
+    });
 }
 
 } // namespace vcnav::io

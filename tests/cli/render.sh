@@ -62,4 +62,25 @@ expect2 "path and eye" "$T/vol.mha" --path "$T/path.json" --frame 0 $CAM -o "$T/
 expect2 "missing up" "$T/vol.mha" --eye 0,0,0 --forward 1,0,0 -o "$T/x.png"
 expect2 "missing volume" "$T/none.mha" $CAM -o "$T/x.png"
 expect2 "no volume" $CAM -o "$T/x.png"
+
+# A full disk in the middle of the PNG: exit 2 with one line, the earlier file kept, no temporary.
+. "$(dirname "$0")/lib/full_disk.sh"
+BIG="--size 256x256 $CAM"
+"$CLI" render "$T/vol.mha" $BIG -o "$T/r.png" > /dev/null || fail "render 256x256 exited $?"
+cp "$T/r.png" "$T/r.before"
+png_kib=$(( $(stat -c %s "$T/r.png") / 1024 ))
+full_disk_render() { # full_disk_render WHAT KIB ARGS...: exit 2 with one line, r.png as before
+  local what=$1 kib=$2; shift 2
+  full_disk "$kib" "$CLI" render "$T/vol.mha" $BIG "$@" > /dev/null 2> "$T/err"
+  local rc=$?
+  [ $rc -eq 2 ] || fail "$what: exit $rc, expected 2 ($(head -c 300 "$T/err"))"
+  [ "$(wc -l < "$T/err")" -eq 1 ] || fail "$what: expected one stderr line, got: $(cat "$T/err")"
+  cmp -s "$T/r.png" "$T/r.before" || fail "$what: r.png was changed"
+  no_temporaries "$T"
+}
+[ "$png_kib" -ge 2 ] || fail "the 256x256 PNG is too small ($png_kib KiB) to fill a disk in its middle"
+full_disk_render "disk full in the PNG" $((png_kib / 2)) -o "$T/r.png"
+grep -q "cannot write $T/r.png: File too large" "$T/err" || fail "the error does not name r.png: $(cat "$T/err")"
+full_disk_render "disk full in a new PNG" $((png_kib / 2)) -o "$T/new.png"
+[ ! -e "$T/new.png" ] || fail "a failed render left new.png"
 echo "render CLI tests passed"

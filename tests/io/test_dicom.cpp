@@ -112,6 +112,29 @@ TEST(Dicom, WriteSeriesRectilinearZ) {
     EXPECT_FALSE(l.notes.empty());
 }
 
+TEST(Dicom, FailedSeriesWriteLeavesNoPartialSeries) {
+    TempDir dir;
+    const Grid g = Grid::uniform({64, 64, 5}, {1, 1, 1});
+    const Volume v = test::patternVolume(g);
+    fs::create_directory(dir / "empty");
+    for (const fs::path& target : {dir / "series", dir / "empty"}) {
+        // A slice holds 8 KiB of pixels: the disk fills in the middle of the first one. GDCM
+        // asserted (aborted the process) when its file stream failed there.
+        const test::FileSizeLimit limit(4000);
+        EXPECT_THROW(writeDicomSeries(target, v, "full disk"), FileError);
+    }
+    EXPECT_EQ(test::folderEntries(dir.path()), std::vector<std::string>{"empty"});
+    EXPECT_TRUE(fs::is_empty(dir / "empty"));
+    // A folder that holds files is refused, and keeps them.
+    test::spit(dir / "empty" / "x.txt", "x");
+    EXPECT_THROW(writeDicomSeries(dir / "empty", v, "not empty"), FileError);
+    EXPECT_EQ(test::folderEntries(dir / "empty"), std::vector<std::string>{"x.txt"});
+    // An empty one receives the series.
+    fs::remove(dir / "empty" / "x.txt");
+    writeDicomSeries(dir / "empty", v, "fits");
+    EXPECT_EQ(loadVolume(dir / "empty").volume.values(), v.values());
+}
+
 TEST(Dicom, SeveralSeriesShuffledNamesOtherFiles) {
     TempDir dir;
     std::mt19937 rng(7);

@@ -5,10 +5,13 @@
 #include "vcnav/io/volume_io.hpp"
 
 #include <gtest/gtest.h>
+#include <png.h>
 
 #include <cmath>
 #include <algorithm>
 #include <cstring>
+#include <random>
+#include <tuple>
 
 using namespace vcnav;
 using namespace vcnav::io;
@@ -150,6 +153,66 @@ TEST(Png, HeaderAndSize) {
     EXPECT_EQ(static_cast<int>(f[25]), 6); // colour type RGBA
     EXPECT_THROW(writePng(dir / "b.png", rgba, 5, 4), FileError);
     EXPECT_THROW(writePng(dir / "c.png", {}, 0, 0), FileError);
+}
+
+namespace {
+// The pixels of a PNG file as 8-bit RGBA, decoded by libpng (not by the encoder under test).
+std::vector<std::uint8_t> decodePng(const std::filesystem::path& file, int& width, int& height) {
+    png_image image{};
+    image.version = PNG_IMAGE_VERSION;
+    if (!png_image_begin_read_from_file(&image, file.c_str())) {
+        ADD_FAILURE() << "libpng cannot read " << file << ": " << image.message;
+        return {};
+    }
+    image.format = PNG_FORMAT_RGBA;
+    std::vector<std::uint8_t> px(PNG_IMAGE_SIZE(image));
+    if (!png_image_finish_read(&image, nullptr, px.data(), 0, nullptr)) {
+        ADD_FAILURE() << "libpng cannot decode " << file << ": " << image.message;
+        return {};
+    }
+    width = static_cast<int>(image.width);
+    height = static_cast<int>(image.height);
+    return px;
+}
+} // namespace
+
+TEST(Png, DecodesToTheSamePixels) {
+    TempDir dir;
+    std::mt19937 rng(7);
+    // Noise (every filter's worst case), smooth gradients with alpha (the filters' good cases),
+    // one pixel and a wide strip.
+    for (const auto& [w, h, noise] : {std::tuple{1, 1, true}, std::tuple{5, 3, true}, std::tuple{64, 48, false},
+                                      std::tuple{257, 31, true}, std::tuple{1000, 2, false}}) {
+        std::vector<std::uint8_t> rgba(static_cast<std::size_t>(w) * h * 4);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                for (int c = 0; c < 4; ++c)
+                    rgba[(static_cast<std::size_t>(y) * w + x) * 4 + c] =
+                        noise ? static_cast<std::uint8_t>(rng()) : static_cast<std::uint8_t>(x * (c + 1) + 3 * y);
+        const auto file = dir / ("p" + std::to_string(w) + "x" + std::to_string(h) + ".png");
+        writePng(file, rgba, w, h);
+        int dw = 0, dh = 0;
+        const auto back = decodePng(file, dw, dh);
+        EXPECT_EQ(dw, w);
+        EXPECT_EQ(dh, h);
+        EXPECT_TRUE(back == rgba) << w << "x" << h << " decodes to other pixels";
+    }
+}
+
+TEST(Png, WriteFailureThrowsKeepsTheTargetAndLeavesNoTemporary) {
+    TempDir dir;
+    std::vector<std::uint8_t> old(4 * 4 * 4, 200), noise(256 * 256 * 4);
+    std::mt19937 rng(3);
+    for (auto& v : noise) v = static_cast<std::uint8_t>(rng());
+    writePng(dir / "r.png", old, 4, 4);
+    const std::string before = test::slurp(dir / "r.png");
+    {
+        const test::FileSizeLimit limit(20000); // the disk fills in the middle of the file
+        EXPECT_THROW(writePng(dir / "r.png", noise, 256, 256), FileError);
+        EXPECT_THROW(writePng(dir / "new.png", noise, 256, 256), FileError);
+    }
+    EXPECT_EQ(test::slurp(dir / "r.png"), before);
+    EXPECT_EQ(test::folderEntries(dir.path()), std::vector<std::string>{"r.png"});
 }
 
 // ---------------------------------------------------------------------------------------------

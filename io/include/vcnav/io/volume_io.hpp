@@ -44,7 +44,9 @@ void writeMha(const std::filesystem::path& path, const FloatField& field);
 void writeMha2D(const std::filesystem::path& path, const std::vector<float>& pixels, int width, int height);
 
 // Writes a volume as a DICOM CT series (one file per slice, CT Image Storage, int16 with
-// rescale intercept 0 / slope 1) into folder `dir` (created if missing).
+// rescale intercept 0 / slope 1) into folder `dir`, which must not exist or be empty: the slices
+// go to a fresh folder beside it that is renamed to `dir` at the end, so that a failure (a full
+// disk) leaves no partial series.
 void writeDicomSeries(const std::filesystem::path& dir, const Volume& volume, const std::string& seriesDescription);
 
 // 8-bit RGBA PNG, row-major, top row first. Atomic.
