@@ -125,4 +125,12 @@ void Args::expectPositional(std::size_t n, const std::string& what) const {
     }
 }
 
+const std::string& requireExtension(const std::string& option, const std::string& path, const std::string& extension) {
+    std::string tail = path.size() > extension.size() ? path.substr(path.size() - extension.size()) : std::string();
+    for (char& c : tail) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (tail != extension || path[path.size() - extension.size() - 1] == '/')
+        throw UsageError(option + " " + path + ": expected a file name ending in " + extension);
+    return path;
+}
+
 } // namespace vcnav::cli

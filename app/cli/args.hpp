@@ -56,4 +56,9 @@ private:
 [[nodiscard]] int parseInt(const std::string& text, const std::string& what);
 [[nodiscard]] std::array<double, 3> parseVec3(const std::string& text, const std::string& what);
 
+// path when its file name ends in extension (".png"; any case), else UsageError naming the
+// option: DESIGN.md sec. 6 fixes each output's format (images .png, depth maps and volumes
+// .mha, paths .json) and a file named otherwise would hold data of another format.
+const std::string& requireExtension(const std::string& option, const std::string& path, const std::string& extension);
+
 } // namespace vcnav::cli

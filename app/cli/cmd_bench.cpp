@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -211,7 +212,9 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
           and against PRC at the same settings. Writes a table, JSON and an SVG plot to
           --sweep-out DIR (sweep.txt, sweep.json, sweep.svg) or next to --json
           (OUT.sweep.txt, OUT.sweep.json, OUT.sweep.svg).
-Every timing is printed with the machine's 1-minute load average.
+Every timing is printed with the machine's 1-minute load average. The output files (--json,
+--save-frames, the sweep's) are checked before the work and put in place together at the end:
+a run that fails writes none of them and leaves earlier ones as they were.
 )";
 
 struct Range {
@@ -360,30 +363,41 @@ int cmdBench(const ArgList& argv) {
         if (!(sweepOptions.referenceStep >= 0.005 && sweepOptions.referenceStep <= 100.0))
             throw UsageError("--sweep-ref-step must be between 0.005 and 100 mm");
     }
+    // Every output is checked here and staged; all are put in place together at the end, so a
+    // run that fails leaves none of its files and the earlier ones as they were (DESIGN.md sec. 6).
+    io::OutputTransaction outputs;
     const std::optional<std::string> jsonOut = args.value("--json");
+    std::optional<std::filesystem::path> jsonStaged;
+    if (jsonOut) jsonStaged = outputs.stageFile(requireExtension("--json", *jsonOut, ".json"), "--json");
     const std::optional<std::string> saveFrames = args.value("--save-frames");
+    std::map<std::string, std::filesystem::path> frameFiles; // file name in --save-frames -> staged path
     if (saveFrames) {
-        std::error_code ec;
-        std::filesystem::create_directories(*saveFrames, ec);
-        if (ec) throw InputError("--save-frames: cannot create folder '" + *saveFrames + "': " + ec.message());
+        outputs.stageOutputFolder(*saveFrames, "--save-frames");
+        for (const std::string& m : modes)
+            for (const std::string& name : m == "vtk" ? std::vector<std::string>{"vtk.png"}
+                                                      : std::vector<std::string>{m + ".png", m + "-depth.mha"})
+                frameFiles[name] = outputs.stageFile(std::filesystem::path(*saveFrames) / name, "--save-frames");
     }
+    SweepOptions sweepTargets; // where the sweep's files go (sweepOptions: where they are written)
     if (sweep) {
         if (auto dir = args.value("--sweep-out")) {
-            std::error_code ec;
-            std::filesystem::create_directories(*dir, ec);
-            if (ec) throw InputError("--sweep-out: cannot create folder '" + *dir + "': " + ec.message());
-            sweepOptions.outJson = std::filesystem::path(*dir) / "sweep.json";
-            sweepOptions.outSvg = std::filesystem::path(*dir) / "sweep.svg";
-            sweepOptions.outText = std::filesystem::path(*dir) / "sweep.txt";
+            outputs.stageOutputFolder(*dir, "--sweep-out");
+            sweepTargets.outJson = std::filesystem::path(*dir) / "sweep.json";
+            sweepTargets.outSvg = std::filesystem::path(*dir) / "sweep.svg";
+            sweepTargets.outText = std::filesystem::path(*dir) / "sweep.txt";
         } else if (jsonOut) {
             std::filesystem::path p(*jsonOut);
             const std::string stem = (p.parent_path() / p.stem()).string();
-            sweepOptions.outJson = stem + ".sweep.json";
-            sweepOptions.outSvg = stem + ".sweep.svg";
-            sweepOptions.outText = stem + ".sweep.txt";
+            sweepTargets.outJson = stem + ".sweep.json";
+            sweepTargets.outSvg = stem + ".sweep.svg";
+            sweepTargets.outText = stem + ".sweep.txt";
         } else {
             throw UsageError("--sweep needs --sweep-out DIR or --json OUT.json (its files go there)");
         }
+        const char* option = args.has("--sweep-out") ? "--sweep-out" : "--json";
+        sweepOptions.outJson = outputs.stageFile(sweepTargets.outJson, option);
+        sweepOptions.outSvg = outputs.stageFile(sweepTargets.outSvg, option);
+        sweepOptions.outText = outputs.stageFile(sweepTargets.outText, option);
     } else if (args.has("--sweep-out") || args.has("--sweep-steps") || args.has("--sweep-et") ||
                args.has("--sweep-ref-step")) {
         throw UsageError("--sweep-out, --sweep-steps, --sweep-et and --sweep-ref-step need --sweep");
@@ -545,19 +559,6 @@ int cmdBench(const ArgList& argv) {
         }
     }
     const double loadEnd = loadAverage1m();
-    if (saveFrames) {
-        for (const auto& r : runs) {
-            const std::filesystem::path dir(*saveFrames);
-            if (r.vtk) {
-#ifdef VCNAV_HAVE_VTKBENCH
-                io::writePng(dir / "vtk.png", peer->lastImageRgba(), job.width, job.height);
-#endif
-                continue;
-            }
-            io::writePng(dir / (r.name + ".png"), r.frame.rgba, job.width, job.height);
-            io::writeMha2D(dir / (r.name + "-depth.mha"), r.frame.depth, job.width, job.height);
-        }
-    }
 
     for (auto& r : runs) {
         r.frameMedianMs.resize(nFrames);
@@ -756,16 +757,27 @@ int cmdBench(const ArgList& argv) {
         modesJson.set(r.name, m);
     }
     out.set("modes", modesJson);
-    if (jsonOut) {
-        io::writeFileAtomic(*jsonOut, out.dump());
-        std::printf("wrote %s\n", jsonOut->c_str());
-    }
-
-    if (sweep) {
-        (void)runSweep(job, sweepOptions, context);
-        std::printf("wrote %s, %s, %s\n", sweepOptions.outText.c_str(), sweepOptions.outJson.c_str(),
-                    sweepOptions.outSvg.c_str());
-    }
+    outputs.write([&] {
+        if (saveFrames) {
+            for (const auto& r : runs) {
+                if (r.vtk) {
+#ifdef VCNAV_HAVE_VTKBENCH
+                    io::writePng(frameFiles.at("vtk.png"), peer->lastImageRgba(), job.width, job.height);
+#endif
+                    continue;
+                }
+                io::writePng(frameFiles.at(r.name + ".png"), r.frame.rgba, job.width, job.height);
+                io::writeMha2D(frameFiles.at(r.name + "-depth.mha"), r.frame.depth, job.width, job.height);
+            }
+        }
+        if (jsonStaged) io::writeFileAtomic(*jsonStaged, out.dump());
+        if (sweep) (void)runSweep(job, sweepOptions, context);
+    });
+    if (jsonOut) std::printf("wrote %s\n", jsonOut->c_str());
+    if (saveFrames) std::printf("wrote %zu files in %s\n", frameFiles.size(), saveFrames->c_str());
+    if (sweep)
+        std::printf("wrote %s, %s, %s\n", sweepTargets.outText.c_str(), sweepTargets.outJson.c_str(),
+                    sweepTargets.outSvg.c_str());
     return 0;
 }
 

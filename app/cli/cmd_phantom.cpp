@@ -3,6 +3,7 @@
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
 #include "vcnav/engine/phantom.hpp"
+#include "vcnav/io/atomic_file.hpp"
 #include "vcnav/io/json_files.hpp"
 #include "vcnav/io/volume_io.hpp"
 
@@ -12,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 namespace vcnav::cli {
@@ -125,21 +127,25 @@ int cmdPhantom(const ArgList& argv) {
     only("--fluid", kind == "colon", "colon phantom");
     only("--scale", kind != "floating", "pipe and colon phantoms");
     only("--no-noise", kind != "floating", "pipe and colon phantoms");
-    if (auto l = args.value("--lumen-out"); l && lower(fs::path(*l).extension().string()) != ".mha")
-        throw UsageError("--lumen-out: expected a .mha file name, got '" + *l + "'");
     if (args.has("--path-out") && args.flag("--no-path"))
         throw UsageError("--path-out and --no-path contradict each other");
 
-    // Fail before the (seconds long) generation when a file cannot go where it is asked to.
-    auto folderExists = [&](const fs::path& file, const char* what) {
-        const fs::path dir = file.parent_path();
-        if (!dir.empty() && !fs::is_directory(dir, ec))
-            throw UsageError(std::string(what) + " " + file.string() + ": the folder " +
-                             dir.string() + " does not exist");
-    };
-    if (format == "mha") folderExists(out, "-o");
-    if (auto l = args.value("--lumen-out")) folderExists(*l, "--lumen-out");
-    if (auto p = args.value("--path-out")) folderExists(*p, "--path-out");
+    // Fail before the (seconds long) generation when a file cannot go where it is asked to; all
+    // outputs are put in place together once all are written (DESIGN.md sec. 6).
+    io::OutputTransaction outputs;
+    const fs::path volumeOut = format == "mha" ? outputs.stageFile(out, "-o") : outputs.stageFolder(out, "-o");
+    std::optional<fs::path> lumenOut, pathTarget, pathOut;
+    if (auto l = args.value("--lumen-out"))
+        lumenOut = outputs.stageFile(requireExtension("--lumen-out", *l, ".mha"), "--lumen-out");
+    if (!args.flag("--no-path")) {
+        if (auto p = args.value("--path-out"))
+            pathTarget = requireExtension("--path-out", *p, ".json");
+        else if (format == "mha")
+            pathTarget = fs::path(out).replace_extension("").string() + ".path.json";
+        else
+            pathTarget = out / "path.json";
+        pathOut = outputs.stageFile(*pathTarget, "--path-out");
+    }
 
     const std::uint64_t seed = args.has("--seed") ? parseSeed(*args.value("--seed")) : 1;
     const double scale = args.number("--scale", 1.0);
@@ -164,29 +170,17 @@ int cmdPhantom(const ArgList& argv) {
     }
     std::printf("%s\n", ph.description.c_str());
 
-    if (format == "mha") {
-        io::writeMha(out, ph.volume);
-    } else {
-        io::writeDicomSeries(out, ph.volume,
-                             "vcnav " + kind + " phantom, seed " + std::to_string(seed));
-    }
-    std::printf("volume: %s (%s)\n", out.string().c_str(),
-                format == "mha" ? "MetaImage" : "DICOM series");
-    if (auto l = args.value("--lumen-out")) {
-        io::writeMha(*l, ph.lumen);
-        std::printf("lumen: %s\n", l->c_str());
-    }
-    if (!args.flag("--no-path")) {
-        fs::path pathOut;
-        if (auto p = args.value("--path-out"))
-            pathOut = *p;
-        else if (format == "mha")
-            pathOut = fs::path(out).replace_extension("").string() + ".path.json";
+    outputs.write([&] {
+        if (format == "mha")
+            io::writeMha(volumeOut, ph.volume);
         else
-            pathOut = out / "path.json";
-        io::writePath(pathOut, ph.path);
-        std::printf("path: %s (%zu frames)\n", pathOut.string().c_str(), ph.path.frames.size());
-    }
+            io::writeDicomSeries(volumeOut, ph.volume, "vcnav " + kind + " phantom, seed " + std::to_string(seed));
+        if (lumenOut) io::writeMha(*lumenOut, ph.lumen);
+        if (pathOut) io::writePath(*pathOut, ph.path);
+    });
+    std::printf("volume: %s (%s)\n", out.string().c_str(), format == "mha" ? "MetaImage" : "DICOM series");
+    if (lumenOut) std::printf("lumen: %s\n", args.value("--lumen-out")->c_str());
+    if (pathOut) std::printf("path: %s (%zu frames)\n", pathTarget->string().c_str(), ph.path.frames.size());
     return 0;
 }
 

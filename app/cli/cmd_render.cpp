@@ -5,12 +5,14 @@
 #include "cli/volume_source.hpp"
 
 #include "vcnav/engine/renderer.hpp"
+#include "vcnav/io/atomic_file.hpp"
 #include "vcnav/io/json_files.hpp"
 #include "vcnav/io/volume_io.hpp"
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <optional>
 
 namespace vcnav::cli {
@@ -69,7 +71,12 @@ int cmdRender(const ArgList& argv) {
     if (!byPath && a.has("--frame")) throw UsageError("--frame needs --path");
     if (byVectors && !(a.has("--eye") && a.has("--forward") && a.has("--up")))
         throw UsageError("an explicit camera needs all of --eye, --forward and --up");
-    const std::string out = a.required("-o");
+    // Outputs are checked before the work and put in place together at the end (DESIGN.md sec. 6).
+    io::OutputTransaction outputs;
+    const auto pngOut = outputs.stageFile(requireExtension("-o", a.required("-o"), ".png"), "-o");
+    std::optional<std::filesystem::path> depthOut;
+    if (auto d = a.value("--depth-out"))
+        depthOut = outputs.stageFile(requireExtension("--depth-out", *d, ".mha"), "--depth-out");
 
     const auto size = a.size("--size", {256, 256});
     if (size[0] <= 0 || size[1] <= 0 || size[0] > 16384 || size[1] > 16384)
@@ -144,8 +151,10 @@ int cmdRender(const ArgList& argv) {
     view.pose = pose;
     renderer.render(view, s, f);
 
-    io::writePng(out, f.rgba, f.width, f.height);
-    if (auto d = a.value("--depth-out")) io::writeMha2D(*d, f.depth, f.width, f.height);
+    outputs.write([&] {
+        io::writePng(pngOut, f.rgba, f.width, f.height);
+        if (depthOut) io::writeMha2D(*depthOut, f.depth, f.width, f.height);
+    });
     std::size_t hits = 0;
     for (float d : f.depth) hits += d >= 0.0f;
     const double rays = static_cast<double>(std::max<std::uint64_t>(1, f.stats.rays));

@@ -114,6 +114,35 @@ jq -e '[.configs[] | select(.mode == "prc")] | all(.vs_prc_same_settings.wrong_p
 jq -e '[.configs[] | select(.mode == "leap")] | length >= 7' "$S" >/dev/null || fail "LEAP option configs missing"
 jq -e '.reference.step_mm == 0.125' "$S" >/dev/null || fail "reference step is not a quarter of the smallest"
 
+# Outputs are checked before the work and put in place together at the end. A full disk in the
+# middle of --save-frames (the PNG fits, the depth map does not): no frame, no --json report, and
+# a new folder is not created; an existing one keeps its earlier frames.
+. "$(dirname "$0")/lib/full_disk.sh"
+png=$(stat -c %s "$TMP/frames/prc.png")
+depth=$(stat -c %s "$TMP/frames/prc-depth.mha")
+kib=$(( (png + depth) / 2048 ))
+[ $((kib * 1024)) -gt "$png" ] && [ $((kib * 1024)) -lt "$depth" ] || fail "no limit between the PNG and the depth map"
+cp -r "$TMP/frames" "$TMP/frames.before"
+for dir in "$TMP/frames2" "$TMP/frames"; do
+    rc=0
+    full_disk "$kib" "$CLI" bench "$SRC" --size 64x64 --frames 0:1 --modes prc,dfb --threads 2 --json "$TMP/b2.json" \
+        --save-frames "$dir" >"$TMP/out" 2>"$TMP/err" || rc=$?
+    [ "$rc" -eq 2 ] || fail "bench on a full disk: exit $rc -- $(head -c 300 "$TMP/err")"
+    [ "$(wc -l <"$TMP/err")" -eq 1 ] || fail "bench on a full disk: more than one line: $(cat "$TMP/err")"
+    grep -q "cannot write $dir/prc-depth.mha" "$TMP/err" || fail "the error does not name the depth map: $(cat "$TMP/err")"
+done
+[ ! -e "$TMP/frames2" ] || fail "a failed bench left $(ls "$TMP/frames2") in a new --save-frames folder"
+[ ! -e "$TMP/b2.json" ] || fail "a failed bench wrote its --json report"
+diff -r "$TMP/frames" "$TMP/frames.before" >/dev/null || fail "a failed bench changed the earlier frames"
+no_temporaries "$TMP"
+mkdir "$TMP/sw"
+expect_usage_error "$SRC" --json "$TMP/b.txt"
+expect_usage_error "$SRC" --json "$TMP/none/b.json"
+expect_usage_error "$SRC" --save-frames "$TMP/none/frames"
+expect_usage_error "$SRC" --save-frames "$TMP/bench.json"
+expect_usage_error "$SRC" --sweep --sweep-out "$TMP/sw" --json "$TMP/sw/./sweep.json"
+[ ! -e "$TMP/b.txt" ] && [ -z "$(ls -A "$TMP/sw")" ] || fail "a refused bench wrote a file"
+
 # The VTK peer: needs an X display; without one it is a clear error.
 rc=0
 env -u DISPLAY "$CLI" bench "$SRC" --size 32x32 --frames 0:1 --modes vtk >/dev/null 2>"$TMP/err" || rc=$?

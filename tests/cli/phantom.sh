@@ -110,4 +110,25 @@ bad colon -o "$T/x.mha" --no-path --path-out "$T/p.json"
 bad floating -o "$T/float.mha/sub"
 bad floating -o /nonexistent-vcnav-dir/x.mha
 [ ! -e "$T/x.mha" ] || fail "a refused command wrote output"
+
+# Outputs are checked before the generation and put in place together at the end.
+. "$(dirname "$0")/lib/full_disk.sh"
+mkdir "$T/isdir.mha"
+bad colon --scale 0.3 -o "$T/x.mha" --lumen-out "$T/isdir.mha"
+bad colon --scale 0.3 -o "$T/x.mha" --lumen-out "$T/none/l.mha"
+bad colon --scale 0.3 -o "$T/x.mha" --path-out "$T/x.mha"
+bad colon --scale 0.3 -o "$T/x.mha" --lumen-out "$T/./x.mha"
+bad colon --scale 0.3 -o "$T/x.mha" --path-out "$T/none/p.json"
+[ ! -e "$T/x.mha" ] && [ ! -e "$T/x.path.json" ] || fail "a refused command wrote output"
+# A full disk: in the first DICOM slice (GDCM asserted there), then after every slice (in the
+# path file): exit 2 with one line, and no folder, slice or temporary left behind.
+for kib in 4 40; do
+    rc=0
+    full_disk "$kib" "$CLI" phantom colon --scale 0.3 -o "$T/full" >"$T/out" 2>"$T/err" || rc=$?
+    [ "$rc" -eq 2 ] || fail "DICOM on a full disk ($kib KiB): exit $rc -- $(head -c 300 "$T/err")"
+    [ "$(wc -l <"$T/err")" -eq 1 ] || fail "DICOM on a full disk: more than one line: $(cat "$T/err")"
+    [ ! -e "$T/full" ] || fail "DICOM on a full disk ($kib KiB) left $(ls "$T/full" | wc -l) files in the folder"
+    no_temporaries "$T"
+done
+grep -q "cannot write $T/full/path.json" "$T/err" || fail "the error does not name the path file: $(cat "$T/err")"
 echo "phantom CLI: all checks passed"

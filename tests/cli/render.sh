@@ -63,7 +63,7 @@ expect2 "missing up" "$T/vol.mha" --eye 0,0,0 --forward 1,0,0 -o "$T/x.png"
 expect2 "missing volume" "$T/none.mha" $CAM -o "$T/x.png"
 expect2 "no volume" $CAM -o "$T/x.png"
 
-# A full disk in the middle of the PNG: exit 2 with one line, the earlier file kept, no temporary.
+# Outputs (DESIGN.md sec. 6). A full disk in the middle of the PNG: exit 2, the earlier file kept.
 . "$(dirname "$0")/lib/full_disk.sh"
 BIG="--size 256x256 $CAM"
 "$CLI" render "$T/vol.mha" $BIG -o "$T/r.png" > /dev/null || fail "render 256x256 exited $?"
@@ -83,4 +83,19 @@ full_disk_render "disk full in the PNG" $((png_kib / 2)) -o "$T/r.png"
 grep -q "cannot write $T/r.png: File too large" "$T/err" || fail "the error does not name r.png: $(cat "$T/err")"
 full_disk_render "disk full in a new PNG" $((png_kib / 2)) -o "$T/new.png"
 [ ! -e "$T/new.png" ] || fail "a failed render left new.png"
+# The depth map fails after the PNG was written: neither is put in place.
+full_disk_render "disk full in the depth map" $((png_kib + 8)) -o "$T/r.png" --depth-out "$T/d.mha"
+[ ! -e "$T/d.mha" ] || fail "a failed render left d.mha"
+# Every output is checked before the work: nothing written when one cannot be.
+mkdir "$T/isdir.mha"
+expect2 "depth map in a missing folder" "$T/vol.mha" $CAM -o "$T/r.png" --depth-out "$T/none/d.mha"
+expect2 "depth map onto a folder" "$T/vol.mha" $CAM -o "$T/r.png" --depth-out "$T/isdir.mha"
+expect2 "depth map named .png" "$T/vol.mha" $CAM -o "$T/r.png" --depth-out "$T/d.png"
+expect2 "same path twice" "$T/vol.mha" $CAM -o "$T/r.png" --depth-out "$T/r.png"
+expect2 "image named .jpg" "$T/vol.mha" $CAM -o "$T/x.jpg"
+expect2 "image named .mha" "$T/vol.mha" $CAM -o "$T/x.mha"
+cmp -s "$T/r.png" "$T/r.before" || fail "a refused render changed r.png"
+[ ! -e "$T/d.png" ] && [ ! -e "$T/x.jpg" ] && [ ! -e "$T/x.mha" ] || fail "a refused render wrote a file"
+no_temporaries "$T"
+
 echo "render CLI tests passed"
