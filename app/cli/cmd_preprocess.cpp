@@ -4,7 +4,6 @@
 #include "cli/commands.hpp"
 #include "vcnav/engine/preprocess.hpp"
 #include "vcnav/io/atomic_file.hpp"
-#include "vcnav/io/errors.hpp"
 #include "vcnav/io/json_files.hpp"
 #include "vcnav/io/volume_io.hpp"
 
@@ -88,6 +87,15 @@ int cmdPreprocess(const ArgList& argv) {
     opts.keepEmptyMask = false;
     opts.keepNavigationField = false;
     if (const auto tf = args.value("--tf")) opts.tf = io::readTransferFunction(*tf);
+    // The five files are written under temporary names and put in place together at the end:
+    // a failure (a full disk) leaves DIR as it was. A new DIR is written whole beside it and
+    // renamed; in an existing one the files are replaced and other files kept.
+    io::OutputTransaction outputs;
+    outputs.stageOutputFolder(outDir, "-o");
+    const auto output = [&](const char* name) { return outputs.stageFile(outDir / name, "-o"); };
+    const std::filesystem::path lumenOut = output("lumen.mha"), emptyOut = output("empty.mha"),
+                                distanceOut = output("distance.mha"), centerlineOut = output("centerline.json"),
+                                reportOut = output("report.json");
 
     using Clock = std::chrono::steady_clock;
     const auto t0 = Clock::now();
@@ -96,70 +104,68 @@ int cmdPreprocess(const ArgList& argv) {
     const Grid grid = loaded.volume.grid();
     const std::size_t int16Bytes = loaded.volume.size() * sizeof(std::int16_t);
 
-    std::error_code ec;
-    std::filesystem::create_directories(outDir, ec);
-    if (ec || !std::filesystem::is_directory(outDir))
-        throw io::FileError("cannot create output folder '" + outDir.string() + "': " + ec.message());
-
     PreprocessResult r = preprocess(std::move(loaded.volume), opts);
 
-    const auto tw = Clock::now();
-    io::writeMha(outDir / "lumen.mha", r.lumen);
-    // Written and not needed again (the report uses the lumen's volume, not the mask): freeing it
-    // makes room for the empty mask, so writing does not raise the peak above preprocess's.
-    r.lumen = Mask();
-    io::writeMha(outDir / "empty.mha", emptyMaskFromRenderDistance(r.renderDistance));
-    io::writeMha(outDir / "distance.mha", r.renderDistance);
-    io::writePath(outDir / "centerline.json", r.centerline);
-    const double writeS = std::chrono::duration<double>(Clock::now() - tw).count();
-    const double totalS = std::chrono::duration<double>(Clock::now() - t0).count();
-    const std::size_t peak = peakRss();
-
-    std::ostringstream j;
-    j << "{\n  \"format\": \"vcnav-preprocess-report\",\n  \"version\": 1,\n";
-    j << "  \"input\": " << jsonString(loaded.source) << ",\n  \"input_format\": " << jsonString(loaded.format) << ",\n";
-    j << "  \"dims\": [" << grid.dim(0) << ", " << grid.dim(1) << ", " << grid.dim(2) << "],\n";
-    j << "  \"spacing_mm\": " << vec(grid.spacingVec()) << ",\n  \"grid_kind\": " << jsonString(toString(grid.kind())) << ",\n";
-    j << "  \"cleansing\": " << (opts.cleansing ? "true" : "false") << ",\n";
-    j << "  \"seeds\": [";
-    for (std::size_t i = 0; i < opts.seedsWorld.size(); ++i) j << (i ? ", " : "") << vec(opts.seedsWorld[i]);
-    j << "],\n  \"timings_s\": {\n    \"load\": " << num(loadS);
     double stagesS = 0.0;
-    for (const auto& t : r.timings) {
-        j << ",\n    " << jsonString(t.stage) << ": " << num(t.seconds);
-        stagesS += t.seconds;
-    }
-    j << ",\n    \"write\": " << num(writeS) << "\n  },\n  \"cpu_s\": {";
-    for (std::size_t i = 0; i < r.timings.size(); ++i)
-        j << (i ? "," : "") << "\n    " << jsonString(r.timings[i].stage) << ": " << num(r.timings[i].cpuSeconds);
-    j << "\n  },\n";
-    j << "  \"preprocess_s\": " << num(stagesS) << ",\n  \"total_s\": " << num(totalS) << ",\n";
-    j << "  \"peak_memory_bytes\": " << peak << ",\n  \"peak_memory_bytes_preprocess\": " << r.peakMemoryBytes << ",\n";
-    // The process's peak resident set at the end of each stage (the stage that raises it set the peak).
-    j << "  \"peak_memory_bytes_after\": {";
-    for (std::size_t i = 0; i < r.timings.size(); ++i)
-        j << (i ? "," : "") << "\n    " << jsonString(r.timings[i].stage) << ": " << r.timings[i].peakMemoryBytesAfter;
-    j << "\n  },\n";
-    j << "  \"int16_volume_bytes\": " << int16Bytes << ",\n";
-    j << "  \"peak_memory_vs_int16_volume\": " << num(static_cast<double>(peak) / static_cast<double>(std::max<std::size_t>(1, int16Bytes))) << ",\n";
-    j << "  \"lumen_volume_ml\": " << num(r.lumenVolumeMl) << ",\n  \"fluid_voxels\": " << r.fluidVoxels << ",\n";
-    j << "  \"lumen_components\": " << r.lumenComponents << ",\n  \"components\": [";
-    for (std::size_t i = 0; i < r.components.size(); ++i) {
-        const auto& c = r.components[i];
-        j << (i ? "," : "") << "\n    {\"order\": " << i + 1 << ", \"reason\": " << jsonString(c.reason)
-          << ", \"volume_ml\": " << num(c.volumeMl) << ", \"mean_air_hu\": " << num(c.meanAirHu)
-          << ", \"centroid_world\": " << vec(c.centroidWorld) << "}";
-    }
-    j << (r.components.empty() ? "" : "\n  ") << "],\n";
-    j << "  \"centerline_length_mm\": " << num(r.centerlineLengthMm) << ",\n";
-    j << "  \"centerline_frames\": " << r.centerline.frames.size() << ",\n";
-    j << "  \"centerline_min_clearance_voxels\": " << num(r.centerlineMinClearanceVoxels) << ",\n";
-    j << "  \"navigation_box\": {\"offset\": [" << r.navOffset[0] << ", " << r.navOffset[1] << ", " << r.navOffset[2]
-      << "], \"dims\": [" << r.navDims[0] << ", " << r.navDims[1] << ", " << r.navDims[2] << "]},\n";
-    j << "  \"notes\": [";
-    for (std::size_t i = 0; i < r.notes.size(); ++i) j << (i ? ", " : "") << jsonString(r.notes[i]);
-    j << "]\n}\n";
-    io::writeFileAtomic(outDir / "report.json", j.str());
+    std::size_t peak = 0;
+    outputs.write([&] {
+        const auto tw = Clock::now();
+        io::writeMha(lumenOut, r.lumen);
+        // Written and not needed again (the report uses the lumen's volume, not the mask): freeing it
+        // makes room for the empty mask, so writing does not raise the peak above preprocess's.
+        r.lumen = Mask();
+        io::writeMha(emptyOut, emptyMaskFromRenderDistance(r.renderDistance));
+        io::writeMha(distanceOut, r.renderDistance);
+        io::writePath(centerlineOut, r.centerline);
+        const double writeS = std::chrono::duration<double>(Clock::now() - tw).count();
+        const double totalS = std::chrono::duration<double>(Clock::now() - t0).count();
+        peak = peakRss();
+
+        std::ostringstream j;
+        j << "{\n  \"format\": \"vcnav-preprocess-report\",\n  \"version\": 1,\n";
+        j << "  \"input\": " << jsonString(loaded.source) << ",\n  \"input_format\": " << jsonString(loaded.format) << ",\n";
+        j << "  \"dims\": [" << grid.dim(0) << ", " << grid.dim(1) << ", " << grid.dim(2) << "],\n";
+        j << "  \"spacing_mm\": " << vec(grid.spacingVec()) << ",\n  \"grid_kind\": " << jsonString(toString(grid.kind())) << ",\n";
+        j << "  \"cleansing\": " << (opts.cleansing ? "true" : "false") << ",\n";
+        j << "  \"seeds\": [";
+        for (std::size_t i = 0; i < opts.seedsWorld.size(); ++i) j << (i ? ", " : "") << vec(opts.seedsWorld[i]);
+        j << "],\n  \"timings_s\": {\n    \"load\": " << num(loadS);
+        for (const auto& t : r.timings) {
+            j << ",\n    " << jsonString(t.stage) << ": " << num(t.seconds);
+            stagesS += t.seconds;
+        }
+        j << ",\n    \"write\": " << num(writeS) << "\n  },\n  \"cpu_s\": {";
+        for (std::size_t i = 0; i < r.timings.size(); ++i)
+            j << (i ? "," : "") << "\n    " << jsonString(r.timings[i].stage) << ": " << num(r.timings[i].cpuSeconds);
+        j << "\n  },\n";
+        j << "  \"preprocess_s\": " << num(stagesS) << ",\n  \"total_s\": " << num(totalS) << ",\n";
+        j << "  \"peak_memory_bytes\": " << peak << ",\n  \"peak_memory_bytes_preprocess\": " << r.peakMemoryBytes << ",\n";
+        // The process's peak resident set at the end of each stage (the stage that raises it set the peak).
+        j << "  \"peak_memory_bytes_after\": {";
+        for (std::size_t i = 0; i < r.timings.size(); ++i)
+            j << (i ? "," : "") << "\n    " << jsonString(r.timings[i].stage) << ": " << r.timings[i].peakMemoryBytesAfter;
+        j << "\n  },\n";
+        j << "  \"int16_volume_bytes\": " << int16Bytes << ",\n";
+        j << "  \"peak_memory_vs_int16_volume\": " << num(static_cast<double>(peak) / static_cast<double>(std::max<std::size_t>(1, int16Bytes))) << ",\n";
+        j << "  \"lumen_volume_ml\": " << num(r.lumenVolumeMl) << ",\n  \"fluid_voxels\": " << r.fluidVoxels << ",\n";
+        j << "  \"lumen_components\": " << r.lumenComponents << ",\n  \"components\": [";
+        for (std::size_t i = 0; i < r.components.size(); ++i) {
+            const auto& c = r.components[i];
+            j << (i ? "," : "") << "\n    {\"order\": " << i + 1 << ", \"reason\": " << jsonString(c.reason)
+              << ", \"volume_ml\": " << num(c.volumeMl) << ", \"mean_air_hu\": " << num(c.meanAirHu)
+              << ", \"centroid_world\": " << vec(c.centroidWorld) << "}";
+        }
+        j << (r.components.empty() ? "" : "\n  ") << "],\n";
+        j << "  \"centerline_length_mm\": " << num(r.centerlineLengthMm) << ",\n";
+        j << "  \"centerline_frames\": " << r.centerline.frames.size() << ",\n";
+        j << "  \"centerline_min_clearance_voxels\": " << num(r.centerlineMinClearanceVoxels) << ",\n";
+        j << "  \"navigation_box\": {\"offset\": [" << r.navOffset[0] << ", " << r.navOffset[1] << ", " << r.navOffset[2]
+          << "], \"dims\": [" << r.navDims[0] << ", " << r.navDims[1] << ", " << r.navDims[2] << "]},\n";
+        j << "  \"notes\": [";
+        for (std::size_t i = 0; i < r.notes.size(); ++i) j << (i ? ", " : "") << jsonString(r.notes[i]);
+        j << "]\n}\n";
+        io::writeFileAtomic(reportOut, j.str());
+    });
 
     if (r.lumenComponents == 0)
         std::fprintf(stderr, "vcnav-cli preprocess: warning: no lumen found (no bowel-like air inside the body); "

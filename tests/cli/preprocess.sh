@@ -61,4 +61,32 @@ one_line
 echo '{"format": "vcnav-tf"}' >"$T/bad_tf.json"
 run 2 "$CLI" preprocess "$T/colon.mha" -o "$T/y" --tf "$T/bad_tf.json"
 one_line
+
+# A full disk midway: lumen.mha and empty.mha fit, distance.mha (float32, four times their size)
+# does not. DIR keeps its earlier files, all of them; a new DIR is not created.
+. "$(dirname "$0")/lib/full_disk.sh"
+! cmp -s "$T/pre/lumen.mha" "$T/nc/lumen.mha" || fail "--no-cleansing gave the same lumen: the next check would be blind"
+cp -r "$T/pre" "$T/pre.before"
+kib=$(( $(stat -c %s "$T/pre/lumen.mha") * 2 / 1024 ))
+for dir in "$T/pre" "$T/new"; do
+    rc=0
+    full_disk "$kib" "$CLI" preprocess "$T/colon.mha" -o "$dir" --no-cleansing >"$T/out" 2>"$T/err" || rc=$?
+    [ "$rc" -eq 2 ] || fail "preprocess on a full disk: exit $rc -- $(head -c 300 "$T/err")"
+    one_line
+    grep -q "cannot write $dir/distance.mha" "$T/err" || fail "the error does not name distance.mha: $(cat "$T/err")"
+done
+diff -r "$T/pre" "$T/pre.before" >/dev/null || fail "a failed preprocess changed files in DIR: $(diff -rq "$T/pre" "$T/pre.before")"
+[ ! -e "$T/new" ] || fail "a failed preprocess left the folder new: $(ls -A "$T/new")"
+no_temporaries "$T"
+# An existing DIR keeps files that are not outputs; a DIR that is a file is refused.
+echo mine >"$T/pre/notes.txt"
+run 0 "$CLI" preprocess "$T/colon.mha" -o "$T/pre" --no-cleansing
+cmp -s "$T/pre/lumen.mha" "$T/nc/lumen.mha" || fail "the rerun did not replace lumen.mha"
+[ "$(cat "$T/pre/notes.txt")" = mine ] || fail "the rerun removed a file that is not an output"
+run 2 "$CLI" preprocess "$T/colon.mha" -o "$T/pre/notes.txt"
+one_line
+run 2 "$CLI" preprocess "$T/colon.mha" -o "$T/none/pre"
+one_line
+no_temporaries "$T"
+
 echo OK
