@@ -5,6 +5,7 @@
 #include "cli/volume_source.hpp"
 #include "vcnav/camera/camera.hpp"
 #include "vcnav/engine/errors.hpp"
+#include "vcnav/io/atomic_file.hpp"
 #include "vcnav/io/json_files.hpp"
 #include "vcnav/io/volume_io.hpp"
 
@@ -23,10 +24,12 @@ const char* kUsage =
     "                     [--fps N] [--continue-segments]\n"
     "\n"
     "Flies the physically based camera on autopilot along the colon's centerline from one end to\n"
-    "the other and records every frame's pose as a path file (written atomically, at least once per\n"
-    "second of flight, so an interrupted run keeps what it flew). The eye never comes closer than\n"
-    "two voxel widths to the wall; where the lumen is too narrow (a collapsed segment) the flight\n"
-    "stops and says where, or with --continue-segments jumps to the next segment and flies on.\n"
+    "the other and records every frame's pose as a path file, written atomically at the end. While\n"
+    "flying, at least once per second of flight, the recording so far is written atomically to\n"
+    "PATH.json.partial (removed on success), so an interrupted or failed run keeps what it flew\n"
+    "there and leaves an earlier PATH.json as it was. The eye never comes closer than two voxel\n"
+    "widths to the wall; where the lumen is too narrow (a collapsed segment) the flight stops and\n"
+    "says where, or with --continue-segments jumps to the next segment and flies on.\n"
     "\n"
     "  VOLUME               a CT volume (DICOM folder, .mha, .nrrd, .nii, raw+json), a built-in\n"
     "                       phantom (phantom:colon[:scale=S,...], phantom:pipe, ...), or a folder\n"
@@ -74,7 +77,11 @@ int cmdFly(const ArgList& argv) {
         return 0;
     }
     args.expectPositional(1, "VOLUME");
-    const std::filesystem::path out = args.required("-o");
+    const std::filesystem::path out = requireExtension("-o", args.required("-o"), ".json");
+    io::checkFileTarget(out); // before the flight
+    // The copies written while flying go to a recovery file beside out, so that a run that fails
+    // (a full disk) or is killed leaves an earlier out as it was; out is written at the end.
+    const std::filesystem::path recovery = out.string() + ".partial";
     camera::FlightOptions o;
     const std::string dir = args.value("--direction").value_or("antegrade");
     if (dir == "antegrade")
@@ -104,9 +111,20 @@ int cmdFly(const ArgList& argv) {
     }
     if (!field) field.emplace(camera::ClearanceField::fromLumen(in.lumen));
 
-    const camera::FlightReport rep =
-        camera::flyAutopilot(*field, in.centerline, o, [&](const Path& p) { io::writePath(out, p); });
-    io::writePath(out, rep.path);
+    bool recovered = false; // this run has written a recovery copy
+    camera::FlightReport rep;
+    try {
+        rep = camera::flyAutopilot(*field, in.centerline, o, [&](const Path& p) {
+            io::writePath(recovery, p);
+            recovered = true;
+        });
+        io::writePath(out, rep.path);
+    } catch (const InputError& e) {
+        if (!recovered) throw;
+        throw InputError(std::string(e.what()) + "; the last recovery copy of the flight is in " + recovery.string());
+    }
+    std::error_code ec;
+    std::filesystem::remove(recovery, ec);
 
     std::printf("flew %.1f mm in %.1f s (%zu frames at %g fps, %s)\n", rep.lengthMm, rep.seconds,
                 rep.path.frames.size(), o.fps, camera::toString(o.direction));

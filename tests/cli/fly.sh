@@ -43,5 +43,28 @@ for dir in antegrade retrograde; do
     vw=$(sed -n 's/^minimum clearance .* = \([0-9.]*\) voxel widths.*/\1/p' "$TMP/log")
     awk -v v="$vw" 'BEGIN { exit !(v >= 2.0) }' || fail "$dir: minimum clearance $vw voxel widths"
 done
-ls "$TMP" | grep -v -E '^(antegrade|retrograde)\.json$|^(out|err|log)$' && fail "temporary files left behind"
+ls -A "$TMP" | grep -v -E '^(antegrade|retrograde)\.json$|^(out|err|log)$' && fail "temporary files left behind"
+
+# A full disk in the middle of the flight: the copies written while flying go to PATH.json.partial,
+# so an earlier PATH.json is kept; exit 2 with one line that says where the copy is.
+. "$(dirname "$0")/lib/full_disk.sh"
+echo '{"format": "vcnav-path", "earlier": true}' >"$TMP/f.json"
+cp "$TMP/f.json" "$TMP/f.before"
+frame_bytes=$(( $(stat -c %s "$TMP/antegrade.json") / $(jq '.frames | length' "$TMP/antegrade.json") ))
+kib=$(( frame_bytes * 30 / 1024 )) # room for about 3 s of the 10 frames per second, not for the flight
+rc=0
+full_disk "$kib" "$CLI" fly phantom:colon:scale=0.4 -o "$TMP/f.json" --speed 60 --fps 10 >"$TMP/out" 2>"$TMP/err" || rc=$?
+[ "$rc" -eq 2 ] || fail "fly on a full disk: exit $rc -- $(head -c 300 "$TMP/err")"
+[ "$(wc -l <"$TMP/err")" -eq 1 ] || fail "fly on a full disk: more than one line: $(cat "$TMP/err")"
+cmp -s "$TMP/f.json" "$TMP/f.before" || fail "a failed flight replaced the earlier f.json"
+grep -q "the last recovery copy of the flight is in $TMP/f.json.partial" "$TMP/err" || fail "no recovery copy named: $(cat "$TMP/err")"
+n=$(jq '.frames | length' "$TMP/f.json.partial")
+[ "$n" -ge 10 ] || fail "the recovery copy holds $n frames"
+# A successful run removes the recovery copy; an output that cannot be written is refused before flying.
+"$CLI" fly phantom:colon:scale=0.4 -o "$TMP/f.json" --speed 60 --fps 10 >"$TMP/log"
+[ "$(jq '.frames | length' "$TMP/f.json")" -gt "$n" ] || fail "the rerun did not write the whole flight"
+[ ! -e "$TMP/f.json.partial" ] || fail "a successful flight left its recovery copy"
+expect_usage_error phantom:colon:scale=0.3 -o "$TMP/none/p.json"
+expect_usage_error phantom:colon:scale=0.3 -o "$TMP"
+expect_usage_error phantom:colon:scale=0.3 -o "$TMP/p.mha"
 echo "fly.sh: ok"
