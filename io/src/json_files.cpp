@@ -3,6 +3,8 @@
 // builds a tree from it: nesting deeper than kMaxDepth, and files above a size cap.
 #include "vcnav/io/json_files.hpp"
 
+#include "internal.hpp"
+
 #include "vcnav/io/atomic_file.hpp"
 #include "vcnav/io/errors.hpp"
 
@@ -117,10 +119,11 @@ std::string vec(const glm::dvec3& v) { return "[" + num(v.x) + ", " + num(v.y) +
 std::string readTextFile(const fs::path& file, std::size_t maxBytes) {
     std::error_code ec;
     if (fs::is_directory(file, ec)) throw FileError("cannot read " + file.string() + ": it is a folder");
+    // Also refuses a FIFO or a device, which would block the read or never end.
+    const std::uintmax_t size = detail::fileSizeOrThrow(file);
     std::ifstream in(file, std::ios::binary);
     if (!in) throw FileError("cannot read " + file.string() + ": no such file or no permission");
-    const auto size = fs::file_size(file, ec);
-    if (!ec && size > maxBytes)
+    if (size > maxBytes)
         throw FileError("cannot read " + file.string() + ": file is larger than " + std::to_string(maxBytes) +
                         " bytes");
     std::string text;

@@ -98,4 +98,13 @@ cmp -s "$T/r.png" "$T/r.before" || fail "a refused render changed r.png"
 [ ! -e "$T/d.png" ] && [ ! -e "$T/x.jpg" ] && [ ! -e "$T/x.mha" ] || fail "a refused render wrote a file"
 no_temporaries "$T"
 
+# A FIFO given as a path or transfer function is refused at once, not read forever.
+mkfifo "$T/fifo.json"
+for opt in "--path $T/fifo.json --frame 0" "$CAM --tf $T/fifo.json"; do
+  timeout 10 "$CLI" render "$T/vol.mha" $opt -o "$T/f.png" > /dev/null 2> "$T/err"
+  rc=$?
+  [ $rc -eq 2 ] || fail "render $opt (a FIFO): exit $rc, expected 2 (124: it blocked)"
+  grep -q "fifo.json: not a regular file" "$T/err" || fail "FIFO: $(cat "$T/err")"
+  [ "$(wc -l < "$T/err")" -eq 1 ] || fail "FIFO: more than one stderr line"
+done
 echo "render CLI tests passed"

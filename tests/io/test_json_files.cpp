@@ -6,6 +6,13 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <future>
+
 using namespace vcnav;
 using namespace vcnav::io;
 using vcnav::test::TempDir;
@@ -95,6 +102,32 @@ TEST(PathJson, ReadErrorsNameTheFile) {
         EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos);
     }
     EXPECT_THROW((void)readPath(dir.path()), FileError);
+}
+
+TEST(JsonFiles, FifoIsRefusedWithoutBlocking) {
+    TempDir dir;
+    const auto fifo = dir / "fifo.json";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    for (const bool tf : {false, true}) {
+        auto read = std::async(std::launch::async, [&]() -> std::string {
+            try {
+                if (tf) (void)readTransferFunction(fifo);
+                else (void)readPath(fifo);
+            } catch (const FileError& e) {
+                return e.what();
+            } catch (const InputError& e) {
+                return std::string("other error: ") + e.what();
+            }
+            return "<no error>";
+        });
+        if (read.wait_for(std::chrono::seconds(5)) == std::future_status::timeout) {
+            // The reader blocks in open() or read(): a writer that opens and closes releases it.
+            const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+            if (fd >= 0) ::close(fd);
+            ADD_FAILURE() << "reading a FIFO blocked";
+        }
+        EXPECT_EQ(read.get(), "cannot read " + fifo.string() + ": not a regular file");
+    }
 }
 
 TEST(PathJson, LargePathIsFine) {
