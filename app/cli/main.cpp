@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
             return 1;
         }
     }
-    std::fprintf(stderr, "vcnav-cli: unknown command '%s'\n", name.c_str());
-    usage(stderr);
+    std::fprintf(stderr, "vcnav-cli: unknown command '%s'; run 'vcnav-cli --help' for the list of commands\n",
+                 name.c_str());
     return 2;
 }

@@ -29,6 +29,10 @@ geom() { "$CLI" info "$@" | grep -E '^(dims|grid|spacing|origin|direction|HU ran
 grep -q "usage: vcnav-cli info" <<<"$("$CLI" info --help)" || bad "info --help"
 grep -q "usage: vcnav-cli convert" <<<"$("$CLI" convert --help)" || bad "convert --help"
 expect_error "info without a volume" info
+expect_error "an unknown subcommand" bogus-subcommand
+grep -q "unknown command 'bogus-subcommand'; run 'vcnav-cli --help' for the list of commands" "$T/err" ||
+    bad "an unknown subcommand: $(cat "$T/err")"
+grep -q "^  render " <<<"$("$CLI" --help)" || bad "vcnav-cli --help does not list the commands"
 expect_error "info with an unknown option" info x.mha --bogus
 expect_error "convert without -o" convert x.mha
 expect_error "convert to a non-mha name" convert x.mha -o out.png
