@@ -105,6 +105,12 @@ int cmdPreprocess(const ArgList& argv) {
     const std::size_t int16Bytes = loaded.volume.size() * sizeof(std::int16_t);
 
     PreprocessResult r = preprocess(std::move(loaded.volume), opts);
+    // Without a lumen there is no centerline, and a path file without frames is one that fly,
+    // render and bench refuse: an error here, with nothing written, says so where it arises.
+    if (r.centerline.frames.empty())
+        throw InputError(loaded.source + (r.lumenComponents == 0
+                                              ? ": no lumen found (no bowel-like air inside the body); give a --seed in the lumen"
+                                              : ": the lumen found gives no centerline; give a --seed in the lumen"));
 
     double stagesS = 0.0;
     std::size_t peak = 0;
@@ -167,9 +173,6 @@ int cmdPreprocess(const ArgList& argv) {
         io::writeFileAtomic(reportOut, j.str());
     });
 
-    if (r.lumenComponents == 0)
-        std::fprintf(stderr, "vcnav-cli preprocess: warning: no lumen found (no bowel-like air inside the body); "
-                             "give a --seed in the lumen\n");
     std::printf("lumen %.1f ml in %d component(s), centerline %.1f mm, preprocess %.2f s, peak memory %.0f MiB\n",
                 r.lumenVolumeMl, r.lumenComponents, r.centerlineLengthMm, stagesS, static_cast<double>(peak) / (1 << 20));
     return 0;

@@ -89,4 +89,23 @@ run 2 "$CLI" preprocess "$T/colon.mha" -o "$T/none/pre"
 one_line
 no_temporaries "$T"
 
+# No lumen (all soft tissue; all air, which has no body around it): exit 2 with one line and
+# nothing written, instead of a centerline without frames that fly, render and bench refuse.
+python3 - "$T" <<'PY'
+import json, struct, sys
+for name, hu in (("tissue", 40), ("air", -1000)):
+    open(f"{sys.argv[1]}/{name}.raw", "wb").write(struct.pack("<%dh" % 20 ** 3, *([hu] * 20 ** 3)))
+    json.dump({"dims": [20, 20, 20], "spacing": [1, 1, 1], "type": "int16", "byte_order": "little"},
+              open(f"{sys.argv[1]}/{name}.raw.json", "w"))
+PY
+for v in tissue air; do
+    run 2 "$CLI" preprocess "$T/$v.raw" -o "$T/pre-$v"
+    one_line
+    grep -q "$v.raw: no lumen found" "$T/err" || fail "$v: $(cat "$T/err")"
+    [ ! -e "$T/pre-$v" ] || fail "$v: a preprocess without a lumen wrote $(ls -A "$T/pre-$v")"
+done
+rm -rf "$T/pre.before" && cp -r "$T/pre" "$T/pre.before"
+run 2 "$CLI" preprocess "$T/tissue.raw" -o "$T/pre"
+diff -r "$T/pre" "$T/pre.before" >/dev/null || fail "a preprocess without a lumen changed DIR"
+no_temporaries "$T"
 echo OK
