@@ -28,8 +28,11 @@ endfunction()
 
 vcnav_unit_tests(engine vcnav_engine)
 vcnav_unit_tests(camera vcnav_camera vcnav_io)
-find_package(ZLIB REQUIRED) # the io tests write gzip and zlib streams of their own
-vcnav_unit_tests(io vcnav_io ZLIB::ZLIB)
+# tests/io write gzip and zlib streams of their own and decode the PNG encoder's files with
+# libpng, a decoder independent of it.
+find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)
+vcnav_unit_tests(io vcnav_io ZLIB::ZLIB PNG::PNG)
 vcnav_unit_tests(preprocess vcnav_io) # preprocessing on real CT (needs io to load it) and on the phantoms
 
 # CLI integration tests: tests/cli/*.sh, each run with VCNAV_CLI and VCNAV_SHARED_DATA set.

@@ -62,4 +62,49 @@ expect2 "path and eye" "$T/vol.mha" --path "$T/path.json" --frame 0 $CAM -o "$T/
 expect2 "missing up" "$T/vol.mha" --eye 0,0,0 --forward 1,0,0 -o "$T/x.png"
 expect2 "missing volume" "$T/none.mha" $CAM -o "$T/x.png"
 expect2 "no volume" $CAM -o "$T/x.png"
+
+# Outputs (DESIGN.md sec. 6). A full disk in the middle of the PNG: exit 2, the earlier file kept.
+. "$(dirname "$0")/lib/full_disk.sh"
+BIG="--size 256x256 $CAM"
+"$CLI" render "$T/vol.mha" $BIG -o "$T/r.png" > /dev/null || fail "render 256x256 exited $?"
+cp "$T/r.png" "$T/r.before"
+png_kib=$(( $(stat -c %s "$T/r.png") / 1024 ))
+full_disk_render() { # full_disk_render WHAT KIB ARGS...: exit 2 with one line, r.png as before
+  local what=$1 kib=$2; shift 2
+  full_disk "$kib" "$CLI" render "$T/vol.mha" $BIG "$@" > /dev/null 2> "$T/err"
+  local rc=$?
+  [ $rc -eq 2 ] || fail "$what: exit $rc, expected 2 ($(head -c 300 "$T/err"))"
+  [ "$(wc -l < "$T/err")" -eq 1 ] || fail "$what: expected one stderr line, got: $(cat "$T/err")"
+  cmp -s "$T/r.png" "$T/r.before" || fail "$what: r.png was changed"
+  no_temporaries "$T"
+}
+[ "$png_kib" -ge 2 ] || fail "the 256x256 PNG is too small ($png_kib KiB) to fill a disk in its middle"
+full_disk_render "disk full in the PNG" $((png_kib / 2)) -o "$T/r.png"
+grep -q "cannot write $T/r.png: File too large" "$T/err" || fail "the error does not name r.png: $(cat "$T/err")"
+full_disk_render "disk full in a new PNG" $((png_kib / 2)) -o "$T/new.png"
+[ ! -e "$T/new.png" ] || fail "a failed render left new.png"
+# The depth map fails after the PNG was written: neither is put in place.
+full_disk_render "disk full in the depth map" $((png_kib + 8)) -o "$T/r.png" --depth-out "$T/d.mha"
+[ ! -e "$T/d.mha" ] || fail "a failed render left d.mha"
+# Every output is checked before the work: nothing written when one cannot be.
+mkdir "$T/isdir.mha"
+expect2 "depth map in a missing folder" "$T/vol.mha" $CAM -o "$T/r.png" --depth-out "$T/none/d.mha"
+expect2 "depth map onto a folder" "$T/vol.mha" $CAM -o "$T/r.png" --depth-out "$T/isdir.mha"
+expect2 "depth map named .png" "$T/vol.mha" $CAM -o "$T/r.png" --depth-out "$T/d.png"
+expect2 "same path twice" "$T/vol.mha" $CAM -o "$T/r.png" --depth-out "$T/r.png"
+expect2 "image named .jpg" "$T/vol.mha" $CAM -o "$T/x.jpg"
+expect2 "image named .mha" "$T/vol.mha" $CAM -o "$T/x.mha"
+cmp -s "$T/r.png" "$T/r.before" || fail "a refused render changed r.png"
+[ ! -e "$T/d.png" ] && [ ! -e "$T/x.jpg" ] && [ ! -e "$T/x.mha" ] || fail "a refused render wrote a file"
+no_temporaries "$T"
+
+# A FIFO given as a path or transfer function is refused at once, not read forever.
+mkfifo "$T/fifo.json"
+for opt in "--path $T/fifo.json --frame 0" "$CAM --tf $T/fifo.json"; do
+  timeout 10 "$CLI" render "$T/vol.mha" $opt -o "$T/f.png" > /dev/null 2> "$T/err"
+  rc=$?
+  [ $rc -eq 2 ] || fail "render $opt (a FIFO): exit $rc, expected 2 (124: it blocked)"
+  grep -q "fifo.json: not a regular file" "$T/err" || fail "FIFO: $(cat "$T/err")"
+  [ "$(wc -l < "$T/err")" -eq 1 ] || fail "FIFO: more than one stderr line"
+done
 echo "render CLI tests passed"
