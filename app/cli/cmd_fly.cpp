@@ -37,7 +37,7 @@ const char* kUsage =
     "  -o PATH.json         the recorded flight (DESIGN.md sec. 5 path file)\n"
     "  --direction D        antegrade (along the centerline's order, rectum to cecum; default)\n"
     "                       or retrograde\n"
-    "  --speed MM_PER_S     autopilot speed (default 20, at most 150)\n"
+    "  --speed MM_PER_S     autopilot speed, 1..150 (default 20)\n"
     "  --fps N              recorded frames per second (default 30, at most 1000)\n"
     "  --continue-segments  jump over collapsed segments instead of stopping\n";
 
@@ -91,8 +91,11 @@ int cmdFly(const ArgList& argv) {
     else
         throw UsageError("--direction must be antegrade or retrograde, got '" + dir + "'");
     o.speed = args.number("--speed", 20.0);
-    if (!(o.speed > 0.0) || o.speed > o.params.maxSpeed)
-        throw UsageError("--speed must be in (0, " + std::to_string(static_cast<int>(o.params.maxSpeed)) + "] mm/s");
+    // At least 1 mm/s, as in the GUI: far below it the autopilot's stall rule (less than 0.05
+    // voxel of progress in a second) stops the flight with a false "no progress possible", and
+    // a flight of a metre would take days of simulated time.
+    if (!(o.speed >= 1.0) || o.speed > o.params.maxSpeed)
+        throw UsageError("--speed must be between 1 and " + std::to_string(static_cast<int>(o.params.maxSpeed)) + " mm/s");
     o.fps = args.number("--fps", 30.0);
     if (!(o.fps > 0.0) || o.fps > 1000.0) throw UsageError("--fps must be in (0, 1000]");
     o.continueSegments = args.flag("--continue-segments");

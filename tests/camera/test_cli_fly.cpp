@@ -61,9 +61,11 @@ TEST(CliFly, BadInputIsAOneLineErrorWithExitCode2) {
     EXPECT_NE(log.find("usage: vcnav-cli fly"), std::string::npos);
     EXPECT_EQ(test::runCommand(cli + " fly " + (tmp / "missing").string() + " -o " + (tmp / "o.json").string(), &log), 2);
     EXPECT_EQ(test::runCommand(cli + " fly " + tmp.path().string(), &log), 2) << log; // no -o
-    EXPECT_EQ(test::runCommand(cli + " fly x -o y --direction sideways", &log), 2);
-    EXPECT_EQ(test::runCommand(cli + " fly x -o y --speed -3", &log), 2);
-    EXPECT_EQ(test::runCommand(cli + " fly x -o y --fps 0", &log), 2);
+    EXPECT_EQ(test::runCommand(cli + " fly x -o y.json --direction sideways", &log), 2);
+    EXPECT_EQ(test::runCommand(cli + " fly x -o y.json --speed -3", &log), 2);
+    EXPECT_EQ(test::runCommand(cli + " fly x -o y.json --speed 0.0001", &log), 2); // once a false "no progress" stop
+    EXPECT_NE(log.find("--speed must be between 1 and 150"), std::string::npos) << log;
+    EXPECT_EQ(test::runCommand(cli + " fly x -o y.json --fps 0", &log), 2);
     EXPECT_FALSE(std::filesystem::exists(tmp / "o.json"));
 }
 
