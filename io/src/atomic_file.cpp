@@ -75,12 +75,14 @@ void writeAllOrThrow(int fd, std::string_view bytes, const fs::path& target) {
     }
 }
 
-void writeFileAtomic(const fs::path& path, std::string_view bytes) {
+void writeFileAtomic(const fs::path& path, std::string_view bytes) { writeFileAtomic(path, {bytes}); }
+
+void writeFileAtomic(const fs::path& path, std::initializer_list<std::string_view> parts) {
     writeViaTemporary(path, [&](const fs::path& tmp) {
         const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
         if (fd < 0) throw FileError("cannot write " + path.string() + ": " + std::strerror(errno));
         try {
-            writeAllOrThrow(fd, bytes, path);
+            for (const std::string_view bytes : parts) writeAllOrThrow(fd, bytes, path);
         } catch (...) {
             ::close(fd);
             throw;

@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 
 namespace vcnav::io {
@@ -29,18 +28,12 @@ template <> const char* metaType<std::int16_t>() { return "MET_SHORT"; }
 template <> const char* metaType<std::uint8_t>() { return "MET_UCHAR"; }
 template <> const char* metaType<float>() { return "MET_FLOAT"; }
 
-void writeStream(const fs::path& tmp, const fs::path& target, const std::string& header, const void* data,
-                 std::size_t bytes) {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw FileError("cannot write " + target.string() + ": cannot create a file in its folder");
-    out.write(header.data(), static_cast<std::streamsize>(header.size()));
-    // Little-endian hosts only (x86-64, aarch64): MetaImage data is written as BinaryDataByteOrderMSB False.
-    const char* p = static_cast<const char*>(data);
-    constexpr std::size_t kChunk = 64u << 20;
-    for (std::size_t done = 0; done < bytes && out; done += kChunk)
-        out.write(p + done, static_cast<std::streamsize>(std::min(kChunk, bytes - done)));
-    out.flush();
-    if (!out) throw FileError("cannot write " + target.string() + ": write failed (disk full?)");
+// Little-endian hosts only (x86-64, aarch64): MetaImage data is written as BinaryDataByteOrderMSB
+// False. The header and the voxels straight from the caller's buffer, through writeFileAtomic's
+// checked writes (every write, fsync and close checked: a full disk that delayed allocation
+// reports only at fsync is an error too).
+void writeHeaderAndData(const fs::path& path, const std::string& header, const void* data, std::size_t bytes) {
+    writeFileAtomic(path, {std::string_view(header), std::string_view(static_cast<const char*>(data), bytes)});
 }
 
 template <class T> void writeImage3(const fs::path& path, const Image3<T>& img) {
@@ -67,9 +60,7 @@ template <class T> void writeImage3(const fs::path& path, const Image3<T>& img) 
     }
     h << "ElementType = " << metaType<T>() << "\nElementDataFile = LOCAL\n";
     const std::string header = h.str();
-    writeViaTemporary(path, [&](const fs::path& tmp) {
-        writeStream(tmp, path, header, img.data(), img.size() * sizeof(T));
-    });
+    writeHeaderAndData(path, header, img.data(), img.size() * sizeof(T));
 }
 
 } // namespace
@@ -88,9 +79,7 @@ void writeMha2D(const fs::path& path, const std::vector<float>& pixels, int widt
          "ElementSpacing = 1 1\nDimSize = "
       << width << ' ' << height << "\nElementType = MET_FLOAT\nElementDataFile = LOCAL\n";
     const std::string header = h.str();
-    writeViaTemporary(path, [&](const fs::path& tmp) {
-        writeStream(tmp, path, header, pixels.data(), pixels.size() * sizeof(float));
-    });
+    writeHeaderAndData(path, header, pixels.data(), pixels.size() * sizeof(float));
 }
 
 } // namespace vcnav::io

@@ -133,6 +133,24 @@ TEST(Mha, WriteIntoMissingFolderFailsAndLeavesNoTemporary) {
     EXPECT_EQ(n, 1);
 }
 
+TEST(Mha, WriteFailureThrowsKeepsTheTargetAndLeavesNoTemporary) {
+    TempDir dir;
+    const Volume small = test::patternVolume(Grid::uniform({2, 2, 2}, {1, 1, 1}));
+    const Volume big = test::patternVolume(Grid::uniform({40, 40, 40}, {1, 1, 1})); // 128000 bytes of voxels
+    writeMha(dir / "v.mha", small);
+    const std::string before = test::slurp(dir / "v.mha");
+    {
+        const test::FileSizeLimit limit(50000); // the disk fills in the middle of the voxels
+        EXPECT_THROW(writeMha(dir / "v.mha", big), FileError);
+        EXPECT_THROW(writeMha(dir / "new.mha", big), FileError);
+        EXPECT_THROW(writeMha2D(dir / "d.mha", std::vector<float>(200 * 200, 1.0f), 200, 200), FileError);
+    }
+    EXPECT_EQ(test::slurp(dir / "v.mha"), before);
+    EXPECT_EQ(test::folderEntries(dir.path()), std::vector<std::string>{"v.mha"});
+    writeMha(dir / "v.mha", big); // and without the limit the same write goes through
+    EXPECT_EQ(loadVolume(dir / "v.mha").volume.at(39, 39, 39), big.at(39, 39, 39));
+}
+
 TEST(Png, HeaderAndSize) {
     TempDir dir;
     std::vector<std::uint8_t> rgba(5 * 3 * 4);

@@ -4,6 +4,7 @@
 // leaves either the old file or the new one, never a half-written file.
 #include <filesystem>
 #include <functional>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -13,6 +14,8 @@ namespace vcnav::io {
 
 // Writes bytes to path atomically. Throws FileError naming the path on failure.
 void writeFileAtomic(const std::filesystem::path& path, std::string_view bytes);
+// The same for a file made of several pieces, written one after another (no copy into one buffer).
+void writeFileAtomic(const std::filesystem::path& path, std::initializer_list<std::string_view> parts);
 
 // Writes all of bytes to the open file descriptor fd (retrying short writes and EINTR). Throws
 // FileError "cannot write <target>: <reason>" when a write fails (ENOSPC, EFBIG, EIO, ...).
