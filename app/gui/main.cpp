@@ -9,6 +9,9 @@
 
 #include <QApplication>
 #include <QSettings>
+#include <QStandardPaths>
+
+#include <filesystem>
 #include <QSurfaceFormat>
 #include <QVTKOpenGLNativeWidget.h>
 
@@ -38,6 +41,17 @@ int main(int argc, char** argv) {
     initApplication();
     try {
         auto backend = engineBackend();
+        // QSettings opens its file in its constructor: a FIFO (or a device) there would block the
+        // start for good (found by a GUI bad-input audit), so anything but a regular file is an error.
+        {
+            const QString conf = QStandardPaths::writableLocation(QStandardPaths::GenericConfigLocation) + QLatin1Char('/') +
+                                 QCoreApplication::organizationName() + QLatin1Char('/') +
+                                 QCoreApplication::applicationName() + QStringLiteral(".conf");
+            std::error_code ec;
+            const auto st = std::filesystem::status(conf.toStdString(), ec);
+            if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+                throw vcnav::InputError("the settings file " + conf.toStdString() + " is not a regular file; remove it");
+        }
         QSettings qs;
         AppController app(*backend, AppSettings::load(qs));
         MainWindow window(app);
@@ -47,6 +61,9 @@ int main(int argc, char** argv) {
         QObject::connect(&script, &ScriptRunner::done, &qapp, [](int code) { QApplication::exit(code); });
         script.start();
         return QApplication::exec();
+    } catch (const vcnav::InputError& e) {
+        std::fprintf(stderr, "vcnav: %s\n", e.what());
+        return 2;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "vcnav: internal error: %s\n", e.what());
         return 1;

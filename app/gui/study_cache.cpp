@@ -7,6 +7,8 @@
 #include <QDirIterator>
 #include <QFile>
 #include <QFileInfo>
+
+#include <filesystem>
 #include <QSaveFile>
 #include <QStandardPaths>
 
@@ -102,9 +104,12 @@ public:
             n -= chunk;
         }
     }
+    // A count of elements of at least one byte each: never more than the bytes left in the file,
+    // so a damaged length cannot make the reader allocate (and zero) gigabytes before it fails.
     std::uint64_t count() {
         const auto n = pod<std::uint64_t>();
-        if (n > kMaxCount) throw ReadError{};
+        const qint64 left = d_.size() - d_.pos();
+        if (n > kMaxCount || left < 0 || n > static_cast<std::uint64_t>(left)) throw ReadError{};
         return n;
     }
     std::string str() {
@@ -237,6 +242,9 @@ QString StudyCache::fileFor(const QString& key) const {
 }
 
 std::optional<Study> StudyCache::load(const QString& key) const {
+    // Only a regular file: opening a FIFO put there would block the loader thread for good.
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(fileFor(key).toStdString(), ec)) return std::nullopt;
     QFile f(fileFor(key));
     if (!f.open(QIODevice::ReadOnly)) return std::nullopt;
     try {

@@ -19,6 +19,8 @@
 #include <QTest>
 #include <QVTKOpenGLNativeWidget.h>
 
+#include <sys/stat.h> // mkfifo
+
 using namespace vcnav;
 using namespace vcnav::gui;
 using vcnav::gui::test::waitFor;
@@ -100,6 +102,29 @@ private slots:
         }
         QVERIFY(!cache.load(key).has_value());
         QVERIFY(!QFile::exists(cache.fileFor(key)));
+        // A damaged length (the title's, 8 GiB) is a miss at once, not an 8 GiB allocation.
+        QVERIFY(cache.store(key, s));
+        {
+            QFile f(cache.fileFor(key));
+            QVERIFY(f.open(QIODevice::ReadWrite));
+            const QByteArray all = f.readAll();
+            const QByteArray title("tube");
+            const int at = all.indexOf(title) - 8; // the u64 length before the title's bytes
+            QVERIFY(at > 0);
+            const std::uint64_t huge = std::uint64_t{8} << 30;
+            f.seek(at);
+            f.write(reinterpret_cast<const char*>(&huge), sizeof huge);
+        }
+        QElapsedTimer t;
+        t.start();
+        QVERIFY(!cache.load(key).has_value());
+        QVERIFY2(t.elapsed() < 2000, "the damaged length was read as a size");
+        // An entry that is not a regular file (a FIFO) is a miss, without blocking on it.
+        QFile::remove(cache.fileFor(key));
+        QCOMPARE(::mkfifo(cache.fileFor(key).toLocal8Bit().constData(), 0600), 0);
+        QVERIFY(!cache.load(key).has_value());
+        QVERIFY(cache.store(key, s)); // QSaveFile renames its new file over it
+        QVERIFY(cache.load(key).has_value());
     }
 
     void openGood() {
