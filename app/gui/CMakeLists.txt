@@ -14,8 +14,9 @@ file(GLOB _gui_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_
 list(REMOVE_ITEM _gui_srcs ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(vcnav_gui STATIC ${_gui_srcs} ${CMAKE_CURRENT_SOURCE_DIR}/resources/vcnav.qrc)
 target_include_directories(vcnav_gui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(ZLIB REQUIRED) # the study cache's CRC-32
 target_link_libraries(vcnav_gui PUBLIC vcnav_engine vcnav_camera vcnav_io Qt5::Widgets Qt5::Concurrent
-                                       OpenMP::OpenMP_CXX ${VTK_LIBRARIES})
+                                       OpenMP::OpenMP_CXX ${VTK_LIBRARIES} PRIVATE ZLIB::ZLIB)
 vcnav_strict_warnings(vcnav_gui)
 # VTK's and Qt's headers are not ours: -Wold-style-cast and friends stay on our code only.
 target_compile_options(vcnav_gui PRIVATE -Wno-pedantic)

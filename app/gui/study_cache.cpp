@@ -9,6 +9,8 @@
 #include <QFileInfo>
 
 #include <filesystem>
+
+#include <zlib.h>
 #include <QSaveFile>
 #include <QStandardPaths>
 
@@ -19,7 +21,7 @@ namespace vcnav::gui {
 namespace {
 
 constexpr char kMagic[8] = {'V', 'C', 'N', 'C', 'A', 'C', 'H', 'E'};
-constexpr std::uint32_t kVersion = 2;
+constexpr std::uint32_t kVersion = 3; // 3: a CRC-32 of every byte before it ends the entry
 constexpr std::uint32_t kByteOrderMark = 0x01020304u;
 // Any count read from a file is checked against this before allocating (a damaged file must
 // not make us allocate terabytes).
@@ -38,6 +40,7 @@ public:
         while (ok_ && n > 0) {
             const std::size_t chunk = std::min<std::size_t>(n, std::size_t{1} << 30);
             ok_ = d_.write(c, static_cast<qint64>(chunk)) == static_cast<qint64>(chunk);
+            crc_ = ::crc32(crc_, reinterpret_cast<const Bytef*>(c), static_cast<uInt>(chunk));
             c += chunk;
             n -= chunk;
         }
@@ -78,10 +81,12 @@ public:
         pod(static_cast<std::int32_t>(s.slices));
     }
     [[nodiscard]] bool ok() const { return ok_; }
+    [[nodiscard]] std::uint32_t crc() const { return static_cast<std::uint32_t>(crc_); }
 
 private:
     QIODevice& d_;
     bool ok_ = true;
+    uLong crc_ = ::crc32(0L, Z_NULL, 0); // of every byte written so far
 };
 
 struct ReadError {};
@@ -100,6 +105,7 @@ public:
         while (n > 0) {
             const std::size_t chunk = std::min<std::size_t>(n, std::size_t{1} << 30);
             if (d_.read(c, static_cast<qint64>(chunk)) != static_cast<qint64>(chunk)) throw ReadError{};
+            crc_ = ::crc32(crc_, reinterpret_cast<const Bytef*>(c), static_cast<uInt>(chunk));
             c += chunk;
             n -= chunk;
         }
@@ -163,9 +169,11 @@ public:
         s.slices = pod<std::int32_t>();
         return s;
     }
+    [[nodiscard]] std::uint32_t crc() const { return static_cast<std::uint32_t>(crc_); }
 
 private:
     QIODevice& d_;
+    uLong crc_ = ::crc32(0L, Z_NULL, 0); // of every byte read so far
 };
 
 void addFileStamp(QCryptographicHash& h, const QFileInfo& fi) {
@@ -306,6 +314,10 @@ std::optional<Study> StudyCache::load(const QString& key) const {
             c.reason = r.str();
         }
         if (r.pod<std::uint32_t>() != kByteOrderMark) throw ReadError{};
+        // Damage that keeps the structure (a flipped voxel, a field's float) is caught here:
+        // found by a GUI bad-input audit, such entries loaded as a black view or garbage slices.
+        const std::uint32_t crc = r.crc();
+        if (r.pod<std::uint32_t>() != crc || f.bytesAvailable() != 0) throw ReadError{};
         s.fromCache = true;
         return s;
     } catch (...) {
@@ -377,6 +389,7 @@ bool StudyCache::store(const QString& key, const Study& s) const {
         w.str(c.reason);
     }
     w.pod(kByteOrderMark);
+    w.pod(w.crc());
     if (!w.ok()) {
         f.cancelWriting();
         return false;

@@ -102,6 +102,21 @@ private slots:
         }
         QVERIFY(!cache.load(key).has_value());
         QVERIFY(!QFile::exists(cache.fileFor(key)));
+        // One flipped byte in the middle (the voxels: the structure still reads) is a miss too:
+        // the entry's CRC-32. Such an entry once opened as garbage slices or a black view.
+        QVERIFY(cache.store(key, s));
+        {
+            QFile f(cache.fileFor(key));
+            QVERIFY(f.open(QIODevice::ReadWrite));
+            const qint64 mid = f.size() / 2;
+            f.seek(mid);
+            char c = 0;
+            QVERIFY(f.getChar(&c));
+            f.seek(mid);
+            QVERIFY(f.putChar(static_cast<char>(c ^ 0x10)));
+        }
+        QVERIFY(!cache.load(key).has_value());
+        QVERIFY(!QFile::exists(cache.fileFor(key)));
         // A damaged length (the title's, 8 GiB) is a miss at once, not an 8 GiB allocation.
         QVERIFY(cache.store(key, s));
         {
