@@ -66,9 +66,14 @@ void ScriptRunner::onFrame() {
         finish();
         return;
     }
-    // The flight ended (a still camera requests no more frames), or there is no flight.
+    // The flight ended (a still camera requests no more frames), or there is no flight. While
+    // the autopilot flies or a path plays the flight goes on even when no frame is in work: a
+    // frame that renders faster than the ticker's interval leaves the renderer idle between
+    // ticks (found by a GUI audit: a 64x64 view ended such a run after 3 frames, exit 0).
     QTimer::singleShot(0, this, [this] {
-        if (!finishing_ && !app_.frames().busy()) finish();
+        const FlightController& fl = app_.flight();
+        const bool flightGoesOn = fl.mode() == FlightController::Mode::Autopilot || fl.playing();
+        if (!finishing_ && !flightGoesOn && !app_.frames().busy()) finish();
     });
 }
 

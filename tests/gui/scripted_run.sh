@@ -64,4 +64,20 @@ run_app 50 "$tmp/tube.mha" --frames 2 --size 160x120 --screenshot "$tmp/shot.png
 [ $rc -eq 2 ] || fail "replacing a screenshot without --overwrite gave exit $rc"
 grep -q "exists" "$tmp/err" || fail "no 'exists' message: $(cat "$tmp/err")"
 [ "$(md5sum <"$tmp/shot.png")" = "$before" ] || fail "the existing screenshot was changed"
+
+# A path played to its end without --frames, in a view so small that a frame renders faster
+# than the ticker's interval: the run lasts the whole path (1.5 s at one 1/30 s step per frame:
+# about 45 frames). It once ended after 3 frames with exit 0 (script.cpp took the idle renderer
+# between two ticks for the end of the flight).
+"$cli" phantom colon --scale 0.3 -o "$tmp/tube2.mha" --path-out "$tmp/full.json" >/dev/null || fail "writing the path"
+python3 - "$tmp/full.json" "$tmp/short.json" <<'PY' || fail "writing the short path"
+import json, sys
+p = json.load(open(sys.argv[1]))
+p["frames"] = [dict(p["frames"][0], t=0.0), dict(p["frames"][1], t=1.5)]
+json.dump(p, open(sys.argv[2], "w"))
+PY
+run_app 60 "$tmp/tube.mha" --play "$tmp/short.json" --size 32x32 --endo-only --quit
+[ $rc -eq 0 ] || fail "playback gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
+frames=$(sed -n 's/^vcnav: \([0-9]*\) frames in.*/\1/p' "$tmp/out")
+[ -n "$frames" ] && [ "$frames" -ge 40 ] || fail "the playback ended early: $(cat "$tmp/out")"
 echo "OK"
