@@ -85,6 +85,8 @@ struct MetaHeader {
     std::string dataFile;
     std::int64_t headerSize = 0; // MetaIO's HeaderSize (bytes to skip in an external file, -1: data at the end)
     std::array<std::vector<double>, 3> rect; // our exact rectilinear coordinates (empty: uniform axis)
+    // The voxels are in one external file (not a printf pattern or a LIST of slice files).
+    bool oneDataFile() const { return dataFile.find('%') == std::string::npos && dataFile.rfind("LIST", 0) != 0; }
 };
 
 std::vector<std::string> words(const std::string& v) {
@@ -285,8 +287,7 @@ LoadedVolume loadItkVolume(const fs::path& path, const std::string& format) {
     // Uncompressed MetaImage data must be as large as the header says (MetaIO itself accepts
     // a short file); checked before the voxel buffer is allocated.
     const std::size_t count = static_cast<std::size_t>(dims64[0] * dims64[1] * dims64[2]);
-    if (format == "mha" && meta.compressed && meta.dataFile.find('%') == std::string::npos &&
-        meta.dataFile.rfind("LIST", 0) != 0) {
+    if (format == "mha" && meta.compressed && (meta.local || meta.oneDataFile())) {
         // MetaIO inflates without checking the result: damaged or uncompressed data came back
         // as uninitialised memory. The stream must inflate to exactly the voxels.
         const auto need = static_cast<std::uint64_t>(count) * io->GetComponentSize();
@@ -301,7 +302,7 @@ LoadedVolume loadItkVolume(const fs::path& path, const std::string& format) {
         std::string dataName = path.string();
         if (meta.local) {
             have = bytes - std::min<std::uintmax_t>(bytes, meta.headerBytes);
-        } else if (meta.dataFile.find('%') == std::string::npos && meta.dataFile.rfind("LIST", 0) != 0) {
+        } else if (meta.oneDataFile()) {
             const fs::path data = path.parent_path() / meta.dataFile;
             dataName = data.string();
             have = fileSizeOrThrow(data);
