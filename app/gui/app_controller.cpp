@@ -1,6 +1,7 @@
 #include "app_controller.hpp"
 
 #include "vcnav/engine/errors.hpp"
+#include "vcnav/io/atomic_file.hpp"
 
 #include <QApplication>
 #include <QDir>
@@ -12,6 +13,7 @@
 #include <QtConcurrent/QtConcurrentRun>
 
 #include <algorithm>
+#include <filesystem>
 
 // Q_INIT_RESOURCE declares a function: it must be used outside any namespace.
 static void initVcnavResources() { Q_INIT_RESOURCE(vcnav); }
@@ -120,6 +122,7 @@ void AppController::open(const QString& path, std::optional<std::string> seriesU
     r.useCache = useCache_;
     r.askSeries = askSeries_;
     pendingPath_ = path;
+    lastOpen_ = r;
     loader_.start(r);
 }
 
@@ -142,6 +145,16 @@ void AppController::onStudy(std::shared_ptr<const Study> study) {
         emit statusChanged();
         requestFrame();
     } catch (const std::exception& e) {
+        // A cache entry whose CRC-32 holds but whose fields fail the renderer's checks (written
+        // so by a bug, or by another version) would fail the same way at every opening: the
+        // study is loaded and preprocessed again instead, and the new entry replaces it. Once
+        // per opening, so that a study that fails when freshly built still reports its error.
+        if (study->fromCache && lastOpen_.useCache && study->source == lastOpen_.path) {
+            lastOpen_.useCache = false;
+            emit statusMessage(tr("The cached copy of the study could not be shown; preprocessing it again"));
+            loader_.start(lastOpen_);
+            return;
+        }
         emit errorOccurred(tr("Cannot show the study"), QString::fromStdString(e.what()));
     }
 }
@@ -347,13 +360,21 @@ bool AppController::openPath(const QString& path) {
     }
 }
 
+namespace {
+// A QImage's pixels as tightly packed RGBA rows (what Backend::writePng takes).
+std::vector<std::uint8_t> rgbaOf(const QImage& image) {
+    const QImage rgba = image.convertToFormat(QImage::Format_RGBA8888);
+    std::vector<std::uint8_t> px(static_cast<std::size_t>(rgba.width()) * rgba.height() * 4);
+    for (int y = 0; y < rgba.height(); ++y)
+        std::copy_n(rgba.constScanLine(y), rgba.width() * 4, px.data() + static_cast<std::size_t>(y) * rgba.width() * 4);
+    return px;
+}
+} // namespace
+
 bool AppController::saveImage(const QString& path, const QImage& image) {
     try {
-        const QImage rgba = image.convertToFormat(QImage::Format_RGBA8888);
-        std::vector<std::uint8_t> px(static_cast<std::size_t>(rgba.width()) * rgba.height() * 4);
-        for (int y = 0; y < rgba.height(); ++y)
-            std::copy_n(rgba.constScanLine(y), rgba.width() * 4, px.data() + static_cast<std::size_t>(y) * rgba.width() * 4);
-        backend_.writePng(path.toStdString(), px, rgba.width(), rgba.height());
+        const std::vector<std::uint8_t> px = rgbaOf(image);
+        backend_.writePng(path.toStdString(), px, image.width(), image.height());
         return true;
     } catch (const std::exception& e) {
         emit errorOccurred(tr("Cannot save the image"), QString::fromStdString(e.what()));
@@ -361,16 +382,49 @@ bool AppController::saveImage(const QString& path, const QImage& image) {
     }
 }
 
-void AppController::saveViewScreenshot(const QString& path, QSize size) {
+void AppController::saveViewScreenshot(const QString& path, QSize size, const std::vector<NamedImage>& with) {
     if (!study_) {
         emit errorOccurred(tr("Cannot save the screenshot"), tr("No study is open."));
         return;
     }
     if (size.isEmpty()) size = viewSize_;
+    // Every file of the set is staged (checked: its folder exists, no two are one file) before
+    // any work, written under a temporary name beside its target, and renamed into place only
+    // when all were written: a second file that cannot be written (a full disk) leaves neither.
+    auto tx = std::make_shared<io::OutputTransaction>();
+    auto files = std::make_shared<std::vector<std::pair<std::filesystem::path, std::vector<std::uint8_t>>>>();
+    QStringList targets;
+    std::vector<QSize> sizes;
+    std::filesystem::path viewFile;
+    try {
+        viewFile = tx->stageFile(path.toStdString());
+        targets << path;
+        for (const NamedImage& n : with) {
+            files->emplace_back(tx->stageFile(n.path.toStdString()), rgbaOf(n.image));
+            sizes.push_back(n.image.size());
+            targets << n.path;
+        }
+    } catch (const std::exception& e) {
+        emit errorOccurred(tr("Cannot save the screenshot"), QString::fromStdString(e.what()));
+        return;
+    }
+    auto writeAll = [this, tx, files, sizes, viewFile](const std::vector<std::uint8_t>& view, QSize viewSize) {
+        tx->write([&] {
+            backend_.writePng(viewFile, view, viewSize.width(), viewSize.height());
+            for (std::size_t i = 0; i < files->size(); ++i)
+                backend_.writePng((*files)[i].first, (*files)[i].second, sizes[i].width(), sizes[i].height());
+        });
+    };
     const ViewParams shown = currentView();
     if (!lastImage_.isNull() && lastImage_.size() == size && last_.view.pose.eye == shown.pose.eye &&
         last_.view.pose.forward == shown.pose.forward) {
-        if (saveImage(path, lastImage_)) emit screenshotSaved(path);
+        try {
+            writeAll(rgbaOf(lastImage_), lastImage_.size());
+        } catch (const std::exception& e) {
+            emit errorOccurred(tr("Cannot save the screenshot"), QString::fromStdString(e.what()));
+            return;
+        }
+        for (const QString& t : targets) emit screenshotSaved(t);
         return;
     }
     // Offscreen, by the same engine, with its own renderer (a first frame: no LEAP history).
@@ -382,13 +436,13 @@ void AppController::saveViewScreenshot(const QString& path, QSize size) {
     auto field = field_;
     const TransferFunction tf = tf_;
     shot_.waitForFinished();
-    shot_ = QtConcurrent::run([this, path, view, rs, study, field, tf] {
+    shot_ = QtConcurrent::run([this, targets, view, rs, study, field, tf, writeAll] {
         QString error;
         try {
             auto r = backend_.makeRenderer(study->pre.renderVolume, field ? *field : study->pre.renderDistance, tf);
             Frame f;
             r->render(view, rs, f, nullptr);
-            backend_.writePng(path.toStdString(), f.rgba, f.width, f.height);
+            writeAll(f.rgba, QSize(f.width, f.height));
         } catch (const std::bad_alloc&) {
             error = tr("Not enough memory for an image of %1 x %2.").arg(view.width).arg(view.height);
         } catch (const std::exception& e) {
@@ -396,11 +450,11 @@ void AppController::saveViewScreenshot(const QString& path, QSize size) {
         }
         QMetaObject::invokeMethod(
             this,
-            [this, path, error] {
-                if (error.isEmpty())
-                    emit screenshotSaved(path);
-                else
+            [this, targets, error] {
+                if (!error.isEmpty())
                     emit errorOccurred(tr("Cannot save the screenshot"), error);
+                else
+                    for (const QString& t : targets) emit screenshotSaved(t);
             },
             Qt::QueuedConnection);
     });

@@ -88,8 +88,13 @@ public:
     bool openPath(const QString& path);
     // The endoluminal view as PNG: size empty = the last frame as shown; otherwise rendered
     // offscreen at that size by the same engine, in the background (screenshotSaved or
-    // errorOccurred follow).
-    void saveViewScreenshot(const QString& path, QSize size = {});
+    // errorOccurred follow). `with`: more images saved in the same set (the window's, for a
+    // scripted run): all files are written or none is; screenshotSaved follows for each.
+    struct NamedImage {
+        QString path;
+        QImage image;
+    };
+    void saveViewScreenshot(const QString& path, QSize size = {}, const std::vector<NamedImage>& with = {});
     bool saveImage(const QString& path, const QImage& image);
     [[nodiscard]] QString recoveryFile() const;
 
@@ -102,6 +107,7 @@ signals:
     void seriesChoice(const vcnav::io::SeriesInfo& loaded, const std::vector<vcnav::io::SeriesInfo>& others);
     void errorOccurred(const QString& title, const QString& message);
     void screenshotSaved(const QString& path);
+    void statusMessage(const QString& message); // for the status bar
     void openCancelled();
 
 private:
@@ -134,6 +140,7 @@ private:
     std::uint64_t displayed_ = 0;
     double fps_ = 0.0;
     QString pendingPath_;
+    OpenRequest lastOpen_; // the last open(), for opening again without the cache
     QFuture<void> shot_;  // the offscreen screenshot in flight
     QFuture<void> build_; // a renderer being built for a new transfer function (installRenderer)
     bool buildAgain_ = false;

@@ -28,6 +28,9 @@ CommandLine parseCommandLine(const QStringList& args, bool* help) {
     if (help) *help = false;
     auto value = [&](int& i, const QString& opt) -> QString {
         if (i + 1 >= args.size()) throw InputError(opt.toStdString() + " needs a value");
+        // An empty value ('--screenshot ""', say, from a script's unset variable) is an error,
+        // not "no screenshot": the run would end without the output the caller asked for.
+        if (args[i + 1].isEmpty()) throw InputError(opt.toStdString() + " needs a value, not an empty string");
         return args[++i];
     };
     for (int i = 1; i < args.size(); ++i) {
@@ -75,6 +78,10 @@ CommandLine parseCommandLine(const QStringList& args, bool* help) {
             c.noCache = true;
         } else if (a.startsWith(QLatin1Char('-')) && a.size() > 1) {
             throw InputError("unknown option '" + a.toStdString() + "' (see vcnav --help)");
+        } else if (a.isEmpty()) {
+            // "" would open the built-in phantom (the empty path's meaning inside the
+            // application) where the caller meant a study.
+            throw InputError("the volume path is empty (give none to open the built-in phantom)");
         } else if (c.volume.isEmpty()) {
             c.volume = a;
         } else {

@@ -70,6 +70,8 @@ MainWindow::MainWindow(AppController& app, QWidget* parent) : QMainWindow(parent
             [this](const QString& title, const QString& msg) { showError(this, title, msg); });
     connect(&app_, &AppController::screenshotSaved, this,
             [this](const QString& path) { statusBar()->showMessage(tr("Saved %1").arg(path), 5000); });
+    connect(&app_, &AppController::statusMessage, this,
+            [this](const QString& message) { statusBar()->showMessage(message, 8000); });
     connect(&app_, &AppController::openCancelled, this,
             [this] { statusBar()->showMessage(tr("Opening cancelled"), 5000); });
     connect(&app_, &AppController::seriesChoice, this, &MainWindow::onSeriesChoice);

@@ -99,15 +99,19 @@ void ScriptRunner::finish() {
         }
         return confirmOverwrite(&window_, path);
     };
-    if (!cl_.windowScreenshot.isEmpty() && allowed(cl_.windowScreenshot) && !failed_) {
+    const bool window = !cl_.windowScreenshot.isEmpty() && allowed(cl_.windowScreenshot) && !failed_;
+    const bool view = !cl_.screenshot.isEmpty() && !failed_ && allowed(cl_.screenshot);
+    if (view) {
+        // Both screenshots as one set (written together or not at all).
+        std::vector<AppController::NamedImage> with;
+        if (window) with.push_back({cl_.windowScreenshot, window_.grab().toImage()});
+        pendingShots_ += 1 + static_cast<int>(with.size());
+        app_.saveViewScreenshot(cl_.screenshot, app_.lastImage().size(), with);
+    } else if (window && !failed_) {
         if (app_.saveImage(cl_.windowScreenshot, window_.grab().toImage())) {
             std::printf("vcnav: wrote %s\n", qPrintable(cl_.windowScreenshot));
             std::fflush(stdout);
         }
-    }
-    if (!cl_.screenshot.isEmpty() && !failed_ && allowed(cl_.screenshot)) {
-        ++pendingShots_;
-        app_.saveViewScreenshot(cl_.screenshot, app_.lastImage().size());
     }
     maybeQuit();
 }

@@ -65,6 +65,34 @@ run_app 50 "$tmp/tube.mha" --frames 2 --size 160x120 --screenshot "$tmp/shot.png
 grep -q "exists" "$tmp/err" || fail "no 'exists' message: $(cat "$tmp/err")"
 [ "$(md5sum <"$tmp/shot.png")" = "$before" ] || fail "the existing screenshot was changed"
 
+# Both screenshots are one set: written together or not at all. A view screenshot that cannot be
+# written (its folder is missing; a full disk) leaves no window screenshot either, where the
+# window's was once written first and kept.
+. "$(dirname "$0")/../cli/lib/full_disk.sh"
+mkdir "$tmp/shots"
+run_app 50 "$tmp/tube.mha" --frames 2 --size 160x120 --window-screenshot "$tmp/shots/win.png" \
+  --screenshot "$tmp/missing/view.png" --quit
+[ $rc -eq 2 ] || fail "a screenshot into a missing folder gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
+[ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "missing folder: not one line: $(cat "$tmp/err")"
+[ ! -e "$tmp/shots/win.png" ] || fail "the window screenshot was written without the view's"
+run_app 50 "$tmp/tube.mha" --frames 2 --size 160x120 --window-screenshot "$tmp/shots/win.png" \
+  --screenshot "$tmp/shots/view.png" --quit
+[ $rc -eq 0 ] || fail "two screenshots gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
+win_kib=$(( $(stat -c %s "$tmp/shots/win.png") / 1024 )); view_kib=$(( $(stat -c %s "$tmp/shots/view.png") / 1024 ))
+rm -f "$tmp/shots/win.png" "$tmp/shots/view.png"
+if [ "$win_kib" -gt $(( view_kib + 8 )) ]; then
+  # Every file limited to between the two sizes: the view's PNG fits, the window's does not.
+  limit=$(( view_kib + 4 ))
+  MESA_SHADER_CACHE_DISABLE=true full_disk "$limit" timeout 50 "$exe" "$tmp/tube.mha" --frames 2 --size 160x120 \
+    --window-screenshot "$tmp/shots/win.png" --screenshot "$tmp/shots/view.png" --quit >"$tmp/out" 2>"$tmp/err"; rc=$?
+  [ $rc -eq 2 ] || fail "a full disk gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
+  [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "full disk: not one line: $(cat "$tmp/err")"
+  [ ! -e "$tmp/shots/view.png" ] && [ ! -e "$tmp/shots/win.png" ] || fail "a screenshot was left on a full disk: $(ls "$tmp/shots")"
+  no_temporaries "$tmp/shots"
+else
+  echo "note: the window screenshot ($win_kib KiB) is not larger than the view's ($view_kib KiB); full-disk case not run"
+fi
+
 # A path played to its end without --frames, in a view so small that a frame renders faster
 # than the ticker's interval: the run lasts the whole path (1.5 s at one 1/30 s step per frame:
 # about 45 frames). It once ended after 3 frames with exit 0 (script.cpp took the idle renderer

@@ -60,7 +60,9 @@ private slots:
         for (const QStringList& bad : {QStringList{"vcnav", "--frames", "0"}, QStringList{"vcnav", "--frames"},
                                        QStringList{"vcnav", "--autopilot", "sideways"}, QStringList{"vcnav", "--bogus"},
                                        QStringList{"vcnav", "a.mha", "b.mha"}, QStringList{"vcnav", "--screenshot", "x.jpg"},
-                                       QStringList{"vcnav", "--size", "10x10"}})
+                                       QStringList{"vcnav", "--size", "10x10"}, QStringList{"vcnav", ""},
+                                       QStringList{"vcnav", "--screenshot", ""}, QStringList{"vcnav", "--play", ""},
+                                       QStringList{"vcnav", "--window-screenshot", ""}, QStringList{"vcnav", "--series", ""}})
             QVERIFY_EXCEPTION_THROWN((void)parseCommandLine(bad), InputError);
         bool help = false;
         (void)parseCommandLine({"vcnav", "--help"}, &help);
@@ -162,6 +164,42 @@ private slots:
         QVERIFY(waitFor([&] { return changed.count() == 1; }));
         QVERIFY(app->study()->fromCache);
         QCOMPARE(b.preprocessCalls.load(), 1);
+    }
+
+    // A cache entry with a right CRC-32 whose fields fail the renderer's checks (here a render
+    // field on another grid) is preprocessed again and replaced, not an error at every opening.
+    void cacheEntryFailingChecksIsRebuilt() {
+        const QString file = path("tube-recache.mha");
+        io::writeMha(file.toStdString(), test::tubeVolume());
+        test::TestBackend b;
+        auto app = std::make_unique<AppController>(b, AppSettings{});
+        app->setViewSize(QSize(64, 48));
+        QSignalSpy changed(app.get(), &AppController::studyChanged);
+        QSignalSpy errors(app.get(), &AppController::errorOccurred);
+        app->open(file);
+        QVERIFY(waitFor([&] { return changed.count() == 1; }));
+        QCOMPARE(b.preprocessCalls.load(), 1);
+        StudyCache cache;
+        PreprocessOptions options;
+        options.tf = app->study()->tf;
+        const QString key = StudyCache::makeKey(file, "", options);
+        auto entry = cache.load(key);
+        QVERIFY(entry.has_value());
+        const auto dims = entry->pre.renderVolume.grid().dims();
+        entry->pre.renderDistance = FloatField(Grid::uniform({dims[0] + 1, dims[1], dims[2]}, glm::dvec3(1.0)), 1.0f);
+        QVERIFY(cache.store(key, *entry));
+        app->open(file);
+        QVERIFY(waitFor([&] { return changed.count() == 2; }));
+        QCOMPARE(errors.count(), 0);
+        QVERIFY(!app->study()->fromCache);
+        QCOMPARE(b.preprocessCalls.load(), 2);
+        QVERIFY(waitFor([&] { return app->framesDisplayed() > 0; }));
+        // The entry written again opens from the cache.
+        app->open(file);
+        QVERIFY(waitFor([&] { return changed.count() == 3; }));
+        QVERIFY(app->study()->fromCache);
+        QCOMPARE(b.preprocessCalls.load(), 2);
+        QCOMPARE(errors.count(), 0);
     }
 
     void openBadFile() {
