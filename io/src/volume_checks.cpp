@@ -61,25 +61,22 @@ std::uint64_t streamBytes(const fs::path& path, std::uint64_t offset, bool infla
     } end{&z};
     bool ended = false; // the current member reached its end (and passed its check)
     bool eof = false;
+    // More of the file behind the z.avail_in bytes not yet consumed (moved to the buffer's start).
+    auto refill = [&] {
+        if (z.avail_in > 0) std::memmove(inBuf.data(), z.next_in, z.avail_in);
+        in.read(reinterpret_cast<char*>(inBuf.data()) + z.avail_in, static_cast<std::streamsize>(inBuf.size() - z.avail_in));
+        const auto n = static_cast<std::size_t>(in.gcount());
+        eof = n == 0;
+        z.next_in = inBuf.data();
+        z.avail_in += static_cast<uInt>(n);
+    };
     for (;;) {
-        if (z.avail_in == 0 && !eof) {
-            const std::size_t n = readSome();
-            if (n == 0) eof = true;
-            z.next_in = inBuf.data();
-            z.avail_in = static_cast<uInt>(n);
-        }
+        if (z.avail_in == 0 && !eof) refill();
         if (z.avail_in == 0 && eof) break;
         if (ended) {
-            // Another member follows only if the next bytes are gzip's magic.
+            // Another member follows only if the next two bytes are gzip's magic.
             if (z.avail_in < 2 && !eof) {
-                // Keep the byte and read more behind it.
-                std::memmove(inBuf.data(), z.next_in, z.avail_in);
-                in.read(reinterpret_cast<char*>(inBuf.data()) + z.avail_in,
-                        static_cast<std::streamsize>(inBuf.size() - z.avail_in));
-                const auto n = static_cast<std::size_t>(in.gcount());
-                if (n == 0) eof = true;
-                z.next_in = inBuf.data();
-                z.avail_in += static_cast<uInt>(n);
+                refill();
                 continue;
             }
             if (z.avail_in < 2 || z.next_in[0] != 0x1f || z.next_in[1] != 0x8b) break;
@@ -282,13 +279,19 @@ void checkNifti(const fs::path& path) {
         // The voxel bytes of this chunk: [voxOffset, voxOffset + need) within [start, start + n).
         const std::uint64_t lo = std::max<std::uint64_t>(start, voxOffset);
         const std::uint64_t hi = std::min<std::uint64_t>(start + n, voxOffset + need);
-        for (std::uint64_t q = lo; q < hi; ++q) {
-            partial[partialN++] = p[q - start];
+        // A voxel split between two chunks is put together in `partial`; the others are read
+        // where they lie.
+        const unsigned char* q = p + (lo - start);
+        const unsigned char* const qEnd = p + (hi - start);
+        while (partialN > 0 && q < qEnd) {
+            partial[partialN++] = *q++;
             if (partialN == voxelBytes) {
                 checkFloat(partial);
                 partialN = 0;
             }
         }
+        for (; qEnd - q >= static_cast<std::ptrdiff_t>(voxelBytes); q += voxelBytes) checkFloat(q);
+        while (q < qEnd) partial[partialN++] = *q++;
     };
     if (gz) {
         streamBytes(path, 0, true, false, sink);

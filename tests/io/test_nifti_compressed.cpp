@@ -135,6 +135,31 @@ TEST(Nifti, FloatVoxelsMustBeFinite) {
     expectInputError(dir / "inf.nii", "not finite");
 }
 
+// Float voxels that arrive split between inflated chunks (here gzip members of 7 bytes each, so
+// that almost every voxel straddles two) are checked whole, with the right voxel number.
+TEST(Nifti, FloatVoxelsSplitBetweenChunksAreCheckedWhole) {
+    TempDir dir;
+    Nifti1 n;
+    n.datatype = 16;
+    for (std::size_t i = 0; i < n.count(); ++i) n.floats.push_back(static_cast<float>(i) - 500.0f);
+    auto members = [](const std::string& all) {
+        std::string gz = gzipOf(all.substr(0, 352));
+        for (std::size_t at = 352; at < all.size(); at += 7) gz += gzipOf(all.substr(at, 7));
+        return gz;
+    };
+    test::spit(dir / "ok.nii.gz", members(n.bytes()));
+    const LoadedVolume l = loadVolume(dir / "ok.nii.gz");
+    EXPECT_EQ(l.volume.at(5, 4, 3), static_cast<std::int16_t>(n.count() - 1 - 500));
+    EXPECT_EQ(l.volume.at(1, 0, 0), static_cast<std::int16_t>(1 - 500));
+    for (const std::size_t bad : {std::size_t{0}, std::size_t{1}, std::size_t{38}, n.count() - 1}) {
+        SCOPED_TRACE(bad);
+        Nifti1 m = n;
+        m.floats[bad] = std::numeric_limits<float>::quiet_NaN();
+        test::spit(dir / "nan.nii.gz", members(m.bytes()));
+        expectInputError(dir / "nan.nii.gz", "voxel " + std::to_string(bad) + " is not finite");
+    }
+}
+
 TEST(Nifti, TruncatedOrLyingDataIsAnError) {
     TempDir dir;
     const std::string good = shortVolume().bytes();
