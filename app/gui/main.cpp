@@ -9,7 +9,6 @@
 
 #include <QApplication>
 #include <QSettings>
-#include <QStandardPaths>
 
 #include <filesystem>
 #include <QSurfaceFormat>
@@ -42,17 +41,15 @@ int main(int argc, char** argv) {
     try {
         auto backend = engineBackend();
         // QSettings opens its file in its constructor: a FIFO (or a device) there would block the
-        // start for good (found by a GUI bad-input audit), so anything but a regular file is an error.
-        {
-            const QString conf = QStandardPaths::writableLocation(QStandardPaths::GenericConfigLocation) + QLatin1Char('/') +
-                                 QCoreApplication::organizationName() + QLatin1Char('/') +
-                                 QCoreApplication::applicationName() + QStringLiteral(".conf");
-            std::error_code ec;
-            const auto st = std::filesystem::status(conf.toStdString(), ec);
-            if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
-                throw vcnav::InputError("the settings file " + conf.toStdString() + " is not a regular file; remove it");
-        }
-        QSettings qs;
+        // start for good (found by a GUI bad-input audit), so anything but a regular file is an
+        // error. The file checked is the file read and written (AppSettings::file; a default
+        // QSettings would also read organisation-wide and /etc/xdg fallbacks, unchecked).
+        const QString conf = AppSettings::file();
+        std::error_code ec;
+        const auto st = std::filesystem::status(conf.toStdString(), ec);
+        if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+            throw vcnav::InputError("the settings file " + conf.toStdString() + " is not a regular file; remove it");
+        QSettings qs(conf, QSettings::IniFormat);
         AppController app(*backend, AppSettings::load(qs));
         MainWindow window(app);
         window.show();

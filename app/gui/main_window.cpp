@@ -586,7 +586,7 @@ void MainWindow::saveSettings() {
     auto& s = app_.mutableSettings();
     s.geometry = saveGeometry();
     s.windowState = layoutToSave();
-    QSettings qs;
+    QSettings qs(AppSettings::file(), QSettings::IniFormat);
     s.save(qs);
 }
 

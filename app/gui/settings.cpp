@@ -1,6 +1,8 @@
 #include "settings.hpp"
 
+#include <QCoreApplication>
 #include <QFileInfo>
+#include <QStandardPaths>
 #include <QSettings>
 
 #include <algorithm>
@@ -22,6 +24,12 @@ std::optional<RenderMode> modeFromName(const QString& name) {
     for (RenderMode m : {RenderMode::PRC, RenderMode::DFB, RenderMode::LEAP, RenderMode::ORACLE})
         if (name.compare(QLatin1String(modeName(m)), Qt::CaseInsensitive) == 0) return m;
     return std::nullopt;
+}
+
+QString AppSettings::file() {
+    return QStandardPaths::writableLocation(QStandardPaths::GenericConfigLocation) + QLatin1Char('/') +
+           QCoreApplication::organizationName() + QLatin1Char('/') + QCoreApplication::applicationName() +
+           QStringLiteral(".conf");
 }
 
 AppSettings AppSettings::load(QSettings& s) {

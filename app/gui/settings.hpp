@@ -29,6 +29,10 @@ struct AppSettings {
     QStringList recentFiles;
     static constexpr int kMaxRecent = 8;
 
+    // The one settings file (INI), both read and written through it: the path Qt gives a native
+    // QSettings of this organisation and application on Linux, named so that it can be checked
+    // before QSettings opens it (main.cpp).
+    static QString file();
     static AppSettings load(QSettings& s);
     void save(QSettings& s) const;
     void addRecent(const QString& path);

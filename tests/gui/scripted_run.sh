@@ -65,6 +65,23 @@ run_app 50 "$tmp/tube.mha" --frames 2 --size 160x120 --screenshot "$tmp/shot.png
 grep -q "exists" "$tmp/err" || fail "no 'exists' message: $(cat "$tmp/err")"
 [ "$(md5sum <"$tmp/shot.png")" = "$before" ] || fail "the existing screenshot was changed"
 
+# The settings file: read from $XDG_CONFIG_HOME/vcnav/vcnav.conf (the render mode named there is
+# the run's), left as it was by a scripted run; one that is not a regular file (a FIFO blocked
+# QSettings for good) is one line and exit 2.
+mkdir -p "$tmp/config/vcnav"
+printf '[view]\nrenderMode=dfb\n' >"$tmp/config/vcnav/vcnav.conf"
+conf_before=$(md5sum <"$tmp/config/vcnav/vcnav.conf")
+run_app 50 "$tmp/tube.mha" --frames 2 --size 64x48 --quit
+[ $rc -eq 0 ] || fail "a run with a settings file gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
+grep -q "mode dfb" "$tmp/out" || fail "the settings file's render mode was not used: $(cat "$tmp/out")"
+[ "$(md5sum <"$tmp/config/vcnav/vcnav.conf")" = "$conf_before" ] || fail "a scripted run changed the settings file"
+rm "$tmp/config/vcnav/vcnav.conf"
+mkfifo "$tmp/config/vcnav/vcnav.conf"
+run_app 20 "$tmp/tube.mha" --frames 2 --size 64x48 --quit
+[ $rc -eq 2 ] || fail "a FIFO as the settings file gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
+[ "$(wc -l <"$tmp/err")" -eq 1 ] && grep -q "not a regular file" "$tmp/err" || fail "FIFO settings: $(cat "$tmp/err")"
+rm "$tmp/config/vcnav/vcnav.conf"
+
 # Both screenshots are one set: written together or not at all. A view screenshot that cannot be
 # written (its folder is missing; a full disk) leaves no window screenshot either, where the
 # window's was once written first and kept.
