@@ -71,11 +71,16 @@ AppController::AppController(Backend& backend, AppSettings settings, QObject* pa
     flight_.setSpeed(settings_.speedMmPerS);
     flight_.setRecordingSink([this](const Path& p) {
         // The recovery copy: a crash loses at most the last second of a recording (issue 8).
+        // Only the frames added since the last copy are formatted here (PathText); the file is
+        // written off the GUI thread. Writing the whole path here, every second, held the GUI
+        // thread for about 250 ms per second an hour into a recording (108000 frames, 12 MB).
         try {
-            QDir().mkpath(QFileInfo(recoveryFile()).absolutePath());
-            Path copy = p;
-            copy.fovDeg = settings_.fovDeg;
-            backend_.writePath(recoveryFile().toStdString(), copy);
+            if (flight_.recordingNumber() != recoveryRecording_) {
+                recoveryText_.reset();
+                recoveryRecording_ = flight_.recordingNumber();
+            }
+            recoveryText_.update(p);
+            writeRecoveryCopy(recoveryText_.text(p, settings_.fovDeg));
         } catch (const std::exception&) {
             // The recording itself is in memory; losing the recovery copy is not worth an
             // interruption in the middle of a flight.
@@ -102,10 +107,53 @@ AppController::AppController(Backend& backend, AppSettings settings, QObject* pa
 }
 
 AppController::~AppController() {
+    waitForRecoveryCopy();
     shot_.waitForFinished();
     build_.waitForFinished();
     loader_.cancel();
     loader_.wait();
+}
+
+// One writer at a time, off the GUI thread; a copy that arrives while one is being written
+// waits, and only the newest waiting copy is written (each holds the whole recording).
+void AppController::writeRecoveryCopy(std::string text) {
+    {
+        std::lock_guard<std::mutex> lock(recoveryMutex_);
+        recoveryNext_ = std::move(text);
+        recoveryWaiting_ = true;
+        if (recoveryWriting_) return; // the running writer takes it next
+        recoveryWriting_ = true;
+    }
+    const std::filesystem::path file = recoveryFile().toStdString();
+    recoveryJob_ = QtConcurrent::run([this, file] {
+        for (;;) {
+            std::string next;
+            {
+                std::lock_guard<std::mutex> lock(recoveryMutex_);
+                if (!recoveryWaiting_) {
+                    recoveryWriting_ = false;
+                    return;
+                }
+                next.swap(recoveryNext_);
+                recoveryWaiting_ = false;
+            }
+            try {
+                std::error_code ec;
+                std::filesystem::create_directories(file.parent_path(), ec);
+                io::writeFileAtomic(file, next);
+            } catch (const std::exception&) {
+                // As above: the recording is in memory; the next copy tries again.
+            }
+        }
+    });
+}
+
+void AppController::waitForRecoveryCopy() {
+    for (;;) {
+        recoveryJob_.waitForFinished();
+        std::lock_guard<std::mutex> lock(recoveryMutex_);
+        if (!recoveryWriting_) return;
+    }
 }
 
 QString AppController::recoveryFile() const {

@@ -12,6 +12,8 @@
 #include "settings.hpp"
 #include "study_loader.hpp"
 
+#include "vcnav/io/json_files.hpp"
+
 #include <QElapsedTimer>
 #include <QFuture>
 #include <QImage>
@@ -19,7 +21,10 @@
 #include <QSize>
 #include <QTimer>
 
+#include <cstdint>
 #include <memory>
+#include <mutex>
+#include <string>
 #include <vector>
 
 namespace vcnav::gui {
@@ -97,6 +102,8 @@ public:
     void saveViewScreenshot(const QString& path, QSize size = {}, const std::vector<NamedImage>& with = {});
     bool saveImage(const QString& path, const QImage& image);
     [[nodiscard]] QString recoveryFile() const;
+    // Until the recovery copies handed to the background writer are on disk (tests, closing).
+    void waitForRecoveryCopy();
 
 signals:
     void studyChanged();
@@ -141,6 +148,14 @@ private:
     double fps_ = 0.0;
     QString pendingPath_;
     OpenRequest lastOpen_; // the last open(), for opening again without the cache
+    // The recording's recovery copy: its text kept between copies, and one background writer.
+    void writeRecoveryCopy(std::string text);
+    io::PathText recoveryText_;
+    std::uint64_t recoveryRecording_ = 0;
+    std::mutex recoveryMutex_;
+    std::string recoveryNext_;
+    bool recoveryWaiting_ = false, recoveryWriting_ = false;
+    QFuture<void> recoveryJob_;
     QFuture<void> shot_;  // the offscreen screenshot in flight
     QFuture<void> build_; // a renderer being built for a new transfer function (installRenderer)
     bool buildAgain_ = false;

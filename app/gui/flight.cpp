@@ -146,6 +146,7 @@ void FlightController::moveTo(glm::dvec3 world) {
 
 void FlightController::startRecording() {
     recorded_.frames.clear();
+    ++recordingNumber_;
     recordT_ = 0.0;
     lastSink_ = 0.0;
     recording_ = true;

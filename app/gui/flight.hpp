@@ -6,6 +6,7 @@
 
 #include <QObject>
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 
@@ -67,6 +68,8 @@ public:
     void stopRecording();
     [[nodiscard]] bool recording() const { return recording_; }
     [[nodiscard]] const Path& recorded() const { return recorded_; }
+    // Counts the recordings started: a sink that keeps state per recording tells them apart.
+    [[nodiscard]] std::uint64_t recordingNumber() const { return recordingNumber_; }
     void setFovForRecording(double fovDeg) { recorded_.fovDeg = fovDeg; }
     // Called about once per second while recording, and at stop (the owner saves a recovery
     // copy so that a crash loses at most the last second).
@@ -107,6 +110,7 @@ private:
     double heldForward_ = 0.0, heldTurn_ = 0.0;
     double pendingYaw_ = 0.0, pendingPitch_ = 0.0;
     bool recording_ = false;
+    std::uint64_t recordingNumber_ = 0;
     double recordT_ = 0.0, lastSink_ = 0.0;
     Path recorded_;
     std::function<void(const Path&)> sink_;

@@ -190,21 +190,48 @@ Path readPath(const fs::path& file) {
     }
 }
 
-std::string serializePath(const Path& path) {
-    if (!(std::isfinite(path.fovDeg) && path.fovDeg > 0.0 && path.fovDeg < 180.0))
+namespace {
+std::string pathHeader(double fovDeg) {
+    if (!(std::isfinite(fovDeg) && fovDeg > 0.0 && fovDeg < 180.0))
         throw JsonError("path: fov_deg must lie in (0, 180) degrees");
-    std::string out;
+    return "{ \"format\": \"vcnav-path\", \"version\": 1, \"space\": \"world-mm\", \"fov_deg\": " + num(fovDeg) +
+           ",\n  \"frames\": [";
+}
+// Frame i of a path, with the separator before it.
+void appendFrame(std::string& out, std::size_t i, const PathFrame& f) {
+    out += i == 0 ? "\n" : ",\n";
+    out += "    { \"t\": " + num(f.t) + ", \"eye\": " + vec(f.pose.eye) + ", \"forward\": " + vec(f.pose.forward) +
+           ", \"up\": " + vec(f.pose.up) + " }";
+}
+constexpr std::string_view kPathFooter = "\n  ] }\n";
+} // namespace
+
+std::string serializePath(const Path& path) {
+    std::string out = pathHeader(path.fovDeg);
     out.reserve(64 + path.frames.size() * 160);
-    out += "{ \"format\": \"vcnav-path\", \"version\": 1, \"space\": \"world-mm\", \"fov_deg\": " +
-           num(path.fovDeg) + ",\n  \"frames\": [";
-    for (std::size_t i = 0; i < path.frames.size(); ++i) {
-        const auto& f = path.frames[i];
-        out += i == 0 ? "\n" : ",\n";
-        out += "    { \"t\": " + num(f.t) + ", \"eye\": " + vec(f.pose.eye) + ", \"forward\": " +
-               vec(f.pose.forward) + ", \"up\": " + vec(f.pose.up) + " }";
-    }
-    out += "\n  ] }\n";
+    for (std::size_t i = 0; i < path.frames.size(); ++i) appendFrame(out, i, path.frames[i]);
+    out += kPathFooter;
     return out;
+}
+
+void PathText::update(const Path& path) {
+    const std::size_t keep = path.frames.empty() ? 0 : path.frames.size() - 1; // the last may change
+    if (keep < formatted_) reset(); // a shorter path: another one
+    for (; formatted_ < keep; ++formatted_) appendFrame(frames_, formatted_, path.frames[formatted_]);
+}
+
+std::string PathText::text(const Path& path, double fovDeg) const {
+    std::string out = pathHeader(fovDeg);
+    out.reserve(out.size() + frames_.size() + 256);
+    out += frames_;
+    for (std::size_t i = formatted_; i < path.frames.size(); ++i) appendFrame(out, i, path.frames[i]);
+    out += kPathFooter;
+    return out;
+}
+
+void PathText::reset() {
+    frames_.clear();
+    formatted_ = 0;
 }
 
 void writePath(const fs::path& file, const Path& path) { writeFileAtomic(file, serializePath(path)); }

@@ -13,3 +13,10 @@ vcnav_strict_warnings(bench_distance_transform)
 add_executable(bench_preprocess bench_preprocess.cpp)
 target_link_libraries(bench_preprocess PRIVATE vcnav_engine)
 vcnav_strict_warnings(bench_preprocess)
+
+# The GUI's recovery copy of a recording (rewritten every second): the whole path serialised
+# each time against PathText's incremental text (Google Benchmark).
+find_package(benchmark REQUIRED)
+add_executable(bench_recovery_copy bench_recovery_copy.cpp)
+target_link_libraries(bench_recovery_copy PRIVATE vcnav_io benchmark::benchmark)
+vcnav_strict_warnings(bench_recovery_copy)

@@ -287,20 +287,37 @@ private slots:
         QVERIFY(app);
         auto& fl = app->flight();
         app->setLockstep(true); // one 1/30 s step per displayed frame: a deterministic flight
-        fl.startRecording();
-        fl.startAutopilot(Autopilot::Antegrade);
-        app->requestFrame();
-        QVERIFY(waitFor([&] { return fl.recorded().frames.size() >= 40; }, 30000));
-        fl.stopAutopilot();
-        fl.stopRecording();
+        // A recording of at least `frames` frames flown on autopilot.
+        auto record = [&](Autopilot direction, std::size_t frames) {
+            fl.startRecording();
+            fl.startAutopilot(direction);
+            app->requestFrame();
+            const bool enough = waitFor([&] { return fl.recorded().frames.size() >= frames; }, 30000);
+            fl.stopAutopilot();
+            fl.stopRecording();
+            return enough;
+        };
+        QVERIFY(record(Autopilot::Antegrade, 40));
         const Path rec = fl.recorded();
         QVERIFY(rec.frames.back().t > 1.0);
         QVERIFY(glm::length(rec.frames.back().pose.eye - rec.frames.front().pose.eye) > 5.0);
-        // The recovery copy was written while recording.
+        // The recovery copy was written while recording (off the GUI thread, from the text kept
+        // between copies); the last one, at the stop, is the whole recording.
+        app->waitForRecoveryCopy();
         QVERIFY(QFile::exists(app->recoveryFile()));
-        QVERIFY(io::readPath(app->recoveryFile().toStdString()).frames.size() >= 30);
+        const Path recovered = io::readPath(app->recoveryFile().toStdString());
+        QCOMPARE(recovered.frames.size(), rec.frames.size());
+        for (std::size_t i = 0; i < rec.frames.size(); ++i) {
+            QCOMPARE(recovered.frames[i].t, rec.frames[i].t);
+            QVERIFY(glm::length(recovered.frames[i].pose.eye - rec.frames[i].pose.eye) < 1e-9);
+        }
         const QString file = path("flight.json");
         QVERIFY(app->saveRecording(file));
+        // A second recording replaces the copy with its own frames only.
+        QVERIFY(record(Autopilot::Retrograde, 5));
+        app->waitForRecoveryCopy();
+        QCOMPARE(io::readPath(app->recoveryFile().toStdString()).frames.size(), fl.recorded().frames.size());
+        QVERIFY(fl.recorded().frames.size() < rec.frames.size());
         const Path back = io::readPath(file.toStdString());
         QCOMPARE(back.frames.size(), rec.frames.size());
 

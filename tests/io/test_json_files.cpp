@@ -138,6 +138,35 @@ TEST(PathJson, LargePathIsFine) {
     EXPECT_EQ(q.frames.back().pose.eye, p.frames.back().pose.eye);
 }
 
+// A recording's text built up a few frames at a time, with its last frame replaced between
+// updates (a second change within one tick does that), equals serializePath's at every step;
+// a shorter path (a new recording) starts again, and reset() does too.
+TEST(PathText, GrowsAsSerializePathWrites) {
+    Path p;
+    p.fovDeg = 80.0;
+    PathText text;
+    EXPECT_EQ(text.text(p, 80.0), serializePath(p));
+    for (int i = 0; i < 200; ++i) {
+        p.frames.push_back({i / 30.0, {{i * 0.25, 1.0 / 3.0, -2}, {0, 0.6, 0.8}, {0, 0.8, -0.6}}});
+        if (i % 7 == 3) p.frames.back().pose.eye.x += 0.125; // the last frame changed in its tick
+        if (i % 5 == 0) text.update(p);
+        if (i % 11 == 0) p.frames.back().pose.eye.y = 1e-7 * i; // changed after the update
+        ASSERT_EQ(text.text(p, 80.0), serializePath(p)) << "after frame " << i;
+    }
+    EXPECT_EQ(parsePath(text.text(p, 80.0)).frames.size(), 200u);
+    Path q = p;
+    q.fovDeg = 60.0;
+    EXPECT_EQ(text.text(p, 60.0), serializePath(q));
+    q.frames.resize(20);
+    q.frames[5].pose.eye.z = 99.0; // another recording, shorter than the one formatted
+    text.update(q);
+    EXPECT_EQ(text.text(q, 60.0), serializePath(q));
+    text.reset();
+    text.update(q);
+    EXPECT_EQ(text.text(q, 60.0), serializePath(q));
+    EXPECT_THROW((void)text.text(q, 200.0), JsonError);
+}
+
 TEST(TransferFunctionJson, ParseAndRoundTrip) {
     const char* text = R"({ "format": "vcnav-tf", "version": 1, "opacity_unit_mm": 1.5, "comment": "ignored",
       "opacity": [[-1024, 0.0], [-750, 0.0], [-450, 1.0], [3071, 1.0]],

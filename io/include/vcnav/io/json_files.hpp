@@ -16,6 +16,23 @@ namespace vcnav::io {
 [[nodiscard]] std::string serializePath(const Path& path);
 void writePath(const std::filesystem::path& file, const Path& path);
 
+// The text of a path file that grows frame by frame (a recording, whose recovery copy is
+// rewritten every second): each update() formats only the frames added since the last one, so
+// a copy of an hour's recording (108000 frames, 12 MB) costs a copy of its text (1.8 ms), not
+// its formatting (191 ms; tests/benchmarks/bench_recovery_copy, 2026-12-21). text(path, path.fovDeg) == serializePath(path) for the path last
+// given to update(), as long as the frames before its last one are the ones formatted before
+// (the last may still change: it is formatted in text()). reset() for another path.
+class PathText {
+public:
+    void update(const Path& path);
+    [[nodiscard]] std::string text(const Path& path, double fovDeg) const; // with fov_deg = fovDeg
+    void reset();
+
+private:
+    std::string frames_;     // frames [0, formatted_) as serializePath writes them
+    std::size_t formatted_ = 0;
+};
+
 [[nodiscard]] TransferFunction parseTransferFunction(std::string_view json);
 [[nodiscard]] TransferFunction readTransferFunction(const std::filesystem::path& file);
 [[nodiscard]] std::string serializeTransferFunction(const TransferFunction& tf);
