@@ -2,6 +2,7 @@
 // top of AppController, run the script when one is given.
 #include "app_controller.hpp"
 #include "command_line.hpp"
+#include "gl_environment.hpp"
 #include "main_window.hpp"
 #include "script.hpp"
 
@@ -15,6 +16,7 @@
 #include <QVTKOpenGLNativeWidget.h>
 
 #include <cstdio>
+#include <string>
 
 int main(int argc, char** argv) {
     using namespace vcnav::gui;
@@ -34,6 +36,9 @@ int main(int argc, char** argv) {
         return 2;
     }
 
+    // Before any OpenGL context: Mesa's shader cache on a full disk crashes the driver.
+    if (const std::string note = turnOffMesaShaderCacheIfDiskLow(); !note.empty())
+        std::fprintf(stderr, "vcnav: note: %s\n", note.c_str());
     // Before QApplication: VTK's OpenGL2 views need a core-profile context of their own format.
     QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
     QApplication qapp(argc, argv);

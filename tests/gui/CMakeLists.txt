@@ -22,7 +22,7 @@ function(vcnav_gui_test name)
 endfunction()
 
 vcnav_gui_test(test_gui_controller
-  commandLine cacheRoundTrip cacheEntryFailingChecksIsRebuilt openGood openBadFile preprocessCancel autopilotStartStop
+  commandLine cacheRoundTrip cacheEntryFailingChecksIsRebuilt mesaShaderCacheOffOnLowDisk openGood openBadFile preprocessCancel autopilotStartStop
   recordAndPlayBack viewScreenshot tfPresetBuildsOffTheGuiThread eventLoopRespondsWhileRendering)
 vcnav_gui_test(test_gui_window
   badFileShowsMessageBoxAndAppKeepsWorking endoOnlyHidesSideViews flyAndExport mprClickMovesCamera)

@@ -82,6 +82,21 @@ run_app 20 "$tmp/tube.mha" --frames 2 --size 64x48 --quit
 [ "$(wc -l <"$tmp/err")" -eq 1 ] && grep -q "not a regular file" "$tmp/err" || fail "FIFO settings: $(cat "$tmp/err")"
 rm "$tmp/config/vcnav/vcnav.conf"
 
+# A full disk under the cache folder: Mesa's shader cache crashed the driver there (SIGBUS,
+# exit 135); the application turns that cache off and says so. The full disk is a 1 MiB tmpfs
+# in a private mount namespace (unshare: gone with the process); without one, not run.
+if unshare -m true 2>/dev/null || unshare -rm true 2>/dev/null; then
+  u="unshare -m"; unshare -m true 2>/dev/null || u="unshare -rm"
+  mkdir -p "$tmp/fullcache"
+  $u bash -c 'mount -t tmpfs -o size=1M tmpfs "$1" && { head -c 2M /dev/zero >"$1/fill" 2>/dev/null; true; } &&
+    env -u MESA_SHADER_CACHE_DISABLE -u MESA_GLSL_CACHE_DISABLE -u MESA_SHADER_CACHE_DIR XDG_CACHE_HOME="$1" \
+    timeout 50 "$2" "$3" --frames 2 --size 64x48 --quit' _ "$tmp/fullcache" "$exe" "$tmp/tube.mha" >"$tmp/out" 2>"$tmp/err"; rc=$?
+  [ $rc -eq 0 ] || fail "a full cache disk gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
+  grep -q "shader cache is off" "$tmp/err" || fail "no note about the shader cache: $(cat "$tmp/err")"
+else
+  echo "note: no private mount namespace here (unshare); the full cache disk case was not run"
+fi
+
 # Both screenshots are one set: written together or not at all. A view screenshot that cannot be
 # written (its folder is missing; a full disk) leaves no window screenshot either, where the
 # window's was once written first and kept.

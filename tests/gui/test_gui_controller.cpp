@@ -3,6 +3,7 @@
 // event loop running while frames render.
 #include "app_controller.hpp"
 #include "command_line.hpp"
+#include "gl_environment.hpp"
 #include "study_cache.hpp"
 #include "test_backend.hpp"
 
@@ -20,6 +21,8 @@
 #include <QVTKOpenGLNativeWidget.h>
 
 #include <sys/stat.h> // mkfifo
+
+#include <limits>
 
 using namespace vcnav;
 using namespace vcnav::gui;
@@ -200,6 +203,33 @@ private slots:
         QVERIFY(app->study()->fromCache);
         QCOMPARE(b.preprocessCalls.load(), 2);
         QCOMPARE(errors.count(), 0);
+    }
+
+    // Mesa's shader cache is turned off where its disk is (nearly) full, and only there; a
+    // user's own setting is kept.
+    void mesaShaderCacheOffOnLowDisk() {
+        const QByteArray keepDir = qgetenv("MESA_SHADER_CACHE_DIR"), keepOff = qgetenv("MESA_SHADER_CACHE_DISABLE"),
+                         keepGlsl = qgetenv("MESA_GLSL_CACHE_DISABLE");
+        qputenv("MESA_SHADER_CACHE_DISABLE", ""); // empty: unset, as Mesa reads it
+        qunsetenv("MESA_GLSL_CACHE_DISABLE");
+        qputenv("MESA_SHADER_CACHE_DIR", path("mesa/not/made/yet").toLocal8Bit());
+        QCOMPARE(QString::fromStdString(turnOffMesaShaderCacheIfDiskLow(0)), QString());
+        QVERIFY(qgetenv("MESA_SHADER_CACHE_DISABLE").isEmpty());
+        const std::string note = turnOffMesaShaderCacheIfDiskLow(std::numeric_limits<std::uint64_t>::max());
+        QVERIFY2(note.find(dir_.path().toStdString()) != std::string::npos, note.c_str()); // the folder that exists
+        QCOMPARE(qgetenv("MESA_SHADER_CACHE_DISABLE"), QByteArray("true"));
+        QCOMPARE(qgetenv("MESA_GLSL_CACHE_DISABLE"), QByteArray("true"));
+        qputenv("MESA_SHADER_CACHE_DISABLE", "false");
+        qunsetenv("MESA_GLSL_CACHE_DISABLE");
+        QCOMPARE(QString::fromStdString(turnOffMesaShaderCacheIfDiskLow(std::numeric_limits<std::uint64_t>::max())), QString());
+        QCOMPARE(qgetenv("MESA_SHADER_CACHE_DISABLE"), QByteArray("false"));
+        auto restore = [](const char* name, const QByteArray& v) {
+            if (v.isNull()) qunsetenv(name);
+            else qputenv(name, v);
+        };
+        restore("MESA_SHADER_CACHE_DIR", keepDir);
+        restore("MESA_SHADER_CACHE_DISABLE", keepOff);
+        restore("MESA_GLSL_CACHE_DISABLE", keepGlsl);
     }
 
     void openBadFile() {
