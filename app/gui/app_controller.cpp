@@ -199,6 +199,10 @@ void AppController::onStudy(std::shared_ptr<const Study> study) {
         // per opening, so that a study that fails when freshly built still reports its error.
         if (study->fromCache && lastOpen_.useCache && study->source == lastOpen_.path) {
             lastOpen_.useCache = false;
+            // The entry was stored for this request as it stands: for a folder of several series
+            // opened without naming one, io's default series, which the cache hit did not ask
+            // about. Asking now would store only the chosen series' entry and leave this one.
+            lastOpen_.askSeries = false;
             emit statusMessage(tr("The cached copy of the study could not be shown; preprocessing it again"));
             loader_.start(lastOpen_);
             return;

@@ -279,6 +279,7 @@ void checkNifti(const fs::path& path) {
         // The voxel bytes of this chunk: [voxOffset, voxOffset + need) within [start, start + n).
         const std::uint64_t lo = std::max<std::uint64_t>(start, voxOffset);
         const std::uint64_t hi = std::min<std::uint64_t>(start + n, voxOffset + need);
+        if (lo >= hi) return; // no voxel bytes in this chunk
         // A voxel split between two chunks is put together in `partial`; the others are read
         // where they lie.
         const unsigned char* q = p + (lo - start);

@@ -22,7 +22,8 @@ function(vcnav_gui_test name)
 endfunction()
 
 vcnav_gui_test(test_gui_controller
-  commandLine cacheRoundTrip cacheEntryFailingChecksIsRebuilt mesaShaderCacheOffOnLowDisk openGood openBadFile preprocessCancel autopilotStartStop
+  commandLine cacheRoundTrip cacheEntryFailingChecksIsRebuilt cacheEntryOfSeveralSeriesFailingChecksIsRebuilt
+  mesaShaderCacheOffOnLowDisk openGood openBadFile preprocessCancel autopilotStartStop
   recordAndPlayBack viewScreenshot tfPresetBuildsOffTheGuiThread eventLoopRespondsWhileRendering)
 vcnav_gui_test(test_gui_window
   badFileShowsMessageBoxAndAppKeepsWorking endoOnlyHidesSideViews flyAndExport mprClickMovesCamera)

@@ -34,7 +34,13 @@ Volume tubeVolume() {
 TestBackend::TestBackend() : real_(engineBackend()) {}
 
 io::LoadedVolume TestBackend::load(const std::filesystem::path& path, const io::LoadOptions& options) {
-    return real_->load(path, options);
+    io::LoadedVolume l = real_->load(path, options);
+    if (fakeSeries) {
+        l.series = fakeSeries;
+        if (options.seriesUid) l.series->uid = *options.seriesUid;
+        l.otherSeries = fakeOtherSeries;
+    }
+    return l;
 }
 
 PreprocessResult TestBackend::preprocess(const Volume& ct, const PreprocessOptions& options, Progress* progress) {

@@ -8,6 +8,8 @@
 #include <QTemporaryDir>
 #include <atomic>
 #include <memory>
+#include <optional>
+#include <vector>
 
 namespace vcnav::gui::test {
 
@@ -22,6 +24,10 @@ public:
     std::atomic<int> makeRendererDelayMs{0}; // makeRenderer sleeps this long first
     std::atomic<int> renderersMade{0};
     std::atomic<int> preprocessCalls{0};
+    // When set, every load() reports this series (its UID the one asked for, if any) and these
+    // others beside it: a folder of several series, whatever the file.
+    std::optional<io::SeriesInfo> fakeSeries;
+    std::vector<io::SeriesInfo> fakeOtherSeries;
 
     io::LoadedVolume load(const std::filesystem::path& path, const io::LoadOptions& options) override;
     Volume builtInPhantom() override { return tubeVolume(); }

@@ -43,6 +43,21 @@ class TestGuiController : public QObject {
         return app;
     }
 
+    // Rewrites the cache entry of `file` (opened without a series UID, transfer function tf) as
+    // one whose CRC-32 holds but whose render field lies on another grid than the render volume
+    // (the renderer refuses it): an entry written so by a bug.
+    static bool storeEntryFailingChecks(const QString& file, const TransferFunction& tf) {
+        StudyCache cache;
+        PreprocessOptions options;
+        options.tf = tf;
+        const QString key = StudyCache::makeKey(file, "", options);
+        auto entry = cache.load(key);
+        if (!entry) return false;
+        const auto dims = entry->pre.renderVolume.grid().dims();
+        entry->pre.renderDistance = FloatField(Grid::uniform({dims[0] + 1, dims[1], dims[2]}, glm::dvec3(1.0)), 1.0f);
+        return cache.store(key, *entry);
+    }
+
 private slots:
     void initTestCase() {
         QVERIFY(dir_.isValid());
@@ -182,15 +197,7 @@ private slots:
         app->open(file);
         QVERIFY(waitFor([&] { return changed.count() == 1; }));
         QCOMPARE(b.preprocessCalls.load(), 1);
-        StudyCache cache;
-        PreprocessOptions options;
-        options.tf = app->study()->tf;
-        const QString key = StudyCache::makeKey(file, "", options);
-        auto entry = cache.load(key);
-        QVERIFY(entry.has_value());
-        const auto dims = entry->pre.renderVolume.grid().dims();
-        entry->pre.renderDistance = FloatField(Grid::uniform({dims[0] + 1, dims[1], dims[2]}, glm::dvec3(1.0)), 1.0f);
-        QVERIFY(cache.store(key, *entry));
+        QVERIFY(storeEntryFailingChecks(file, app->study()->tf));
         app->open(file);
         QVERIFY(waitFor([&] { return changed.count() == 2; }));
         QCOMPARE(errors.count(), 0);
@@ -203,6 +210,36 @@ private slots:
         QVERIFY(app->study()->fromCache);
         QCOMPARE(b.preprocessCalls.load(), 2);
         QCOMPARE(errors.count(), 0);
+    }
+
+    // The same for a folder of several series whose entry was stored without naming one (a
+    // scripted run takes io's default series): the window's opening, which asks for a series
+    // when nothing is cached, must rebuild that entry without asking, or it stays bad.
+    void cacheEntryOfSeveralSeriesFailingChecksIsRebuilt() {
+        const QString file = path("tube-series.mha");
+        io::writeMha(file.toStdString(), test::tubeVolume());
+        test::TestBackend b;
+        b.fakeSeries = io::SeriesInfo{"1.2.3", "A", "CT", 10};
+        b.fakeOtherSeries = {io::SeriesInfo{"1.2.4", "B", "CT", 10}};
+        auto app = std::make_unique<AppController>(b, AppSettings{});
+        app->setViewSize(QSize(64, 48));
+        QSignalSpy changed(app.get(), &AppController::studyChanged);
+        QSignalSpy asked(app.get(), &AppController::seriesChoice);
+        app->setAskSeries(false);
+        app->open(file);
+        QVERIFY(waitFor([&] { return changed.count() == 1; }));
+        QCOMPARE(b.preprocessCalls.load(), 1);
+        QVERIFY(storeEntryFailingChecks(file, app->study()->tf));
+        app->setAskSeries(true); // the window's way
+        app->open(file);
+        QVERIFY(waitFor([&] { return changed.count() == 2; }));
+        QCOMPARE(asked.count(), 0);
+        QCOMPARE(b.preprocessCalls.load(), 2);
+        app->open(file);
+        QVERIFY(waitFor([&] { return changed.count() == 3; }));
+        QVERIFY(app->study()->fromCache);
+        QCOMPARE(b.preprocessCalls.load(), 2);
+        QCOMPARE(asked.count(), 0);
     }
 
     // Mesa's shader cache is turned off where its disk is (nearly) full, and only there; a
@@ -348,6 +385,17 @@ private slots:
         app->waitForRecoveryCopy();
         QCOMPARE(io::readPath(app->recoveryFile().toStdString()).frames.size(), fl.recorded().frames.size());
         QVERIFY(fl.recorded().frames.size() < rec.frames.size());
+        // A short recording (under a second: copied only at its stop), then a longer one: the
+        // longer one's copies hold its own frames only (the text kept between copies belongs to
+        // one recording).
+        QVERIFY(record(Autopilot::Antegrade, 45));
+        app->waitForRecoveryCopy();
+        {
+            const Path now = fl.recorded(), copy = io::readPath(app->recoveryFile().toStdString());
+            QCOMPARE(copy.frames.size(), now.frames.size());
+            for (std::size_t i = 0; i < now.frames.size(); ++i)
+                QVERIFY(glm::length(copy.frames[i].pose.eye - now.frames[i].pose.eye) < 1e-9);
+        }
         const Path back = io::readPath(file.toStdString());
         QCOMPARE(back.frames.size(), rec.frames.size());
 
