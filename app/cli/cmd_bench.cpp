@@ -56,7 +56,8 @@ Json leapOptionsJson(const LeapOptions& o) {
         .set("footprint_margin_px", o.footprintMarginPx)
         .set("fallback_angle_deg", o.fallbackAngleDeg)
         .set("fallback_translation_mm", o.fallbackTranslationMm)
-        .set("fallback_clearance", o.fallbackClearance);
+        .set("fallback_clearance", o.fallbackClearance)
+        .set("fallback_pixel_deg", o.fallbackPixelDeg);
     return j;
 }
 
@@ -69,7 +70,7 @@ std::string describeLeapOptions(const LeapOptions& o) {
       << ",sub-depth=" << o.subCellDepth << ",sub-cells=" << o.subCellsMax << ",mesh=" << o.hitMesh
       << ",mesh-margin=" << o.meshMarginVoxels << ",mesh-px=" << o.meshMarginPx << ",margin-px=" << o.footprintMarginPx
       << ",fallback-deg=" << o.fallbackAngleDeg << ",fallback-mm=" << o.fallbackTranslationMm
-      << ",fallback-clear=" << o.fallbackClearance;
+      << ",fallback-clear=" << o.fallbackClearance << ",fallback-px-deg=" << o.fallbackPixelDeg;
     return s.str();
 }
 
@@ -131,11 +132,15 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
             o.fallbackClearance = parseNumber(v, "--leap fallback-clear");
             if (!(o.fallbackClearance >= 0.0 && o.fallbackClearance <= 1e6))
                 throw UsageError("--leap fallback-clear must be in [0, 1e6] (0: off)");
+        } else if (k == "fallback-px-deg") {
+            o.fallbackPixelDeg = parseNumber(v, "--leap fallback-px-deg");
+            if (!(o.fallbackPixelDeg >= 0.0 && o.fallbackPixelDeg <= 180.0))
+                throw UsageError("--leap fallback-px-deg must be in [0, 180] (180: off)");
         } else
             throw UsageError("--leap: unknown option '" + k +
                              "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, hole-borders, margin-voxels, square, tight, "
                              "exact-depth, sub-depth, sub-cells, mesh, mesh-margin, mesh-px, margin-px, fallback-deg, fallback-mm, "
-                             "fallback-clear)");
+                             "fallback-clear, fallback-px-deg)");
     }
     return o;
 }
@@ -191,15 +196,17 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
 --early-termination  accumulated opacity that ends a ray (default 0.98)
 --tf      transfer function file (default: the colon preset)
 --frames  A:B renders frames A..B-1 of the path (either side may be left out; default all)
---fov     vertical field of view, overriding the path's
+--fov     vertical field of view, 1..170 degrees, overriding the path's
 --jerk    DEG: a jerky flight: every frame's view is turned about its up vector by -DEG/2 and
           +DEG/2 alternately, so consecutive frames differ by a turn of DEG (eyes unchanged)
 --leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=0,new-objects=1,
           hole-borders=1,margin-voxels=0,square=1,tight=0,exact-depth=0,sub-depth=0,sub-cells=4,
           mesh=0,mesh-margin=1,mesh-px=3,margin-px=1,fallback-deg=20,fallback-mm=10,
-          fallback-clear=0.4 (the defaults; renderer.hpp; fallback-clear: a frame whose eye moved
-          more than that fraction of its distance to the nearest visible voxel is rendered by DFB,
-          0 = off; margin-voxels: the conservative depth's margin at least that many voxels)
+          fallback-clear=0.4,fallback-px-deg=2.5 (the defaults; renderer.hpp; fallback-clear: a
+          frame whose eye moved more than that fraction of its distance to the nearest visible
+          voxel is rendered by DFB, 0 = off; fallback-px-deg: so is a frame whose centre pixel
+          subtends more than that angle, 180 = off; margin-voxels: the conservative depth's
+          margin at least that many voxels)
 --repeat  fly the path R times (LEAP's history restarts each time); a frame's time is the
           median of its R times (default 1). Errors come from the first pass.
 --json    write the report as JSON (atomically)

@@ -47,8 +47,9 @@ CameraPose poseFromVectors(const Args& a) {
     p.eye = {e[0], e[1], e[2]};
     p.forward = {f[0], f[1], f[2]};
     p.up = {u[0], u[1], u[2]};
-    if (glm::length(p.forward) == 0.0) throw UsageError("--forward must not be the zero vector");
-    if (glm::length(p.up) == 0.0) throw UsageError("--up must not be the zero vector");
+    // (Exactly zero: the length of a tiny vector underflows, and its direction is still one.)
+    if (p.forward == glm::dvec3(0.0)) throw UsageError("--forward must not be the zero vector");
+    if (p.up == glm::dvec3(0.0)) throw UsageError("--up must not be the zero vector");
     return p;
 }
 
@@ -112,8 +113,9 @@ int cmdRender(const ArgList& argv) {
     } else {
         pose = poseFromVectors(a);
     }
+    // --fov 1..179; a path's own fov_deg as its reader allows it, (0, 180), as bench takes it.
     const double fov = a.number("--fov", byPath ? path.fovDeg : 90.0);
-    if (!(fov >= 1.0 && fov <= 179.0)) throw UsageError("--fov must be between 1 and 179 degrees");
+    if (a.has("--fov") && !(fov >= 1.0 && fov <= 179.0)) throw UsageError("--fov must be between 1 and 179 degrees");
     TransferFunction tf = a.has("--tf") ? io::readTransferFunction(*a.value("--tf")) : TransferFunction::colonDefault();
     tf.validate();
 

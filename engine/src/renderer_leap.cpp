@@ -68,6 +68,8 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
         // options. So any growth of f beyond rounding falls back; the same or a coarser sampling
         // (any size at an equal or smaller f) is reprojected.
         fallback = fallback || c.f > prevCtx.f * (1.0 + 1e-9);
+        // A coarse sampling (LeapOptions::fallbackPixelDeg).
+        fallback = fallback || !(std::atan(1.0 / c.f) * 180.0 / kPi <= opt.fallbackPixelDeg);
     }
     if (fallback) {
         out.stats.leapFellBack = true;

@@ -174,8 +174,10 @@ Path parsePath(std::string_view text) {
         pf.pose.eye = vec3(required(fr, "eye", where), where, "eye");
         pf.pose.forward = vec3(required(fr, "forward", where), where, "forward");
         pf.pose.up = vec3(required(fr, "up", where), where, "up");
-        if (!(glm::length(pf.pose.forward) > 1e-12)) throw JsonError(where + "'forward' has zero length");
-        if (!(glm::length(pf.pose.up) > 1e-12)) throw JsonError(where + "'up' has zero length");
+        // Exactly zero only: a tiny vector's length underflows, its direction is still one
+        // (CameraPose::orthonormalized scales it first).
+        if (pf.pose.forward == glm::dvec3(0.0)) throw JsonError(where + "'forward' has zero length");
+        if (pf.pose.up == glm::dvec3(0.0)) throw JsonError(where + "'up' has zero length");
         path.frames.push_back(pf);
     }
     return path;

@@ -160,4 +160,14 @@ elif [ "$rc" -eq 2 ]; then
 elif [ "$rc" -ne 0 ]; then
     fail "vtk mode exited $rc: $(cat "$TMP/err")"
 fi
+# A coarse image (32x32 at 90 degrees: 3.6 degrees per centre pixel) is rendered by DFB
+# (fallback-px-deg, 2.5 by default): reprojected, LEAP skipped whole floating objects there
+# (18 missed first hits on this flight, found by an audit); DFB is exact.
+"$CLI" bench phantom:floating --size 32x32 --modes prc,leap --jerk 10 --frames 0:40 --json "$TMP/c.json" >/dev/null ||
+    fail "coarse image bench"
+jq -e '.modes.leap.missed_first_hits == 0 and .modes.leap.wrong_pixel_fraction == 0 and
+       .modes.leap.fallback_frames == 40 and .context.settings.leap.fallback_pixel_deg == 2.5' "$TMP/c.json" >/dev/null ||
+    fail "coarse image: $(jq -c '.modes.leap | {missed_first_hits, fallback_frames}' "$TMP/c.json")"
+"$CLI" bench phantom:floating --size 48x48 --modes prc,leap --frames 0:10 --json "$TMP/c.json" >/dev/null || fail "48x48 bench"
+jq -e '.modes.leap.fallback_frames == 1' "$TMP/c.json" >/dev/null || fail "48x48 (2.4 degrees per pixel) fell back"
 echo "bench.sh: ok"

@@ -38,10 +38,10 @@ cat > "$T/path.json" <<'JSON'
               { "t": 0.1, "eye": [-495.5, -12.5, 37.5], "forward": [1, 0.02, 0], "up": [0, 0, 1] },
               { "t": 0.2, "eye": [-495, -12.4, 37.5], "forward": [1, 0.04, 0], "up": [0, 0, 1] } ] }
 JSON
-"$CLI" render "$T/vol.mha" --path "$T/path.json" --frame 2 --mode leap --size 40x30 -o "$T/leap2.png" > "$T/leap2.txt" ||
+"$CLI" render "$T/vol.mha" --path "$T/path.json" --frame 2 --mode leap --size 64x48 -o "$T/leap2.png" > "$T/leap2.txt" ||
   fail "render --path --mode leap exited $?"
 grep -q "fell back no" "$T/leap2.txt" || fail "leap over a path did not use its history: $(cat "$T/leap2.txt")"
-"$CLI" render "$T/vol.mha" --path "$T/path.json" --frame 2 --mode prc --size 40x30 -o "$T/prc2.png" > /dev/null ||
+"$CLI" render "$T/vol.mha" --path "$T/path.json" --frame 2 --mode prc --size 64x48 -o "$T/prc2.png" > /dev/null ||
   fail "render --path prc exited $?"
 
 grep -q "usage: vcnav-cli render" <<<"$("$CLI" render --help)" || fail "--help"
@@ -107,4 +107,20 @@ for opt in "--path $T/fifo.json --frame 0" "$CAM --tf $T/fifo.json"; do
   grep -q "fifo.json: not a regular file" "$T/err" || fail "FIFO: $(cat "$T/err")"
   [ "$(wc -l < "$T/err")" -eq 1 ] || fail "FIFO: more than one stderr line"
 done
+# Camera vectors whose length overflows or underflows keep their direction (a forward of
+# (1e300, 1e300, 0) once fell back to +z without a word), and a path's own fov_deg is taken as
+# the path reader allows it, (0, 180), where render once refused it as if --fov had been given.
+"$CLI" render "$T/vol.mha" --eye 10,10,10 --forward 1,1,0.5 --up 0,0,1 --size 24x20 -o "$T/v1.png" > /dev/null || fail "plain vectors"
+for f in 1e300,1e300,5e299 1e-160,1e-160,5e-161; do
+  "$CLI" render "$T/vol.mha" --eye 10,10,10 --forward $f --up 0,0,1e300 --size 24x20 -o "$T/v2.png" > /dev/null || fail "--forward $f"
+  cmp -s "$T/v1.png" "$T/v2.png" || fail "--forward $f renders another view than 1,1,0.5"
+  rm "$T/v2.png"
+done
+python3 - "$T/fov.json" <<'PY'
+import json, sys
+json.dump({"format": "vcnav-path", "version": 1, "fov_deg": 0.5, "frames": [
+    {"t": 0, "eye": [10, 10, 10], "forward": [1e-160, 0, 0], "up": [0, 0, 1]}]}, open(sys.argv[1], "w"))
+PY
+"$CLI" render "$T/vol.mha" --path "$T/fov.json" --frame 0 --size 24x20 -o "$T/v3.png" > "$T/out" 2>&1 || fail "a path with fov_deg 0.5: $(cat "$T/out")"
+grep -q "fov 0.5" "$T/out" || fail "the path's fov was not used: $(cat "$T/out")"
 echo "render CLI tests passed"

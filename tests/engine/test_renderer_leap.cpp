@@ -265,6 +265,9 @@ TEST(Leap, ImageSizeAndFieldOfViewChangeBetweenFrames) {
             s.threads = threads;
             s.leap.holeCheck = variant == 2;
             s.leap.hitMesh = variant == 3;
+            // The coarse frames here (40x30 at 90 degrees: 3.8 degrees per centre pixel) would
+            // fall back by fallbackPixelDeg; this test is about reprojecting across sizes.
+            s.leap.fallbackPixelDeg = 180.0;
             for (int f = 0; f < 10; ++f) {
                 const Size& z = sizes[f];
                 const ViewParams v = viewAt(tubePose(t, g, 20.0 + 0.6 * f), z.w, z.h, z.fov);

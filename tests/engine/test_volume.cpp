@@ -1,4 +1,5 @@
 #include "vcnav/engine/errors.hpp"
+#include "vcnav/engine/path.hpp"
 #include "vcnav/engine/volume.hpp"
 
 #include <gtest/gtest.h>
@@ -83,4 +84,29 @@ TEST(VolumeSize, RefusesAbsurdSizes) {
     EXPECT_THROW(checkVolumeSize({100000, 10, 10}, 2), InputError);
     EXPECT_THROW(checkVolumeSize({65536, 65536, 65536}, 2), InputError);
     EXPECT_EQ(checkVolumeSize({512, 512, 100}, 2), 512u * 512u * 100u);
+}
+
+// The camera's axes from vectors whose length overflows or underflows in double: the same
+// axes as from the same directions at ordinary length (found by an audit: a forward of
+// (1e300, 1e300, 0) fell back to +z without a word, an up of (1e300, 1e300, 0) to an axis),
+// and ordinary vectors keep their exact unit vectors.
+TEST(CameraPoseAxes, ExtremeLengthsKeepTheirDirection) {
+    auto axes = [](glm::dvec3 f, glm::dvec3 u) {
+        CameraPose p;
+        p.forward = f;
+        p.up = u;
+        return p.orthonormalized();
+    };
+    const CameraPose ref = axes({1, 1, 0}, {0, 0, 1});
+    for (const double s : {1e300, 1e200, 1e-160, 1e-300, 5e-324 * 4}) {
+        SCOPED_TRACE(s);
+        const CameraPose o = axes(glm::dvec3(s, s, 0), glm::dvec3(0, 0, s));
+        EXPECT_EQ(o.forward, ref.forward);
+        EXPECT_EQ(o.up, ref.up);
+    }
+    const CameraPose q = axes({0.3, -0.4, 1.2}, {0.1, 2.0, 0.2});
+    EXPECT_EQ(q.forward, glm::dvec3(0.3, -0.4, 1.2) / glm::length(glm::dvec3(0.3, -0.4, 1.2)));
+    // Up parallel to forward, or zero: a world axis (by design), however long the vectors.
+    EXPECT_NEAR(glm::dot(axes({1e300, 0, 0}, {1e300, 0, 0}).up, glm::dvec3(1, 0, 0)), 0.0, 1e-12);
+    EXPECT_NEAR(glm::length(axes({0, 0, 1}, {0, 0, 0}).up), 1.0, 1e-12);
 }

@@ -130,6 +130,16 @@ struct LeapOptions {
     // moves less than 0.4-0.5 of its clearance and slower beyond 0.5 (colon 1.1-1.6x DFB's
     // time), and the missed first hits of those flights all fell on frames beyond 0.5.
     double fallbackClearance = 0.4;
+    // ... and a frame whose centre pixel subtends more than this angle (atan(1 / f), f the focal
+    // length in pixels): a coarse image (a small one, or a very wide field of view) samples the
+    // scene too sparsely for the previous frame's cells to predict this one's. Measured by an
+    // audit (2026-12-21, the floating objects, 3-degree turns and 1 mm steps, or --jerk 10): at
+    // 32x32 and 24x24 with a 90-degree view (3.6 and 4.8 degrees per pixel) LEAP missed 18-25
+    // first hits, with conservative options too (a whole object skipped); 40x40 (2.9 degrees)
+    // and larger missed none; 32x32 at 150 degrees and 64x64 at 170 missed 1-2. Such frames
+    // are cheap for DFB, and it is exact. 2.5 degrees: 48x48 at 90 degrees (2.4) is still
+    // reprojected, and 256x256 up to a view of about 160 degrees (150: 1.7 degrees).
+    double fallbackPixelDeg = 2.5;
 };
 
 struct RenderSettings {
