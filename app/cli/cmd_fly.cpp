@@ -59,6 +59,7 @@ Inputs loadInputs(const std::filesystem::path& in) {
     }
     const VolumeSource src = loadVolumeSource(in.string());
     PreprocessResult pre = preprocess(src.volume, PreprocessOptions{});
+    if (pre.centerline.frames.empty()) throw InputError(in.string() + ": " + whyNoCenterline(pre));
     r.lumen = std::move(pre.lumen);
     r.centerline = std::move(pre.centerline);
     r.navDistance = std::move(pre.navDistance);

@@ -108,9 +108,7 @@ int cmdPreprocess(const ArgList& argv) {
     // Without a lumen there is no centerline, and a path file without frames is one that fly,
     // render and bench refuse: an error here, with nothing written, says so where it arises.
     if (r.centerline.frames.empty())
-        throw InputError(loaded.source + (r.lumenComponents == 0
-                                              ? ": no lumen found (no bowel-like air inside the body); give a --seed in the lumen"
-                                              : ": the lumen found gives no centerline; give a --seed in the lumen"));
+        throw InputError(loaded.source + ": " + whyNoCenterline(r));
 
     double stagesS = 0.0;
     std::size_t peak = 0;

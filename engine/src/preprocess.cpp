@@ -95,6 +95,15 @@ bool updateTransferFunction(PreprocessResult& result, const TransferFunction& ol
     return true;
 }
 
+std::string whyNoCenterline(const PreprocessResult& r) {
+    if (r.lumenComponents == 0) return "no lumen found (no bowel-like air inside the body); give a --seed in the lumen";
+    for (const std::string& n : r.notes)
+        if (n.find("too narrow for the clearance") != std::string::npos)
+            return "the lumen found is everywhere narrower than the clearance the camera keeps (two voxel widths "
+                   "from the wall): there is no centerline to fly along";
+    return "the lumen found gives no centerline; give a --seed in the lumen";
+}
+
 PreprocessResult preprocess(const Volume& ct, const PreprocessOptions& options, Progress* progress) {
     Volume copy = ct;
     return preprocess(std::move(copy), options, progress);

@@ -108,4 +108,28 @@ rm -rf "$T/pre.before" && cp -r "$T/pre" "$T/pre.before"
 run 2 "$CLI" preprocess "$T/tissue.raw" -o "$T/pre"
 diff -r "$T/pre" "$T/pre.before" >/dev/null || fail "a preprocess without a lumen changed DIR"
 no_temporaries "$T"
+
+# A lumen everywhere narrower than the camera's clearance (an air tube of radius 1.8 mm in 1 mm
+# voxels): preprocess and fly say so, where they said "gives no centerline; give a --seed" and
+# "no lumen to fly through" (found by an audit).
+python3 - "$T/narrow.raw" <<'PY'
+import json, struct, sys
+nx, ny, nz = 64, 64, 100
+out = bytearray()
+for k in range(nz):
+    for j in range(ny):
+        for i in range(nx):
+            r2 = (i - 31.5) ** 2 + (j - 31.5) ** 2
+            out += struct.pack("<h", -1000 if r2 >= 28 * 28 or (5 <= k < 95 and r2 < 1.8 * 1.8) else 40)
+open(sys.argv[1], "wb").write(out)
+json.dump({"dims": [nx, ny, nz], "spacing": [1, 1, 1], "type": "int16", "byte_order": "little"},
+          open(sys.argv[1] + ".json", "w"))
+PY
+run 2 "$CLI" preprocess "$T/narrow.raw" -o "$T/narrow-pre"
+one_line
+grep -q "narrower than the clearance" "$T/err" || fail "narrow lumen, preprocess: $(cat "$T/err")"
+run 2 "$CLI" fly "$T/narrow.raw" -o "$T/narrow.json"
+one_line
+grep -q "narrower than the clearance" "$T/err" || fail "narrow lumen, fly: $(cat "$T/err")"
+[ ! -e "$T/narrow-pre" ] && [ ! -e "$T/narrow.json" ] || fail "a refused run wrote its output"
 echo OK

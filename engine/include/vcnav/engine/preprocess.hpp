@@ -80,6 +80,10 @@ struct PreprocessResult {
 // of the volume (the CLI moves the loaded volume in).
 [[nodiscard]] PreprocessResult preprocess(Volume&& ct, const PreprocessOptions& options, Progress* progress = nullptr);
 
+// Why a result has no centerline (empty frames), as one line for the user: no lumen at all, a
+// lumen everywhere narrower than the camera's clearance, or a lumen that gave none.
+[[nodiscard]] std::string whyNoCenterline(const PreprocessResult& r);
+
 // "Compute only what the scene needs": the empty mask, hence the render field, depends on the
 // transfer function only through its zero-opacity set. True when a and b have the same
 // zero-opacity set over [minHu, maxHu] (exact: the same test as computeEmptyMask).
