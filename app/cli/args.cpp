@@ -75,8 +75,10 @@ int parseInt(const std::string& text, const std::string& what) {
     errno = 0;
     char* end = nullptr;
     const long v = std::strtol(text.c_str(), &end, 10);
-    if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE || v < -2147483647L || v > 2147483647L)
+    if (text.empty() || end != text.c_str() + text.size())
         throw UsageError(what + ": '" + text + "' is not an integer");
+    if (errno == ERANGE || v < -2147483647L || v > 2147483647L)
+        throw UsageError(what + ": '" + text + "' is out of range (-2147483647 to 2147483647)");
     return static_cast<int>(v);
 }
 

@@ -286,12 +286,16 @@ std::vector<std::string> parseModes(const std::string& text) {
     std::vector<std::string> out{"prc"};
     std::stringstream ss(text);
     std::string item;
+    bool any = false;
     while (std::getline(ss, item, ',')) {
         if (item.empty()) continue;
+        any = true;
         if (item != "prc" && item != "dfb" && item != "leap" && item != "oracle" && item != "vtk")
             throw UsageError("--modes: unknown mode '" + item + "' (prc, dfb, leap, oracle, vtk)");
         if (std::find(out.begin(), out.end(), item) == out.end()) out.push_back(item);
     }
+    // ("" once ran PRC alone without a word: an unset variable in a script, most likely.)
+    if (!any) throw UsageError("--modes: no mode given (prc, dfb, leap, oracle, vtk)");
     return out;
 }
 

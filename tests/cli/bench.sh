@@ -21,6 +21,10 @@ expect_usage_error() {
 grep -q "missed_first_hits" "$TMP/help.txt" || fail "--help does not describe the fields"
 expect_usage_error
 expect_usage_error phantom:colon --modes prc,fast
+expect_usage_error phantom:colon --modes ""
+grep -q "no mode given" "$TMP/err" || fail "--modes '': $(cat "$TMP/err")"
+expect_usage_error phantom:colon --frames 0:2147483648
+grep -q "out of range" "$TMP/err" || fail "--frames 0:2147483648: $(cat "$TMP/err")"
 expect_usage_error phantom:colon --frames 5:2
 expect_usage_error phantom:colon:scale=0.3 --frames 0:100000
 expect_usage_error phantom:colon --size 0x10
