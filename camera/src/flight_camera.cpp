@@ -208,7 +208,12 @@ void FlightCamera::autopilotCommand(glm::dvec3* vTarget, glm::dvec3* lookTarget)
     const double along = std::clamp(remaining / tau, 0.0, speed_);
     glm::dvec3 across = t.pointAt(sigma_) - position_;
     across -= glm::dot(across, tangent) * tangent;
-    *vTarget = capLength(tangent * along + across / (0.5 * tau), params_.maxSpeed);
+    // The pull is capped at the set speed: at 1 mm/s it outweighed the motion along the track in
+    // a bend of the 0.3-scale colon phantom, whose centerline there keeps little more than the
+    // clearance, and held the camera against the wall ("no progress possible" at 138 of 780 mm;
+    // tests/cli/fly.sh). Uncapped it is at most 2 * offset / tau, so at speeds where the camera
+    // stays near the track (offsets of a few voxels) the cap changes nothing.
+    *vTarget = capLength(tangent * along + capLength(across / (0.5 * tau), speed_), params_.maxSpeed);
     const glm::dvec3 view = t.pointAt(std::clamp(sigma_ + sgn * std::max(ahead, 6.0 * w), sFirst, sLast)) - position_;
     *lookTarget = glm::length(view) > 2.0 * w ? glm::normalize(view) : t.tangentAt(sigma_) * sgn;
 

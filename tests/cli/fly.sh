@@ -67,4 +67,9 @@ n=$(jq '.frames | length' "$TMP/f.json.partial")
 expect_usage_error phantom:colon:scale=0.3 -o "$TMP/none/p.json"
 expect_usage_error phantom:colon:scale=0.3 -o "$TMP"
 expect_usage_error phantom:colon:scale=0.3 -o "$TMP/p.mha"
+# The slowest speed flies the whole colon too: at 1 mm/s the pull back to the centerline once
+# outweighed the motion along it in a bend, and the flight stopped at 138 of 780 mm ("no
+# progress possible"); the pull is now capped at the set speed (found by an audit).
+"$CLI" fly phantom:colon:scale=0.3 -o "$TMP/slow.json" --speed 1 --fps 5 >"$TMP/log" || fail "fly at 1 mm/s exited $?"
+grep -q "arrived at the end" "$TMP/log" || fail "fly at 1 mm/s did not arrive: $(cat "$TMP/log")"
 echo "fly.sh: ok"
