@@ -120,7 +120,6 @@ void AppController::writeRecoveryCopy(std::string text) {
     {
         std::lock_guard<std::mutex> lock(recoveryMutex_);
         recoveryNext_ = std::move(text);
-        recoveryWaiting_ = true;
         if (recoveryWriting_) return; // the running writer takes it next
         recoveryWriting_ = true;
     }
@@ -130,12 +129,12 @@ void AppController::writeRecoveryCopy(std::string text) {
             std::string next;
             {
                 std::lock_guard<std::mutex> lock(recoveryMutex_);
-                if (!recoveryWaiting_) {
+                if (!recoveryNext_) {
                     recoveryWriting_ = false;
                     return;
                 }
-                next.swap(recoveryNext_);
-                recoveryWaiting_ = false;
+                next = std::move(*recoveryNext_);
+                recoveryNext_.reset();
             }
             try {
                 std::error_code ec;
@@ -444,27 +443,29 @@ void AppController::saveViewScreenshot(const QString& path, QSize size, const st
     // any work, written under a temporary name beside its target, and renamed into place only
     // when all were written: a second file that cannot be written (a full disk) leaves neither.
     auto tx = std::make_shared<io::OutputTransaction>();
-    auto files = std::make_shared<std::vector<std::pair<std::filesystem::path, std::vector<std::uint8_t>>>>();
+    struct Staged {
+        std::filesystem::path file;
+        std::vector<std::uint8_t> rgba;
+        QSize size;
+    };
+    auto files = std::make_shared<std::vector<Staged>>();
     QStringList targets;
-    std::vector<QSize> sizes;
     std::filesystem::path viewFile;
     try {
         viewFile = tx->stageFile(path.toStdString());
         targets << path;
         for (const NamedImage& n : with) {
-            files->emplace_back(tx->stageFile(n.path.toStdString()), rgbaOf(n.image));
-            sizes.push_back(n.image.size());
+            files->push_back({tx->stageFile(n.path.toStdString()), rgbaOf(n.image), n.image.size()});
             targets << n.path;
         }
     } catch (const std::exception& e) {
         emit errorOccurred(tr("Cannot save the screenshot"), QString::fromStdString(e.what()));
         return;
     }
-    auto writeAll = [this, tx, files, sizes, viewFile](const std::vector<std::uint8_t>& view, QSize viewSize) {
+    auto writeAll = [this, tx, files, viewFile](const std::vector<std::uint8_t>& view, QSize viewSize) {
         tx->write([&] {
             backend_.writePng(viewFile, view, viewSize.width(), viewSize.height());
-            for (std::size_t i = 0; i < files->size(); ++i)
-                backend_.writePng((*files)[i].first, (*files)[i].second, sizes[i].width(), sizes[i].height());
+            for (const Staged& f : *files) backend_.writePng(f.file, f.rgba, f.size.width(), f.size.height());
         });
     };
     const ViewParams shown = currentView();

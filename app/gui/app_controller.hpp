@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -153,8 +154,8 @@ private:
     io::PathText recoveryText_;
     std::uint64_t recoveryRecording_ = 0;
     std::mutex recoveryMutex_;
-    std::string recoveryNext_;
-    bool recoveryWaiting_ = false, recoveryWriting_ = false;
+    std::optional<std::string> recoveryNext_; // the newest copy not yet taken by the writer
+    bool recoveryWriting_ = false;
     QFuture<void> recoveryJob_;
     QFuture<void> shot_;  // the offscreen screenshot in flight
     QFuture<void> build_; // a renderer being built for a new transfer function (installRenderer)
