@@ -115,6 +115,7 @@ std::vector<Config> buildConfigs(const Job& job, const SweepOptions& options, st
                                   {"hole-check", &LeapOptions::holeCheck},
                                   {"new-objects", &LeapOptions::newObjectDetection},
                                   {"hole-borders", &LeapOptions::holeBorders},
+                                  {"passages", &LeapOptions::recordPassages},
                                   {"square", &LeapOptions::square},
                                   {"tight", &LeapOptions::tightFootprint},
                                   {"exact-depth", &LeapOptions::exactCellDepth},

@@ -44,6 +44,7 @@ Json leapOptionsJson(const LeapOptions& o) {
         .set("hole_check", o.holeCheck)
         .set("new_object_detection", o.newObjectDetection)
         .set("hole_borders", o.holeBorders)
+        .set("record_passages", o.recordPassages)
         .set("margin_voxels", o.marginVoxels)
         .set("square", o.square)
         .set("tight_footprint", o.tightFootprint)
@@ -65,7 +66,7 @@ std::string describeLeapOptions(const LeapOptions& o) {
     std::ostringstream s;
     s << "paper-depth=" << o.paperDepth << ",epsilon=" << o.useEpsilon << ",eps-voxels=" << o.epsilonVoxels
       << ",hole-check=" << o.holeCheck << ",new-objects=" << o.newObjectDetection
-      << ",hole-borders=" << o.holeBorders << ",margin-voxels=" << o.marginVoxels << ",square=" << o.square
+      << ",hole-borders=" << o.holeBorders << ",passages=" << o.recordPassages << ",margin-voxels=" << o.marginVoxels << ",square=" << o.square
       << ",tight=" << o.tightFootprint << ",exact-depth=" << o.exactCellDepth
       << ",sub-depth=" << o.subCellDepth << ",sub-cells=" << o.subCellsMax << ",mesh=" << o.hitMesh
       << ",mesh-margin=" << o.meshMarginVoxels << ",mesh-px=" << o.meshMarginPx << ",margin-px=" << o.footprintMarginPx
@@ -95,6 +96,7 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
         } else if (k == "hole-check") o.holeCheck = flag();
         else if (k == "new-objects") o.newObjectDetection = flag();
         else if (k == "hole-borders") o.holeBorders = flag();
+        else if (k == "passages") o.recordPassages = flag();
         else if (k == "margin-voxels") {
             o.marginVoxels = parseNumber(v, "--leap margin-voxels");
             if (!(o.marginVoxels >= 0.0 && o.marginVoxels <= 64.0)) throw UsageError("--leap margin-voxels must be in [0, 64]");
@@ -138,7 +140,7 @@ LeapOptions parseLeapOptions(const std::string& text, LeapOptions o) {
                 throw UsageError("--leap fallback-px-deg must be in [0, 180] (180: off)");
         } else
             throw UsageError("--leap: unknown option '" + k +
-                             "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, hole-borders, margin-voxels, square, tight, "
+                             "' (paper-depth, epsilon, eps-voxels, hole-check, new-objects, hole-borders, passages, margin-voxels, square, tight, "
                              "exact-depth, sub-depth, sub-cells, mesh, mesh-margin, mesh-px, margin-px, fallback-deg, fallback-mm, "
                              "fallback-clear, fallback-px-deg)");
     }
@@ -172,7 +174,9 @@ timed pass only), samples_per_ray and jumps_per_ray, and against PRC of the same
 wrong_pixel_fraction (pixels with an RGB channel off by more than 1/255), max_abs_diff (8-bit
 levels), psnr_db (null = identical), missed_first_hits (pixels whose first hit lies more than
 one step beyond PRC's, or that PRC hit and the mode did not; summed over frames). LEAP adds
-hole_pixels, reprojected_cells, new_object_pixels (means per frame), fallback_frames, and
+hole_pixels, reprojected_cells, new_object_pixels, passage_rays (means per frame; rays that
+went through visible cells without a hit before their first hit or hit nothing after them,
+and record the first of those cells for the next frame), fallback_frames, and
 reprojection_ms, detection_ms (mean wall time per frame of those stages, first repeat; the rest
 of LEAP's time is the final cast). Each mode also gets
 saving = (PRC - mode) / (PRC - ORACLE) and speed-ups, from the median times, and
@@ -200,13 +204,15 @@ VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flig
 --jerk    DEG: a jerky flight: every frame's view is turned about its up vector by -DEG/2 and
           +DEG/2 alternately, so consecutive frames differ by a turn of DEG (eyes unchanged)
 --leap    LEAP options, e.g. paper-depth=0,epsilon=1,eps-voxels=1,hole-check=0,new-objects=1,
-          hole-borders=1,margin-voxels=0,square=1,tight=0,exact-depth=0,sub-depth=0,sub-cells=4,
-          mesh=0,mesh-margin=1,mesh-px=3,margin-px=1,fallback-deg=20,fallback-mm=10,
+          hole-borders=1,passages=1,margin-voxels=0,square=1,tight=0,exact-depth=0,sub-depth=0,
+          sub-cells=4,mesh=0,mesh-margin=1,mesh-px=3,margin-px=1,fallback-deg=20,fallback-mm=10,
           fallback-clear=0.4,fallback-px-deg=2.5 (the defaults; renderer.hpp; fallback-clear: a
           frame whose eye moved more than that fraction of its distance to the nearest visible
           voxel is rendered by DFB, 0 = off; fallback-px-deg: so is a frame whose centre pixel
           subtends more than that angle, 180 = off; margin-voxels: the conservative depth's
-          margin at least that many voxels)
+          margin at least that many voxels; passages: under a transfer function with a closed
+          opacity band, a ray that went through visible cells without a hit records the first of
+          them for the next frame)
 --repeat  fly the path R times (LEAP's history restarts each time); a frame's time is the
           median of its R times (default 1). Errors come from the first pass.
 --json    write the report as JSON (atomically)
@@ -276,7 +282,7 @@ struct ModeRun {
     std::vector<std::uint64_t> frameMissed;
     std::vector<double> frameWrong;
     std::uint64_t rays = 0, samples = 0, shaded = 0, jumps = 0, approach = 0;
-    std::uint64_t reprojected = 0, holes = 0, newObjects = 0, fellBack = 0;
+    std::uint64_t reprojected = 0, holes = 0, newObjects = 0, fellBack = 0, passages = 0;
     double reprojectMs = 0.0, detectMs = 0.0, leapMs = 0.0; // LEAP stage times (first repeat)
     TimingSummary t;
     std::vector<double> frameMedianMs;
@@ -557,6 +563,7 @@ int cmdBench(const ArgList& argv) {
                 r.reprojected += st.reprojectedCells;
                 r.holes += st.holePixels;
                 r.newObjects += st.newObjectPixels;
+                r.passages += st.passageRays;
                 r.fellBack += st.leapFellBack ? 1 : 0;
                 r.reprojectMs += st.leapReprojectMs;
                 r.detectMs += st.leapDetectMs;
@@ -624,10 +631,11 @@ int cmdBench(const ArgList& argv) {
     for (const auto& r : runs)
         if (r.name == "leap") {
             const double n = static_cast<double>(nFrames);
-            std::printf("leap per frame: hole_pixels %.1f, reprojected_cells %.1f, new_object_pixels %.1f; "
-                        "frames rendered by DFB fallback: %llu of %zu\n",
+            std::printf("leap per frame: hole_pixels %.1f, reprojected_cells %.1f, new_object_pixels %.1f, "
+                        "passage_rays %.1f; frames rendered by DFB fallback: %llu of %zu\n",
                         static_cast<double>(r.holes) / n, static_cast<double>(r.reprojected) / n,
-                        static_cast<double>(r.newObjects) / n, static_cast<unsigned long long>(r.fellBack), nFrames);
+                        static_cast<double>(r.newObjects) / n, static_cast<double>(r.passages) / n,
+                        static_cast<unsigned long long>(r.fellBack), nFrames);
             std::printf("leap time by stage (mean ms per frame, first repeat): reprojection %.2f, detection %.2f, "
                         "cast %.2f\n",
                         r.reprojectMs / n, r.detectMs / n, (r.leapMs - r.reprojectMs - r.detectMs) / n);
@@ -756,6 +764,7 @@ int cmdBench(const ArgList& argv) {
             m.set("hole_pixels", static_cast<double>(r.holes) / n);
             m.set("reprojected_cells", static_cast<double>(r.reprojected) / n);
             m.set("new_object_pixels", static_cast<double>(r.newObjects) / n);
+            m.set("passage_rays", static_cast<double>(r.passages) / n);
             m.set("fallback_frames", r.fellBack);
             m.set("reprojection_ms", r.reprojectMs / n);
             m.set("detection_ms", r.detectMs / n);

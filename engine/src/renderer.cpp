@@ -153,6 +153,13 @@ Renderer::Impl::Impl(const Scene& scene) {
             lutClass[h] = pos ? detail::kPositive : detail::kMixed;
         }
     }
+    // A band of HU with opacity > 0 that has HU with opacity 0 above it, within the volume's
+    // range (LeapOptions::recordPassages; renderer_impl.hpp, historyCells).
+    closedBand = false;
+    for (std::size_t h = 0, seenVisible = 0; h < range; ++h) {
+        if (lutClass[h] != detail::kZero) seenVisible = 1;
+        else if (seenVisible) closedBand = true;
+    }
     buildLut(0.5);
     buildCellVisibility();
 }
@@ -313,6 +320,7 @@ void Renderer::Impl::writePixel(Frame& out, std::size_t idx, const Accum& acc) c
     out.rgba[4 * idx + 3] = q(acc.a);
     out.depth[idx] = acc.cell >= 0 ? acc.depth : -1.0f;
     out.cells[idx] = acc.cell;
+    historyCells[idx] = acc.historyCell(recordPassages);
 }
 
 // PRC, DFB and ORACLE's timed pass: one ray per pixel, screen tiles taken dynamically.
@@ -414,6 +422,7 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
     out.rgba.resize(4 * pixels);
     out.depth.resize(pixels);
     out.cells.resize(pixels);
+    historyCells.resize(pixels);
     if (!ok) { // invalid view or settings: a blank frame, never a throw from the render call
         std::fill(out.rgba.begin(), out.rgba.end(), std::uint8_t{0});
         std::fill(out.depth.begin(), out.depth.end(), -1.0f);
@@ -429,6 +438,7 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
     c.rowB = rayRowB.data();
     buildLut(c.step);
     cellSkip = s.cellSkip;
+    recordPassages = s.leap.recordPassages && closedBand;
     static std::atomic<std::uint64_t> frames{0};
     frameNumber = frames.fetch_add(1, std::memory_order_relaxed) + 1;
     invStep = 1.0 / c.step;
@@ -455,7 +465,7 @@ void Renderer::Impl::render(const ViewParams& view, const RenderSettings& s, Fra
         return;
     }
     // This frame's cell buffer is the next LEAP frame's history (paper sec. 2).
-    prevCells.assign(out.cells.begin(), out.cells.end());
+    prevCells.swap(historyCells);
     prevDepth.assign(out.depth.begin(), out.depth.end());
     prevCtx = c;
     prevCtx.colA = prevCtx.rowB = nullptr; // the tables are the next frame's by then

@@ -134,6 +134,30 @@ struct Accum {
     std::int64_t firstK = -1;
     std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
     bool terminated = false;
+    // Passages (LeapOptions::recordPassages; DFB's and LEAP's rays only, up to the first hit or
+    // the end of a ray that hits nothing):
+    // visCell, the cell of the ray's first sample in a visible cell; visK, the k of its latest
+    // such sample (-1: none yet); passage, a sample outside every visible cell came between two
+    // samples in visible cells, i.e. the ray went through visible cells without a hit and out
+    // again before it hit (a shell thinner than a step under a narrow-band transfer function).
+    std::int64_t visCell = -1;
+    std::int64_t visK = -1;
+    bool passage = false;
+    // Called for a sample in a visible cell before the first hit; idempotent for one k (approach8
+    // and march may both see the sample where approach8 stopped).
+    void noteVisible(std::int64_t k, std::size_t base) {
+        if (visK < 0) visCell = static_cast<std::int64_t>(base);
+        else if (k > visK + 1) passage = true;
+        visK = k;
+    }
+    // The cell the next frame's reprojection takes for this ray (Renderer::Impl::historyCells):
+    // with passages, the first visible cell where the ray went through visible cells before its
+    // hit, or sampled visible cells and hit nothing at all (measured: without the latter, a
+    // +-10 HU tent left 10 missed first hits in Leap.PassagesThroughThinShellsAreRecorded, all
+    // at pixels whose previous ray had stepped through a shell and hit nothing: the pixel was
+    // covered only by its neighbours' farther cells).
+    [[nodiscard]] bool recordsPassage() const { return visK >= 0 && (cell < 0 || passage); }
+    [[nodiscard]] std::int64_t historyCell(bool passages) const { return passages && recordsPassage() ? visCell : cell; }
 };
 
 // The central differences at the 8 corners of recently shaded interior cells, per thread
@@ -160,19 +184,21 @@ enum LutClass : std::uint8_t { kZero = 0, kPositive = 1, kMixed = 2 };
 
 // Ray counters of one pass, summed over its rays (FrameStats takes them at the end).
 struct RayTotals {
-    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
+    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0, passages = 0;
     bool cancelled = false;
     void add(const Accum& acc) {
         samples += acc.samples;
         shaded += acc.shaded;
         jumps += acc.jumps;
         approach += acc.approach;
+        passages += acc.recordsPassage();
     }
     void addTo(FrameStats& st) const {
         st.samples += samples;
         st.shadedSamples += shaded;
         st.jumps += jumps;
         st.approachSamples += approach;
+        st.passageRays += passages;
         st.cancelled = st.cancelled || cancelled;
     }
 };
@@ -302,6 +328,35 @@ struct Renderer::Impl {
     // LEAP history: the previous frame's cell buffer and camera.
     bool hasHistory = false;
     std::vector<std::int64_t> prevCells;
+    // This frame's cell buffer for the next frame (writePixel; swapped into prevCells at the end
+    // of a frame). Frame::cells holds each ray's first-hit cell; this holds the same cell except
+    // for a ray that went through visible cells without a hit and out again before its first hit,
+    // or sampled visible cells and hit nothing (Accum::recordsPassage, LeapOptions::recordPassages):
+    // that ray records the first visible cell it sampled, the paper's "object cell firstly
+    // encountered by the ray" (sec. 2). Why: under a
+    // transfer function whose opacity is a narrow HU band, a surface's visible shell can be
+    // thinner than a step; a ray can step over it (its samples' HU on both sides of the band)
+    // and hit something farther, while a neighbouring ray of the next frame samples inside the
+    // band. With the first-hit cell, that farther cell's footprint started the new ray beyond the
+    // shell (measured: a 50-HU tent missed 196 first hits on the floating objects at 64x64). A
+    // ray that steps through the shell and hits nothing left its pixel to its neighbours'
+    // farther cells in the same way.
+    // The cells of the shell are visible cells (the band lies within their corners' HU range),
+    // and a sample in a visible cell is never passed over by the field, the cell bits or the
+    // block skip, so the ray sees them; only the kZero class test passes over such samples, and
+    // approach8 notes them before it does. Where nothing follows but the ray's own hit (every
+    // ordinary wall: visible cells, then the hit) the record is the first-hit cell as before.
+    // Only under a transfer function with a closed band (closedBand: opacity 0 again at HU above
+    // some HU with opacity > 0, within the volume's range) can a ray go through a surface's whole
+    // visible layer and out into tissue beyond it. Under a ramp (the presets) the passages are
+    // grazes of the wall's edge, which the footprints' margins already cover: measured (256x256,
+    // 1 thread, the colon phantom's frames 0:60, three alternating rounds, colon preset),
+    // recording them too took approach samples per ray from 10.20 to 10.72 and LEAP/ORACLE from
+    // 1.80-1.81 to 1.84-1.91, with no missed first hit either way; so they are not recorded there.
+    // Written by disjoint pixels from several threads, like Frame's buffers.
+    mutable std::vector<std::int64_t> historyCells;
+    bool closedBand = false;
+    bool recordPassages = false; // this frame: LeapOptions::recordPassages and closedBand
     std::vector<float> prevDepth; // the previous frame's depth map (LeapOptions::hitMesh)
     struct MeshPoints { // the previous first-hit points in the current camera's frame (hitMesh)
         std::vector<float> x, y, z, u, v; // camera coordinates from the eye; image (state 1)
@@ -709,7 +764,9 @@ struct Renderer::Impl {
     // test order to start with (below); dfbTile passes false after approach8, which leaves a
     // ray where the field has just given nothing.
     // stop: approach8's last sample of this ray (k is its sample), evaluated there already.
-    template <bool kJump>
+    // kPassages: Accum::noteVisible at every sample in a visible cell before the first hit
+    // (recordPassages; a template parameter so that the hot loop without it is unchanged).
+    template <bool kJump, bool kPassages = false>
     VCNAV_HOT inline void march(const FrameCtx& c, const Ray& ray, std::int64_t k, Accum& acc,
                       std::vector<std::int32_t>* record = nullptr, bool fieldFirst = true,
                       const ApproachStop* stop = nullptr) const {
@@ -765,6 +822,8 @@ struct Renderer::Impl {
             // PRC is pure ray casting (DESIGN.md sec. 4): it interpolates every sample. The
             // skipping modes first ask the cell's visibility bit: a sample in an invisible cell
             // has opacity exactly 0 (see cellVisible), so the answer is the same, bit for bit.
+            if constexpr (kJump && kPassages)
+                if (visibleCell && acc.cell < 0) acc.noteVisible(k, s.base);
             const float a = visibleCell ? alphaOf(handed ? stop->hu : huAt(s), h, w) : 0.0f;
             handed = false;
             if (a == 0.0f) {
@@ -872,7 +931,10 @@ struct Renderer::Impl {
             for (int r = 1; r < m; ++r)
                 if (stop[r].valid) prefetchGradientRows(stop[r].s);
         }
-        for (int r = 0; r < m; ++r) march<true>(c, rays[r], k[r], acc[r], nullptr, !simd, &stop[r]);
+        if (recordPassages)
+            for (int r = 0; r < m; ++r) march<true, true>(c, rays[r], k[r], acc[r], nullptr, !simd, &stop[r]);
+        else
+            for (int r = 0; r < m; ++r) march<true>(c, rays[r], k[r], acc[r], nullptr, !simd, &stop[r]);
     }
     // The eight volume rows interiorCornerDifferences reads outside the rows of s's own cell,
     // for an interior cell (the others take borderCornerDifferences).

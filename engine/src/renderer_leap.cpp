@@ -517,7 +517,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     // re-cast in turn, until nothing more is marked. A re-cast pixel is rendered completely
     // there (its ray is the DFB ray), so the final pass skips it.
     pixelDone.assign(pixels, 0);
-    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0, marked = 0;
+    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0, passages = 0, marked = 0;
     if (opt.newObjectDetection && !allZero) {
         pixelVisited.assign(pixels, 0);
         frontier.clear();
@@ -574,7 +574,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             // with the field, from t0).
             const long groups = (n + kSimdRays - 1) / kSimdRays;
             const bool simd = simdApproach && s.simd;
-#pragma omp parallel for schedule(dynamic, 2) num_threads(threads) reduction(+ : samples, shaded, jumps, approach)
+#pragma omp parallel for schedule(dynamic, 2) num_threads(threads) reduction(+ : samples, shaded, jumps, approach, passages)
             for (long gq = 0; gq < groups; ++gq) {
                 const long q0 = gq * kSimdRays;
                 const int m = static_cast<int>(std::min<long>(kSimdRays, n - q0));
@@ -596,6 +596,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                     approach += acc[r].approach;
                     shaded += acc[r].shaded;
                     jumps += acc[r].jumps;
+                    passages += acc[r].recordsPassage();
                     writePixel(out, p, acc[r]);
                     pixelDone[p] = (acc[r].firstK >= 0 && acc[r].firstK < kStartOf(rays[r], depthBuf[p])) ? 2 : 1;
                 }
@@ -638,6 +639,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     totals.shaded += shaded;
     totals.jumps += jumps;
     totals.approach += approach;
+    totals.passages += passages;
     totals.addTo(out.stats);
 }
 

@@ -175,6 +175,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
     // steps (the next k needs this sample's field and cell), so two chains keep the core busy.
     struct Group {
         __m256d Ox, Oy, Oz, Dx, Dy, Dz, T0, KE, K, K0, samples, jumps;
+        __m256d visCell, visK, passage; // Accum's passage record (Accum::noteVisible), per lane
         bool active;
         // The group's last step, where none of its rays went on: the live rays' samples there.
         alignas(16) int cell[3][4], base[4];
@@ -202,6 +203,18 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         G.K0 = G.K;
         G.samples = _mm256_setzero_pd();
         G.jumps = _mm256_setzero_pd();
+        if (recordPassages) {
+            alignas(32) double vc[4], vk[4], ps[4];
+            for (int r = 0; r < 4; ++r) {
+                const Accum& a = acc[4 * gI + r];
+                vc[r] = static_cast<double>(a.visCell);
+                vk[r] = static_cast<double>(a.visK);
+                ps[r] = a.passage ? -1.0 : 0.0; // sign bit set: a lane mask for the blends
+            }
+            G.visCell = _mm256_load_pd(vc);
+            G.visK = _mm256_load_pd(vk);
+            G.passage = _mm256_cmp_pd(_mm256_load_pd(ps), _mm256_setzero_pd(), _CMP_LT_OQ);
+        }
         G.active = true;
         G.stopped = 0;
     }
@@ -223,7 +236,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
     const int* classes = reinterpret_cast<const int*>(lutClass.data());
     const int rn = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
     // One step of a group; false when none of its rays can go on.
-    auto stepGroup = [&]<bool kField>(Group& G) __attribute__((target("avx2"), always_inline)) -> bool {
+    auto stepGroup = [&]<bool kField, bool kPassages>(Group& G) __attribute__((target("avx2"), always_inline)) -> bool {
         const __m256d K = G.K, KE = G.KE, T0 = G.T0, Ox = G.Ox, Oy = G.Oy, Oz = G.Oz, Dx = G.Dx, Dy = G.Dy, Dz = G.Dz;
         const __m256d live = _mm256_cmp_pd(K, KE, _CMP_LT_OQ);
         const int liveBits = _mm256_movemask_pd(live);
@@ -296,6 +309,17 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         // bit the same.
         if ((clearBits & liveBits) != liveBits) {
             const __m256d invisible = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(invisible32));
+            // Accum::noteVisible for every live ray in a visible cell (only this branch can see
+            // one: neither (a) nor (b) clears a sample in a visible cell), before any of them is
+            // passed over by (c) or stops. No ray here has hit yet (approach8 composites nothing).
+            if constexpr (kPassages) {
+                const __m256d vis = _mm256_andnot_pd(invisible, live);
+                const __m256d seen = _mm256_cmp_pd(G.visK, zero, _CMP_GE_OQ);
+                const __m256d gapped = _mm256_cmp_pd(K, _mm256_add_pd(G.visK, one), _CMP_GT_OQ);
+                G.passage = _mm256_or_pd(G.passage, _mm256_and_pd(vis, _mm256_and_pd(seen, gapped)));
+                G.visCell = _mm256_blendv_pd(G.visCell, _mm256_cvtepi32_pd(base), _mm256_andnot_pd(seen, vis));
+                G.visK = _mm256_blendv_pd(G.visK, K, vis);
+            }
             __m128 f[3];
             const __m128 hu = L.hu(p, xi, cell, base, f);
             const __m128i h = _mm_sub_epi32(_mm_cvttps_epi32(_mm_floor_ps(hu)), minH);
@@ -330,20 +354,36 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         }
         return true;
     };
-    auto run = [&]<bool kField>() __attribute__((target("avx2"), always_inline)) {
+    auto run = [&]<bool kField, bool kPassages>() __attribute__((target("avx2"), always_inline)) {
         for (bool any = true; any;) {
             any = false;
             for (Group& G : grp)
-                if (G.active) any |= (G.active = stepGroup.template operator()<kField>(G));
+                if (G.active) any |= (G.active = stepGroup.template operator()<kField, kPassages>(G));
         }
     };
-    if (useField) run.template operator()<true>();
-    else run.template operator()<false>();
+    if (recordPassages) {
+        if (useField) run.template operator()<true, true>();
+        else run.template operator()<false, true>();
+    } else {
+        if (useField) run.template operator()<true, false>();
+        else run.template operator()<false, false>();
+    }
     for (int gI = 0; gI < kGroups; ++gI) {
         alignas(32) double ks[4], ss[4], js[4];
         _mm256_store_pd(ks, grp[gI].K);
         _mm256_store_pd(ss, useField ? grp[gI].samples : _mm256_sub_pd(grp[gI].K, grp[gI].K0));
         _mm256_store_pd(js, grp[gI].jumps);
+        if (recordPassages) {
+            alignas(32) double vc[4], vk[4];
+            _mm256_store_pd(vc, grp[gI].visCell);
+            _mm256_store_pd(vk, grp[gI].visK);
+            const int passed = _mm256_movemask_pd(grp[gI].passage);
+            for (int r = 0; r < 4; ++r) {
+                acc[4 * gI + r].visCell = static_cast<std::int64_t>(vc[r]);
+                acc[4 * gI + r].visK = static_cast<std::int64_t>(vk[r]);
+                acc[4 * gI + r].passage = (passed >> r) & 1;
+            }
+        }
         for (int r = 0; r < 4; ++r) {
             k[4 * gI + r] = static_cast<std::int64_t>(ks[r]);
             acc[4 * gI + r].samples += static_cast<std::uint64_t>(ss[r]);

@@ -174,4 +174,22 @@ jq -e '.modes.leap.missed_first_hits == 0 and .modes.leap.wrong_pixel_fraction =
     fail "coarse image: $(jq -c '.modes.leap | {missed_first_hits, fallback_frames}' "$TMP/c.json")"
 "$CLI" bench phantom:floating --size 48x48 --modes prc,leap --frames 0:10 --json "$TMP/c.json" >/dev/null || fail "48x48 bench"
 jq -e '.modes.leap.fallback_frames == 1' "$TMP/c.json" >/dev/null || fail "48x48 (2.4 degrees per pixel) fell back"
+# A narrow-band transfer function (opacity only in a tent of +-50 HU around -500): the visible
+# shells are thinner than a step. LEAP records the first visible cell of a ray that went
+# through such a shell (passages, on by default): no missed first hit; without it, 196 on the
+# whole flight, 107 in these 60 frames (checked below that there are some).
+cat >"$TMP/tent.json" <<'TF'
+{"format": "vcnav-tf", "version": 1, "opacity_unit_mm": 1.0,
+ "opacity": [[-1024, 0], [-550, 0], [-500, 1], [-450, 0], [3071, 0]],
+ "color": [[-1024, [0.85, 0.45, 0.4]], [3071, [0.95, 0.8, 0.75]]]}
+TF
+for p in 1 0; do
+    "$CLI" bench phantom:floating --size 64x64 --modes prc,leap --frames 0:60 --tf "$TMP/tent.json" \
+        --leap passages=$p --json "$TMP/t$p.json" >/dev/null || fail "narrow-band bench passages=$p"
+done
+jq -e '.modes.leap.missed_first_hits == 0 and .modes.leap.wrong_pixel_fraction == 0 and
+       .modes.leap.passage_rays > 0 and .context.settings.leap.record_passages == true' "$TMP/t1.json" >/dev/null ||
+    fail "narrow band with passages: $(jq -c '.modes.leap | {missed_first_hits, passage_rays}' "$TMP/t1.json")"
+jq -e '.modes.leap.missed_first_hits > 0 and .modes.leap.passage_rays == 0' "$TMP/t0.json" >/dev/null ||
+    fail "narrow band without passages: $(jq -c '.modes.leap | {missed_first_hits, passage_rays}' "$TMP/t0.json")"
 echo "bench.sh: ok"

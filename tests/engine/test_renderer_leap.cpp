@@ -478,10 +478,9 @@ TEST(Leap, PaperOptionsErrorIsBoundedOnSmoothFlights) {
     }
 }
 
-// Objects floating in the lumen and a camera that steps back past them while looking forward
-// (paper sec. 6): they enter the view from the border over pixels the previous frame's wall
-// cells cover. Detection must bring the missed first hits to zero; without it they are not.
-TEST(Leap, NewIncomingObjectDetection) {
+namespace {
+// A straight tube with six spheres floating in its lumen.
+TubeSpec floatingObjectsTube() {
     TubeSpec t;
     t.wave = 0.0;
     t.dims = {48, 48, 110};
@@ -490,6 +489,15 @@ TEST(Leap, NewIncomingObjectDetection) {
         const double z = 30.0 + 10.0 * q, a = q * 2.1;
         t.floaters.emplace_back(glm::dvec3(23.5 + 8.0 * std::cos(a), 23.5 + 8.0 * std::sin(a), z), 2.5);
     }
+    return t;
+}
+} // namespace
+
+// Objects floating in the lumen and a camera that steps back past them while looking forward
+// (paper sec. 6): they enter the view from the border over pixels the previous frame's wall
+// cells cover. Detection must bring the missed first hits to zero; without it they are not.
+TEST(Leap, NewIncomingObjectDetection) {
+    const TubeSpec t = floatingObjectsTube();
     TestScene ts = makeScene(tubeVolume(t), TransferFunction::colonDefault());
     const Grid& g = ts.volume->grid();
     std::size_t missed[2] = {0, 0};
@@ -725,4 +733,64 @@ TEST(Leap, MarginVoxelsIsExactAndStartsEarlier) {
                 "(one voxel)\n",
                 static_cast<unsigned long long>(one.approach), static_cast<unsigned long long>(voxel.approach));
     EXPECT_GT(voxel.approach, one.approach);
+}
+
+namespace {
+// Opacity only in a tent of HU around -500 (a narrow band, zero again above it: the visible
+// shell of the tube's wall and of the floating objects is thinner than a step).
+TransferFunction narrowBandTf(double halfWidth) {
+    TransferFunction tf = TransferFunction::colonDefault();
+    tf.opacity = {{-1024, 0.0}, {-500 - halfWidth, 0.0}, {-500, 1.0}, {-500 + halfWidth, 0.0}, {3071, 0.0}};
+    return tf;
+}
+} // namespace
+
+// LeapOptions::recordPassages: under a narrow-band transfer function rays step over a thin
+// visible shell and hit something farther; with the first-hit cell that farther cell started
+// the next frame's rays beyond the shell (missed first hits), and so did the neighbours' cells
+// at the pixel of a ray that stepped through a shell and hit nothing. Recording the first
+// visible cell of such a passage brings them to zero here (measured, forward flight at 64x64:
+// a tent of +-10 HU 94 -> 0, +-5 167 -> 0, +-1 54 -> 0, +-25 17 -> 0; stepping back, +-10
+// 84 -> 0). Under the colon preset (a ramp: no closed band) it changes nothing.
+TEST(Leap, PassagesThroughThinShellsAreRecorded) {
+    const TubeSpec t = floatingObjectsTube();
+    for (int preset = 0; preset < 2; ++preset) {
+        TestScene ts = makeScene(tubeVolume(t), preset ? TransferFunction::colonDefault() : narrowBandTf(10.0));
+        const Grid& g = ts.volume->grid();
+        std::size_t missed[2] = {0, 0};
+        std::uint64_t passages[2] = {0, 0};
+        std::vector<Frame> frames[3];
+        for (int on = 0; on < 3; ++on) { // 2: on, without the AVX2 approach (the same record)
+            Renderer leap(ts.scene()), prc(ts.scene());
+            RenderSettings s = leapSettings(true);
+            s.leap.recordPassages = on >= 1;
+            s.simd = on != 2;
+            for (int f = 0; f < 40; ++f) {
+                const ViewParams v = viewAt(tubePose(t, g, 20.0 + 1.5 * f), 64, 64, 90.0);
+                Frame a, b;
+                prc.render(v, prcSettings(), a);
+                leap.render(v, s, b);
+                if (on == 2) {
+                    EXPECT_TRUE(sameFrame(frames[1][static_cast<std::size_t>(f)], b)) << f;
+                    EXPECT_EQ(frames[1][static_cast<std::size_t>(f)].stats.passageRays, b.stats.passageRays) << f;
+                    continue;
+                }
+                missed[on] += compare(a, b, 0.5).missedFirstHits;
+                passages[on] += b.stats.passageRays;
+                frames[on].push_back(b);
+            }
+        }
+        std::printf("[ measured ] %s: missed first hits %zu without passages, %zu with (%llu passage rays)\n",
+                    preset ? "colon preset" : "tent of +-10 HU", missed[0], missed[1],
+                    static_cast<unsigned long long>(passages[1]));
+        EXPECT_EQ(passages[0], 0u);
+        if (preset) {
+            EXPECT_EQ(passages[1], 0u); // a ramp: not recorded
+            for (std::size_t f = 0; f < frames[0].size(); ++f) EXPECT_TRUE(sameFrame(frames[0][f], frames[1][f])) << f;
+        } else {
+            EXPECT_GT(missed[0], 0u);
+            EXPECT_EQ(missed[1], 0u);
+            EXPECT_GT(passages[1], 0u);
+        }
+    }
 }

@@ -62,6 +62,18 @@ struct LeapOptions {
     // pixels next to it, whose starts come from farther cells (measured: a retrograde flight on
     // a 1 x 1 x 3 mm colon missed 2 first hits beside a hole at the image border; README).
     bool holeBorders = true;
+    // Beyond the paper's wording, after its definition (the cell buffer holds "the object cell
+    // firstly encountered by the ray", sec. 2): a ray that goes through visible cells without a
+    // hit and out again before its first hit, or that samples visible cells and hits nothing,
+    // records for the next frame the first visible cell it sampled instead of its first-hit
+    // cell or none (Frame::cells keeps the first-hit cell).
+    // Under a transfer function whose opacity is a narrow HU band a surface's visible shell can
+    // be thinner than a step: rays step over it and hit something farther, and the farther
+    // cell started the next frame's rays beyond the shell where they sample inside the band.
+    // Applies only where the transfer function has such a closed band (opacity 0 again above
+    // it within the volume's HU range); under a ramp (the presets) nothing changes
+    // (renderer_impl.hpp, historyCells; measured: README "Renderer").
+    bool recordPassages = true;
     bool square = true;             // 4*s2 square (true) or the 2*s2 circle (false)
     // Widen every footprint by this many pixels (0: the paper). Far away a cell is smaller than
     // a pixel and the previous frame's rays sample a silhouette sparsely: a surface edge that
@@ -174,6 +186,10 @@ struct FrameStats {
     std::uint64_t shadedSamples = 0; // samples with opacity > 0 (gradient + shading)
     std::uint64_t approachSamples = 0; // samples before each ray's first hit (all, if none)
     std::uint64_t jumps = 0;         // DFB jumps taken (jumps over >= 2 sample positions)
+    // Rays that recorded a passage for the next frame (DFB and LEAP; LeapOptions::recordPassages):
+    // they went through visible cells without a hit and out again before their first hit, or
+    // sampled visible cells and hit nothing.
+    std::uint64_t passageRays = 0;
     bool leapFellBack = false;       // LEAP rendered this frame with DFB only
     std::uint64_t reprojectedCells = 0; // unique cells reprojected (LEAP; LeapOptions::hitMesh: patches)
     std::uint64_t holePixels = 0;       // pixels with no reprojected depth (LEAP)
