@@ -154,11 +154,14 @@ Renderer::Impl::Impl(const Scene& scene) {
         }
     }
     // A band of HU with opacity > 0 that has HU with opacity 0 above it, within the volume's
-    // range (LeapOptions::recordPassages; renderer_impl.hpp, historyCells).
+    // range (LeapOptions::recordPassages; renderer_impl.hpp, historyCells): a whole bucket of
+    // zero opacity, or a single integer HU of zero opacity between two visible stretches (cells
+    // whose corners all have that HU are invisible; found by a review).
     closedBand = false;
     for (std::size_t h = 0, seenVisible = 0; h < range; ++h) {
+        if (seenVisible && (lutClass[h] == detail::kZero || !(tf.opacityAt(static_cast<double>(minHU) + static_cast<double>(h)) > 0.0)))
+            closedBand = true;
         if (lutClass[h] != detail::kZero) seenVisible = 1;
-        else if (seenVisible) closedBand = true;
     }
     buildLut(0.5);
     buildCellVisibility();

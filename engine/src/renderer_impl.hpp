@@ -212,9 +212,9 @@ RayTotals forEachTileRect(int W, int H, int tileSize, int threads, const std::at
     const int ts = std::max(1, tileSize);
     const int tilesX = (W + ts - 1) / ts, tilesY = (H + ts - 1) / ts;
     const int tiles = tilesX * tilesY;
-    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0;
+    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0, passages = 0;
     bool cancelled = false;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps, approach) \
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps, approach, passages) \
     reduction(|| : cancelled)
     for (int tile = 0; tile < tiles; ++tile) {
         if (cancel && cancel->load(std::memory_order_relaxed)) {
@@ -227,12 +227,14 @@ RayTotals forEachTileRect(int W, int H, int tileSize, int threads, const std::at
         approach += t.approach;
         shaded += t.shaded;
         jumps += t.jumps;
+        passages += t.passages;
     }
     RayTotals t;
     t.samples = samples;
     t.shaded = shaded;
     t.jumps = jumps;
     t.approach = approach;
+    t.passages = passages;
     t.cancelled = cancelled;
     return t;
 }

@@ -780,17 +780,34 @@ TEST(Leap, PassagesThroughThinShellsAreRecorded) {
                 frames[on].push_back(b);
             }
         }
+        // DFB records (and counts) them too: its frames are the history of LEAP's first frame and
+        // of every fallback frame.
+        std::uint64_t dfbPassages = 0;
+        {
+            Renderer dfb(ts.scene());
+            RenderSettings s = leapSettings(true);
+            s.mode = RenderMode::DFB;
+            Frame d;
+            for (int f = 0; f < 40; f += 8) {
+                dfb.render(viewAt(tubePose(t, g, 20.0 + 1.5 * f), 64, 64, 90.0), s, d);
+                dfbPassages += d.stats.passageRays;
+            }
+        }
         std::printf("[ measured ] %s: missed first hits %zu without passages, %zu with (%llu passage rays)\n",
                     preset ? "colon preset" : "tent of +-10 HU", missed[0], missed[1],
                     static_cast<unsigned long long>(passages[1]));
         EXPECT_EQ(passages[0], 0u);
         if (preset) {
             EXPECT_EQ(passages[1], 0u); // a ramp: not recorded
+            EXPECT_EQ(dfbPassages, 0u);
             for (std::size_t f = 0; f < frames[0].size(); ++f) EXPECT_TRUE(sameFrame(frames[0][f], frames[1][f])) << f;
         } else {
             EXPECT_GT(missed[0], 0u);
             EXPECT_EQ(missed[1], 0u);
-            EXPECT_GT(passages[1], 0u);
+            // LEAP's frames count every pass's rays (its final cast too: 139216 here; the
+            // detection's probes alone, as the first version counted, 4777), and DFB's have them.
+            EXPECT_GT(passages[1], 40u * 1000u);
+            EXPECT_GT(dfbPassages, 0u);
         }
     }
 }
