@@ -132,8 +132,14 @@ int cmdFly(const ArgList& argv) {
 
     std::printf("flew %.1f mm in %.1f s (%zu frames at %g fps, %s)\n", rep.lengthMm, rep.seconds,
                 rep.path.frames.size(), o.fps, camera::toString(o.direction));
-    std::printf("minimum clearance %.3f mm = %.3f voxel widths (required %.3f mm = 2 voxel widths of %.3f mm)\n",
-                rep.minClearanceMm, rep.minClearanceVoxels, field->required(), field->voxelWidth());
+    if (field->requiredMin() < field->required()) // rectilinear: the voxel width is the local one
+        std::printf("minimum clearance %.3f mm = %.3f voxel widths at its place (required 2 voxel widths: %.3f mm "
+                    "where the voxels are narrowest, %.3f mm, to %.3f mm where they are widest, %.3f mm)\n",
+                    rep.minClearanceMm, rep.minClearanceVoxels, field->requiredMin(), field->narrowestWidth(),
+                    field->required(), field->voxelWidth());
+    else
+        std::printf("minimum clearance %.3f mm = %.3f voxel widths (required %.3f mm = 2 voxel widths of %.3f mm)\n",
+                    rep.minClearanceMm, rep.minClearanceVoxels, field->required(), field->voxelWidth());
     for (const auto& s : rep.stops)
         if (o.continueSegments) std::printf("collapsed segment: %s\n", s.message.c_str());
     std::printf("%s\n", rep.finalMessage.c_str());

@@ -57,7 +57,7 @@ FlightReport flyAutopilot(const ClearanceField& field, const Path& centerline, c
     rep.lengthMm = cam.stats().distanceFlown;
     rep.seconds = cam.time();
     rep.minClearanceMm = cam.stats().minCertified;
-    rep.minClearanceVoxels = rep.minClearanceMm / field.voxelWidth();
+    rep.minClearanceVoxels = cam.stats().minCertifiedVoxels;
     return rep;
 }
 

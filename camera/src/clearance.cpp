@@ -54,9 +54,48 @@ ClearanceField::ClearanceField(FloatField field, double clearanceVoxels, double 
                 }
     }
     voxelWidth_ = g.maxVoxelWidth();
+    clearanceVoxels_ = clearanceVoxels;
+    keepVoxels_ = clearanceVoxels + marginVoxels;
     required_ = clearanceVoxels * voxelWidth_;
     kept_ = required_ + marginVoxels * voxelWidth_;
+    double smallest = std::numeric_limits<double>::infinity(), narrowestPlace = 0.0;
+    uniformWidth_ = true;
+    for (int a = 0; a < 3; ++a) {
+        smallest = std::min(smallest, g.minGap(a));
+        narrowestPlace = std::max(narrowestPlace, g.minGap(a));
+        uniformWidth_ = uniformWidth_ && g.minGap(a) == g.maxGap(a);
+    }
+    nearRadius_ = 0.5 * smallest;
+    narrowest_ = narrowestPlace;
     extent_ = g.extent();
+}
+
+double ClearanceField::widthNear(glm::dvec3 world, double radius) const {
+    if (uniformWidth_) return voxelWidth_;
+    const Grid& g = field_.grid();
+    const glm::dvec3 local = g.worldToLocal(world);
+    if (!(radius >= 0.0) || !std::isfinite(radius) || !std::isfinite(local.x + local.y + local.z)) return voxelWidth_;
+    double w = 0.0;
+    for (int a = 0; a < 3; ++a) {
+        if (g.minGap(a) == g.maxGap(a)) {
+            w = std::max(w, g.maxGap(a));
+            continue;
+        }
+        const int last = g.dim(a) - 2; // the highest cell index
+        // Cells whose closed box meets [x - radius, x + radius]: from the cell whose upper face is
+        // at or above the low end (ceil - 1: a low end on a face takes the cell below too) to the
+        // cell whose lower face is at or below the high end.
+        const double x0 = g.localToIndex(a, local[a] - radius), x1 = g.localToIndex(a, local[a] + radius);
+        const double c0 = std::clamp(std::ceil(x0) - 1.0, 0.0, static_cast<double>(last));
+        const double c1 = std::clamp(std::floor(x1), 0.0, static_cast<double>(last));
+        const int i0 = static_cast<int>(c0), i1 = std::max(i0, static_cast<int>(c1));
+        if (i1 - i0 > 256) { // a long stretch: the axis's largest gap bounds it
+            w = std::max(w, g.maxGap(a));
+            continue;
+        }
+        for (int i = i0; i <= i1; ++i) w = std::max(w, g.gap(a, i));
+    }
+    return w;
 }
 
 ClearanceField ClearanceField::fromLumen(const Mask& lumen, double clearanceVoxels, double marginVoxels) {
@@ -122,8 +161,19 @@ ClearanceSample ClearanceField::sample(glm::dvec3 world) const {
 double ClearanceField::safeStep(glm::dvec3 world) const {
     const ClearanceSample s = sample(world);
     // LB and box are 1-Lipschitz lower bounds of 1-Lipschitz quantities (D, box distance); T is
-    // kTrilinearLipschitz-Lipschitz. Moving by the minimum keeps all three >= kept().
-    return std::min({s.lowerBound - kept_, (s.trilinear - kept_) / kTrilinearLipschitz, s.box - kept_});
+    // kTrilinearLipschitz-Lipschitz. Moving by the minimum keeps all three >= k.
+    auto stepFor = [&](double k) {
+        return std::min({s.lowerBound - k, (s.trilinear - k) / kTrilinearLipschitz, s.box - k});
+    };
+    const double here = keptAt(world);
+    const double s0 = stepFor(here);
+    if (uniformWidth_ || !(s0 > 0.0)) return s0;
+    // Rectilinear: a point q within s0 of p keeps keptAt(q), which takes the cells within h of q,
+    // all of them within s0 + h of p; so their widest gap bounds every requirement the step can
+    // meet. If it is larger than p's own, the step for it is no longer than s0 (its ball lies in
+    // the first one) and keeps it; p itself stays valid (0: it may not move freely).
+    const double near = keepVoxels_ * widthNear(world, s0 + nearRadius_);
+    return near > here ? std::max(0.0, stepFor(near)) : s0;
 }
 
 glm::dvec3 ClearanceField::gradient(glm::dvec3 world) const {
@@ -161,12 +211,12 @@ bool ClearanceField::nearestValid(glm::dvec3 world, glm::dvec3* out) const {
             const double dy = g.coord(1, j) - local.y;
             if (dz * dz + dy * dy >= best) continue;
             for (int i = 0; i < d[0]; ++i) {
-                if (field_.at(i, j, k) < kept_) continue;
+                if (field_.at(i, j, k) < keepVoxels_ * narrowest_) continue; // below what any place keeps
                 const double dx = g.coord(0, i) - local.x;
                 const double r = dx * dx + dy * dy + dz * dz;
                 if (r >= best) continue;
                 const glm::dvec3 cand(g.coord(0, i), g.coord(1, j), g.coord(2, k));
-                // At a voxel centre LB = T = d; the box term still has to hold.
+                // At a voxel centre LB = T = d; the box term and the local requirement still have to hold.
                 if (safeStep(g.localToWorld(cand)) < 0.0) continue;
                 best = r;
                 bestLocal = cand;

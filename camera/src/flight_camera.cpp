@@ -39,8 +39,13 @@ FlightCamera::FlightCamera(const ClearanceField& field, const Path& centerline, 
         !(params_.mass > 0.0) || !(params_.inertia > 0.0) || params_.maxSubsteps < 1 || !(params_.maxSpeed > 0.0))
         throw InputError("camera parameters out of range");
     if (!centerline.frames.empty()) track_.emplace(centerline, field);
-    stats_.minCertified = std::numeric_limits<double>::infinity();
+    stats_.minCertified = stats_.minCertifiedVoxels = std::numeric_limits<double>::infinity();
     place(start);
+}
+
+void FlightCamera::noteClearance() {
+    stats_.minCertified = std::min(stats_.minCertified, field_->certified(position_));
+    stats_.minCertifiedVoxels = std::min(stats_.minCertifiedVoxels, field_->certifiedVoxels(position_));
 }
 
 void FlightCamera::resetMotion() {
@@ -56,8 +61,11 @@ FlightCamera::Placement FlightCamera::place(CameraPose pose) {
         glm::dvec3 moved;
         if (!field_->nearestValid(eye, &moved)) {
             std::ostringstream s;
-            s << "no place in the lumen is wide enough for a clearance of " << field_->required() << " mm ("
-              << field_->required() / field_->voxelWidth() << " voxel widths)";
+            s << "no place in the lumen is wide enough for a clearance of " << field_->required() / field_->voxelWidth()
+              << " voxel widths (" << field_->required() << " mm";
+            if (field_->requiredMin() < field_->required())
+                s << " where the voxels are widest, " << field_->requiredMin() << " mm where they are narrowest";
+            s << ")";
             throw InputError(s.str());
         }
         pl.moved = true;
@@ -67,7 +75,7 @@ FlightCamera::Placement FlightCamera::place(CameraPose pose) {
     position_ = eye;
     orientation_ = orientationOf(pose);
     resetMotion();
-    stats_.minCertified = std::min(stats_.minCertified, field_->certified(position_));
+    noteClearance();
     if (onSubstep) onSubstep(position_);
     return pl;
 }
@@ -175,7 +183,7 @@ void FlightCamera::finishRun(AutopilotState state) {
           << sigma_ << " mm along the centerline: ";
         if (nearRunEnd)
             s << "the lumen ahead at (" << stop_.blockedAt.x << ", " << stop_.blockedAt.y << ", " << stop_.blockedAt.z
-              << ") mm is too narrow for the " << field_->required() << " mm clearance";
+              << ") mm is too narrow for the " << field_->keptAt(stop_.blockedAt) << " mm clearance";
         else
             s << "no progress possible within the clearance";
         s << (stop_.hasNextSegment ? "; the next segment can be continued" : "; no further segment");
@@ -246,12 +254,14 @@ int FlightCamera::update(double frameDt, const Controls& controls) {
 }
 
 void FlightCamera::move(glm::dvec3 d) {
-    // Short steps near contact: both ends are certified >= kept, so anywhere between them the
-    // distance is >= kept - L * escape / 2 > required, because escape is below the margin
-    // (kept - required) divided by kTrilinearLipschitz / 2. Without them a camera resting at
-    // the kept clearance could never move again (safeStep is 0 in every direction there).
-    const double margin = field_->kept() - field_->required();
-    const double escape = 0.95 * margin * 2.0 / ClearanceField::kTrilinearLipschitz * 0.5;
+    // Short steps near contact: both ends are certified >= keptAt, so anywhere between them the
+    // distance is >= keptAt(end) - L * escape / 2 > requiredAt there, because escape is below
+    // the smallest margin (keptAt - the requirement of any point within h: ClearanceField)
+    // divided by kTrilinearLipschitz / 2, and below h. Without them a camera resting at the
+    // kept clearance could never move again (safeStep is 0 in every direction there).
+    const double margin = field_->marginMin();
+    const double escape =
+        std::min(0.95 * margin * 2.0 / ClearanceField::kTrilinearLipschitz * 0.5, 0.9 * field_->nearRadius());
     bool projected = false;
     const long long substepsBefore = stats_.substeps;
     for (int it = 0; it < params_.maxSubsteps; ++it) {
@@ -291,7 +301,7 @@ void FlightCamera::move(glm::dvec3 d) {
                 position_ = off;
                 stats_.distanceFlown += escape;
                 ++stats_.substeps;
-                stats_.minCertified = std::min(stats_.minCertified, field_->certified(position_));
+                noteClearance();
                 if (onSubstep) onSubstep(position_);
             }
             velocity_ = glm::dvec3(0.0);
@@ -300,7 +310,7 @@ void FlightCamera::move(glm::dvec3 d) {
         stats_.distanceFlown += stepLen;
         position_ = next;
         ++stats_.substeps;
-        stats_.minCertified = std::min(stats_.minCertified, field_->certified(position_));
+        noteClearance();
         if (onSubstep) onSubstep(position_);
         if (stepLen >= len) return;
         d *= (1.0 - stepLen / len);
@@ -321,7 +331,7 @@ void FlightCamera::step(const Controls& in) {
     // repulsionRange beyond the kept clearance. On autopilot only its part across the track acts,
     // so it centres the camera without holding it back from the end of a run.
     glm::dvec3 accel = push;
-    const double free = field_->certified(position_) - field_->kept();
+    const double free = field_->certified(position_) - field_->keptAt(position_);
     const double range = params_.repulsionRangeVoxels * w;
     if (free < range) {
         const double f = 1.0 - std::max(free, 0.0) / range;

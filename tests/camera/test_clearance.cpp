@@ -46,8 +46,11 @@ TEST_P(ClearanceBounds, LowerBoundBelowExactAndSafeStepKeepsClearance) {
         dir = glm::normalize(dir);
         for (int k = 1; k <= 8; ++k) {
             const glm::dvec3 q = p + dir * (step * k / 8.0);
-            ASSERT_GE(test::exactWallDistanceBelow(lumen, q, field.kept() + 1.0), field.kept() - 1e-9);
-            ASSERT_GE(sampleTrilinear(edt, g.worldToIndex(q)), field.kept() - 1e-5);
+            // What is kept there: the local requirement (rectilinear grids) plus the margin.
+            const double kept = field.keptAt(q);
+            ASSERT_LE(kept, field.kept() + 1e-12);
+            ASSERT_GE(test::exactWallDistanceBelow(lumen, q, kept + 1.0), kept - 1e-9);
+            ASSERT_GE(sampleTrilinear(edt, g.worldToIndex(q)), kept - 1e-5);
             ASSERT_TRUE(g.containsIndex(g.worldToIndex(q)));
         }
     }

@@ -34,7 +34,7 @@ Scene helixScene(GridVariant v, double tubeRadius = 5.0) {
 // Checks the rule at a frame with the engine's EDT sampled trilinearly (independent of the camera).
 void expectFrameClear(const Scene& s, const ClearanceField& f, const CameraPose& p, const char* what) {
     const double d = sampleTrilinear(s.edt, s.grid.worldToIndex(p.eye));
-    ASSERT_GE(d, f.required()) << what;
+    ASSERT_GE(d, f.requiredAt(p.eye)) << what; // the rule is local (DESIGN.md sec. 2)
 }
 
 class Autopilot : public ::testing::TestWithParam<GridVariant> {};
@@ -369,3 +369,45 @@ TEST(Track, RecentresACenterlineThatGrazesTheWall) {
 }
 
 } // namespace
+
+// DESIGN.md sec. 2: the voxel width of the two-voxel rule is the largest spacing at that place.
+// A rectilinear series 1 mm apart with its last slices 3 mm apart (slices missing) and a straight
+// tube of radius 4.5 mm through it: with the grid's largest spacing everywhere (a 6 mm clearance)
+// the camera had no place to be at all ("no place in the lumen is wide enough"); with the local
+// one it flies the 1 mm part, keeping two local voxel widths, and stops where the slices widen.
+TEST(LocalClearance, RectilinearSeriesWithMissingSlices) {
+    std::array<std::vector<double>, 3> c;
+    for (int i = 0; i <= 24; ++i) {
+        c[0].push_back(i);
+        c[1].push_back(i);
+    }
+    for (int k = 0; k <= 60; ++k) c[2].push_back(k);
+    for (int k = 1; k <= 6; ++k) c[2].push_back(60.0 + 3.0 * k);
+    const Grid g = Grid::rectilinear(c);
+    const std::vector<glm::dvec3> axis = {glm::dvec3(12, 12, 3), glm::dvec3(12, 12, 75)};
+    const Mask lumen = test::tubeLumen(g, axis, [](std::size_t) { return 4.5; });
+    const FloatField edt = test::wallEdt(lumen);
+    const ClearanceField field = ClearanceField::fromLumen(lumen);
+    EXPECT_DOUBLE_EQ(field.required(), 6.0);
+    EXPECT_DOUBLE_EQ(field.requiredMin(), 2.0);
+    EXPECT_DOUBLE_EQ(field.requiredAt(glm::dvec3(12, 12, 30.5)), 2.0);
+    EXPECT_DOUBLE_EQ(field.requiredAt(glm::dvec3(12, 12, 60.0)), 6.0); // a face: both cells count
+    EXPECT_DOUBLE_EQ(field.requiredAt(glm::dvec3(12, 12, 59.5)), 2.0);
+    std::vector<glm::dvec3> line;
+    for (int k = 5; k <= 72; ++k) line.emplace_back(12, 12, k);
+    FlightOptions o;
+    o.speed = 15.0;
+    const FlightReport r = flyAutopilot(field, test::polylinePath(line), o);
+    EXPECT_FALSE(r.reachedEnd);
+    EXPECT_GT(r.lengthMm, 45.0) << r.finalMessage;
+    EXPECT_NE(r.finalMessage.find("too narrow for the 6.0 mm clearance"), std::string::npos) << r.finalMessage;
+    EXPECT_GE(r.minClearanceVoxels, 2.0);
+    ASSERT_FALSE(r.path.frames.empty());
+    for (const PathFrame& f : r.path.frames) {
+        const double need = field.requiredAt(f.pose.eye);
+        ASSERT_GE(test::exactWallDistanceBelow(lumen, f.pose.eye, need + 1.0), need) << f.t;
+        ASSERT_GE(sampleTrilinear(edt, g.worldToIndex(f.pose.eye)), need) << f.t;
+    }
+    std::printf("[ measured ] rectilinear series with missing slices: flew %.1f mm, min clearance %.2f voxel widths; %s\n",
+                r.lengthMm, r.minClearanceVoxels, r.finalMessage.c_str());
+}

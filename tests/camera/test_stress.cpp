@@ -67,11 +67,12 @@ SessionResult runSession(const StressScene& s, const ClearanceField& field, std:
     start.forward = glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
     start.up = glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
     FlightCamera cam(field, s.centerline, start, params);
-    const double required = field.required();
+    // The rule is local (DESIGN.md sec. 2): two voxel widths of the cell the eye is in.
     bool substepOk = true;
     glm::dvec3 badAt(0.0);
     if (checkExact)
         cam.onSubstep = [&](const glm::dvec3& p) {
+            const double required = field.requiredAt(p);
             if (substepOk && test::exactWallDistanceBelow(s.lumen, p, required + 0.5) < required) {
                 substepOk = false;
                 badAt = p;
@@ -121,13 +122,14 @@ SessionResult runSession(const StressScene& s, const ClearanceField& field, std:
             return r;
         }
         const double edt = sampleTrilinear(s.edt, s.grid.worldToIndex(p.eye));
+        const double required = field.requiredAt(p.eye);
         if (!(edt >= required) || !s.grid.containsIndex(s.grid.worldToIndex(p.eye))) {
             ADD_FAILURE() << "seed " << seed << " frame " << f << ": EDT clearance " << edt << " < " << required;
             return r;
         }
         if (!substepOk) {
             ADD_FAILURE() << "seed " << seed << " frame " << f << ": a sub-step came within "
-                          << test::exactWallDistanceBelow(s.lumen, badAt, required) << " mm of the wall";
+                          << test::exactWallDistanceBelow(s.lumen, badAt, field.requiredAt(badAt)) << " mm of the wall";
             return r;
         }
         if (trace) {
@@ -136,7 +138,8 @@ SessionResult runSession(const StressScene& s, const ClearanceField& field, std:
             trace->q.push_back(q);
         }
     }
-    EXPECT_GE(cam.stats().minCertified, required);
+    EXPECT_GE(cam.stats().minCertified, field.requiredMin());
+    EXPECT_GE(cam.stats().minCertifiedVoxels, 2.0);
     r.steps = cam.stats().steps;
     r.substeps = cam.stats().substeps;
     return r;

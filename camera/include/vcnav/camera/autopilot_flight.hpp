@@ -20,7 +20,7 @@ struct FlightReport {
     double lengthMm = 0.0;     // distance flown
     double seconds = 0.0;      // simulated time
     double minClearanceMm = 0.0;     // smallest certified clearance met (all sub-steps)
-    double minClearanceVoxels = 0.0; // the same in voxel widths (the grid's largest spacing)
+    double minClearanceVoxels = 0.0; // the smallest clearance in voxel widths at its place (ClearanceField::certifiedVoxels)
     bool reachedEnd = false;
     std::vector<StopInfo> stops; // every Blocked stop (continued past, or the final one)
     std::string finalMessage;

@@ -16,6 +16,15 @@
 // The grid's bounding box also counts as wall (nothing is known beyond the last voxel).
 // safeStep(p) is the distance the eye may move in any direction from p and stay above the
 // requirement in all three senses; it is the core of the camera's conservative advancement.
+//
+// The requirement is local (DESIGN.md sec. 2: "voxel width" is the largest spacing at that
+// place). The rule at a point q: clearanceVoxels times the largest gap of the cell around q (at
+// a cell face, of the cells on both sides): requiredAt(q). What the camera keeps at p is taken
+// over a neighbourhood: (clearanceVoxels + marginVoxels) times the largest gap of the cells
+// within h of p, h half the smallest gap of the grid (keptAt). So the cells of any point of a
+// segment shorter than h lie within h of both ends, and a short step between two kept places
+// keeps the rule on the whole segment (FlightCamera::move's creeping steps). On uniform and
+// regular grids every width is the same and both are constants, as before.
 #include "vcnav/engine/volume.hpp"
 
 namespace vcnav::camera {
@@ -40,18 +49,36 @@ public:
 
     [[nodiscard]] const Grid& grid() const { return field_.grid(); }
     [[nodiscard]] const FloatField& field() const { return field_; }
-    // Voxel width used for the clearance: the grid's largest spacing. On a rectilinear grid this
-    // is conservative where the gaps are smaller (the rule uses the local largest spacing).
+    // The grid's largest spacing (the voxel width wherever the grid is not rectilinear; lengths
+    // of the camera's behaviour, such as its look-ahead, are in this unit).
     [[nodiscard]] double voxelWidth() const { return voxelWidth_; }
-    // clearanceVoxels * voxelWidth (mm): what the rule demands.
+    // The largest gap of the cells within `radius` mm of `world` (a cell counts when its closed
+    // box meets the box [p - radius, p + radius]; at a face both cells count). A point outside
+    // the grid, or not finite, gets the largest spacing.
+    [[nodiscard]] double widthNear(glm::dvec3 world, double radius = 0.0) const;
+    // What the rule demands at `world` (mm): clearanceVoxels * widthNear(world).
+    [[nodiscard]] double requiredAt(glm::dvec3 world) const { return clearanceVoxels_ * widthNear(world); }
+    // What the camera keeps at `world` (mm): (clearanceVoxels + marginVoxels) * widthNear(world, h).
+    [[nodiscard]] double keptAt(glm::dvec3 world) const { return keepVoxels_ * widthNear(world, nearRadius_); }
+    // The largest requirement anywhere (clearanceVoxels * voxelWidth) and what is kept there.
     [[nodiscard]] double required() const { return required_; }
-    // required + a small margin against rounding: what the camera keeps.
     [[nodiscard]] double kept() const { return kept_; }
+    // The smallest width a place can have (the largest of the axes' smallest gaps), and the
+    // requirement and the margin (kept - required) there: the smallest anywhere.
+    [[nodiscard]] double narrowestWidth() const { return narrowest_; }
+    [[nodiscard]] double requiredMin() const { return clearanceVoxels_ * narrowest_; }
+    [[nodiscard]] double marginMin() const { return (keepVoxels_ - clearanceVoxels_) * narrowest_; }
+    // h: the neighbourhood keptAt takes (half the grid's smallest gap).
+    [[nodiscard]] double nearRadius() const { return nearRadius_; }
 
     [[nodiscard]] ClearanceSample sample(glm::dvec3 world) const;
     [[nodiscard]] double certified(glm::dvec3 world) const { return sample(world).certified(); }
+    // The certified clearance at `world` in voxel widths there (certified / widthNear).
+    [[nodiscard]] double certifiedVoxels(glm::dvec3 world) const { return certified(world) / widthNear(world); }
     // How far the eye may move from `world` in any direction with LB, T and box all staying
-    // >= kept() on the whole segment (negative when `world` itself is not valid).
+    // >= keptAt at every point of the segment (negative when `world` itself is not valid: its
+    // certified clearance is below keptAt(world); 0 when it is valid but a wider cell nearby
+    // asks for more than it has).
     [[nodiscard]] double safeStep(glm::dvec3 world) const;
     [[nodiscard]] bool valid(glm::dvec3 world) const { return safeStep(world) >= 0.0; }
     // Gradient of T (world, per mm): points away from the wall; near the box faces the inward
@@ -69,6 +96,10 @@ private:
     double voxelWidth_ = 1.0;
     double required_ = 2.0;
     double kept_ = 2.0;
+    double clearanceVoxels_ = 2.0, keepVoxels_ = 2.0;
+    double nearRadius_ = 0.5; // h: half the grid's smallest gap
+    double narrowest_ = 1.0;
+    bool uniformWidth_ = true; // no rectilinear axis: widthNear is voxelWidth everywhere
     glm::dvec3 extent_{0.0};
 };
 

@@ -85,6 +85,9 @@ struct CameraStats {
     long long contacts = 0;     // sub-steps that had to project motion off the wall
     double droppedTime = 0.0;   // s of frame time beyond maxStepsPerUpdate
     double minCertified = 0.0;  // smallest certified clearance at any accepted position (mm)
+    // ... and in voxel widths at that position (ClearanceField::certifiedVoxels; the same ratio
+    // to the grid's one width unless it is rectilinear)
+    double minCertifiedVoxels = 0.0;
     double distanceFlown = 0.0; // mm, along the trajectory
 };
 
@@ -153,6 +156,7 @@ private:
     void autopilotCommand(glm::dvec3* vTarget, glm::dvec3* lookTarget);
     void finishRun(AutopilotState state);
     void resetMotion();
+    void noteClearance(); // stats_'s smallest clearances, at position_
 
     const ClearanceField* field_;
     std::optional<CenterlineTrack> track_;
