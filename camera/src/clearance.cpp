@@ -58,14 +58,21 @@ ClearanceField::ClearanceField(FloatField field, double clearanceVoxels, double 
     keepVoxels_ = clearanceVoxels + marginVoxels;
     required_ = clearanceVoxels * voxelWidth_;
     kept_ = required_ + marginVoxels * voxelWidth_;
-    double smallest = std::numeric_limits<double>::infinity(), narrowestPlace = 0.0;
+    // Uniform axes by the grid's kind, not by comparing gaps: a uniform axis's coordinates are
+    // i * spacing, whose differences vary in the last bit (0.7 mm: 3 * 0.7 = 2.0999999999999996),
+    // so its gaps are taken as the spacing (maxGap), as before this rule was local.
     uniformWidth_ = true;
+    double smallest = std::numeric_limits<double>::infinity(), narrowestPlace = 0.0;
     for (int a = 0; a < 3; ++a) {
-        smallest = std::min(smallest, g.minGap(a));
-        narrowestPlace = std::max(narrowestPlace, g.minGap(a));
-        uniformWidth_ = uniformWidth_ && g.minGap(a) == g.maxGap(a);
+        const double lo = g.axisUniform(a) ? g.maxGap(a) : g.minGap(a);
+        smallest = std::min(smallest, lo);
+        narrowestPlace = std::max(narrowestPlace, lo);
+        uniformWidth_ = uniformWidth_ && g.axisUniform(a);
     }
-    nearRadius_ = 0.5 * smallest;
+    if (uniformWidth_) narrowestPlace = voxelWidth_;
+    // No neighbourhood to look at where every place has the same width (and no cap on the
+    // camera's creeping steps from it: FlightCamera::move).
+    nearRadius_ = uniformWidth_ ? std::numeric_limits<double>::infinity() : 0.5 * smallest;
     narrowest_ = narrowestPlace;
     extent_ = g.extent();
 }
@@ -77,7 +84,7 @@ double ClearanceField::widthNear(glm::dvec3 world, double radius) const {
     if (!(radius >= 0.0) || !std::isfinite(radius) || !std::isfinite(local.x + local.y + local.z)) return voxelWidth_;
     double w = 0.0;
     for (int a = 0; a < 3; ++a) {
-        if (g.minGap(a) == g.maxGap(a)) {
+        if (g.axisUniform(a)) {
             w = std::max(w, g.maxGap(a));
             continue;
         }

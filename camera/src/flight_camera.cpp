@@ -183,7 +183,7 @@ void FlightCamera::finishRun(AutopilotState state) {
           << sigma_ << " mm along the centerline: ";
         if (nearRunEnd)
             s << "the lumen ahead at (" << stop_.blockedAt.x << ", " << stop_.blockedAt.y << ", " << stop_.blockedAt.z
-              << ") mm is too narrow for the " << field_->keptAt(stop_.blockedAt) << " mm clearance";
+              << ") mm is too narrow for the " << field_->requiredNear(stop_.blockedAt) << " mm clearance";
         else
             s << "no progress possible within the clearance";
         s << (stop_.hasNextSegment ? "; the next segment can be continued" : "; no further segment");

@@ -53,13 +53,24 @@ public:
     // of the camera's behaviour, such as its look-ahead, are in this unit).
     [[nodiscard]] double voxelWidth() const { return voxelWidth_; }
     // The largest gap of the cells within `radius` mm of `world` (a cell counts when its closed
-    // box meets the box [p - radius, p + radius]; at a face both cells count). A point outside
-    // the grid, or not finite, gets the largest spacing.
+    // box meets the box [p - radius, p + radius]; at a face both cells count; beyond the grid's
+    // end on an axis, the end cell). A point that is not finite gets the largest spacing. On a
+    // grid with no rectilinear axis: voxelWidth everywhere.
     [[nodiscard]] double widthNear(glm::dvec3 world, double radius = 0.0) const;
-    // What the rule demands at `world` (mm): clearanceVoxels * widthNear(world).
-    [[nodiscard]] double requiredAt(glm::dvec3 world) const { return clearanceVoxels_ * widthNear(world); }
-    // What the camera keeps at `world` (mm): (clearanceVoxels + marginVoxels) * widthNear(world, h).
-    [[nodiscard]] double keptAt(glm::dvec3 world) const { return keepVoxels_ * widthNear(world, nearRadius_); }
+    // What the rule demands at `world` (mm): clearanceVoxels * widthNear(world) (required()
+    // itself on a grid with no rectilinear axis).
+    [[nodiscard]] double requiredAt(glm::dvec3 world) const {
+        return uniformWidth_ ? required_ : clearanceVoxels_ * widthNear(world);
+    }
+    // The same over the neighbourhood the camera looks at (h): what keeps it from `world`.
+    [[nodiscard]] double requiredNear(glm::dvec3 world) const {
+        return uniformWidth_ ? required_ : clearanceVoxels_ * widthNear(world, nearRadius_);
+    }
+    // What the camera keeps at `world` (mm): (clearanceVoxels + marginVoxels) * widthNear(world, h)
+    // (kept() itself on a grid with no rectilinear axis).
+    [[nodiscard]] double keptAt(glm::dvec3 world) const {
+        return uniformWidth_ ? kept_ : keepVoxels_ * widthNear(world, nearRadius_);
+    }
     // The largest requirement anywhere (clearanceVoxels * voxelWidth) and what is kept there.
     [[nodiscard]] double required() const { return required_; }
     [[nodiscard]] double kept() const { return kept_; }
@@ -67,8 +78,11 @@ public:
     // requirement and the margin (kept - required) there: the smallest anywhere.
     [[nodiscard]] double narrowestWidth() const { return narrowest_; }
     [[nodiscard]] double requiredMin() const { return clearanceVoxels_ * narrowest_; }
-    [[nodiscard]] double marginMin() const { return (keepVoxels_ - clearanceVoxels_) * narrowest_; }
-    // h: the neighbourhood keptAt takes (half the grid's smallest gap).
+    [[nodiscard]] double marginMin() const {
+        return uniformWidth_ ? kept_ - required_ : (keepVoxels_ - clearanceVoxels_) * narrowest_;
+    }
+    // h: the neighbourhood keptAt takes (half the grid's smallest gap; infinite where every
+    // place has the same width).
     [[nodiscard]] double nearRadius() const { return nearRadius_; }
 
     [[nodiscard]] ClearanceSample sample(glm::dvec3 world) const;
