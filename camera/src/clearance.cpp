@@ -218,7 +218,8 @@ bool ClearanceField::nearestValid(glm::dvec3 world, glm::dvec3* out) const {
             const double dy = g.coord(1, j) - local.y;
             if (dz * dz + dy * dy >= best) continue;
             for (int i = 0; i < d[0]; ++i) {
-                if (field_.at(i, j, k) < keepVoxels_ * narrowest_) continue; // below what any place keeps
+                // Below what any place keeps (kept() itself without a rectilinear axis).
+                if (field_.at(i, j, k) < (uniformWidth_ ? kept_ : keepVoxels_ * narrowest_)) continue;
                 const double dx = g.coord(0, i) - local.x;
                 const double r = dx * dx + dy * dy + dz * dz;
                 if (r >= best) continue;
