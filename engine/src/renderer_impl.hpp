@@ -193,6 +193,14 @@ struct RayTotals {
         approach += acc.approach;
         passages += acc.recordsPassage();
     }
+    void merge(const RayTotals& o) {
+        samples += o.samples;
+        shaded += o.shaded;
+        jumps += o.jumps;
+        approach += o.approach;
+        passages += o.passages;
+        cancelled = cancelled || o.cancelled;
+    }
     void addTo(FrameStats& st) const {
         st.samples += samples;
         st.shadedSamples += shaded;
@@ -203,6 +211,9 @@ struct RayTotals {
     }
 };
 
+// Per-thread ray counters summed by an OpenMP reduction (default-constructed: all zero).
+#pragma omp declare reduction(merge : RayTotals : omp_out.merge(omp_in))
+
 // The screen-tile loop every pass shares (DESIGN.md sec. 7): tiles of tileSize pixels taken
 // dynamically by an OpenMP team of `threads`; per tile tileFn(tile, x0, y0, x1, y1) renders the
 // pixels [x0, x1) x [y0, y1) and returns their ray counters. A set cancel flag makes the
@@ -212,31 +223,17 @@ RayTotals forEachTileRect(int W, int H, int tileSize, int threads, const std::at
     const int ts = std::max(1, tileSize);
     const int tilesX = (W + ts - 1) / ts, tilesY = (H + ts - 1) / ts;
     const int tiles = tilesX * tilesY;
-    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0, passages = 0;
-    bool cancelled = false;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, shaded, jumps, approach, passages) \
-    reduction(|| : cancelled)
+    RayTotals total;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(merge : total)
     for (int tile = 0; tile < tiles; ++tile) {
         if (cancel && cancel->load(std::memory_order_relaxed)) {
-            cancelled = true;
+            total.cancelled = true;
             continue;
         }
         const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
-        const RayTotals t = tileFn(tile, x0, y0, std::min(W, x0 + ts), std::min(H, y0 + ts));
-        samples += t.samples;
-        approach += t.approach;
-        shaded += t.shaded;
-        jumps += t.jumps;
-        passages += t.passages;
+        total.merge(tileFn(tile, x0, y0, std::min(W, x0 + ts), std::min(H, y0 + ts)));
     }
-    RayTotals t;
-    t.samples = samples;
-    t.shaded = shaded;
-    t.jumps = jumps;
-    t.approach = approach;
-    t.passages = passages;
-    t.cancelled = cancelled;
-    return t;
+    return total;
 }
 
 // forEachTileRect one ray at a time: per tile beginTile(tile), then per pixel

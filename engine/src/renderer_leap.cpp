@@ -517,7 +517,8 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
     // re-cast in turn, until nothing more is marked. A re-cast pixel is rendered completely
     // there (its ray is the DFB ray), so the final pass skips it.
     pixelDone.assign(pixels, 0);
-    std::uint64_t samples = 0, shaded = 0, jumps = 0, approach = 0, passages = 0, marked = 0;
+    detail::RayTotals probed; // the detection's re-casts
+    std::uint64_t marked = 0;
     if (opt.newObjectDetection && !allZero) {
         pixelVisited.assign(pixels, 0);
         frontier.clear();
@@ -574,7 +575,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
             // with the field, from t0).
             const long groups = (n + kSimdRays - 1) / kSimdRays;
             const bool simd = simdApproach && s.simd;
-#pragma omp parallel for schedule(dynamic, 2) num_threads(threads) reduction(+ : samples, shaded, jumps, approach, passages)
+#pragma omp parallel for schedule(dynamic, 2) num_threads(threads) reduction(merge : probed)
             for (long gq = 0; gq < groups; ++gq) {
                 const long q0 = gq * kSimdRays;
                 const int m = static_cast<int>(std::min<long>(kSimdRays, n - q0));
@@ -592,11 +593,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 castGroup(c, rays, k, acc, m, simd, true);
                 for (int r = 0; r < m; ++r) {
                     const std::size_t p = px[r];
-                    samples += acc[r].samples;
-                    approach += acc[r].approach;
-                    shaded += acc[r].shaded;
-                    jumps += acc[r].jumps;
-                    passages += acc[r].recordsPassage();
+                    probed.add(acc[r]);
                     writePixel(out, p, acc[r]);
                     pixelDone[p] = (acc[r].firstK >= 0 && acc[r].firstK < kStartOf(rays[r], depthBuf[p])) ? 2 : 1;
                 }
@@ -635,11 +632,7 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                 [&](const Ray& ray, std::size_t idx) { return kStartOf(ray, depthBuf[idx]); },
                 s.simd, /*reprojectedStarts=*/true);
         });
-    totals.samples += samples;
-    totals.shaded += shaded;
-    totals.jumps += jumps;
-    totals.approach += approach;
-    totals.passages += passages;
+    totals.merge(probed);
     totals.addTo(out.stats);
 }
 
