@@ -99,6 +99,7 @@ AppController::AppController(Backend& backend, AppSettings settings, QObject* pa
     connect(&flight_, &FlightController::poseChanged, this, &AppController::requestFrame);
     connect(&flight_, &FlightController::modeChanged, this, &AppController::statusChanged);
 
+    fileJobs_.setMaxThreadCount(1);
     ticker_.setInterval(15);
     connect(&ticker_, &QTimer::timeout, this, &AppController::onTick);
     tickClock_.start();
@@ -107,6 +108,7 @@ AppController::AppController(Backend& backend, AppSettings settings, QObject* pa
 }
 
 AppController::~AppController() {
+    fileJobs_.waitForDone(); // a recording being saved is written whole
     waitForRecoveryCopy();
     shot_.waitForFinished();
     build_.waitForFinished();
@@ -385,31 +387,80 @@ void AppController::onTick() {
     flight_.tick(dt);
 }
 
-bool AppController::saveRecording(const QString& path) {
+namespace {
+// A file job's failure as the message shown (the job runs on a worker: nothing may escape it).
+template <class F>
+QString errorOf(F&& job) {
     try {
-        Path p = flight_.recorded();
-        p.fovDeg = settings_.fovDeg;
-        if (p.frames.empty()) throw InputError("nothing has been recorded");
-        backend_.writePath(path.toStdString(), p);
-        return true;
+        job();
+        return {};
+    } catch (const std::bad_alloc&) {
+        return QObject::tr("Not enough memory.");
     } catch (const std::exception& e) {
-        emit errorOccurred(tr("Cannot save the recording"), QString::fromStdString(e.what()));
-        return false;
+        return QString::fromStdString(e.what());
     }
+}
+} // namespace
+
+void AppController::saveRecording(const QString& file) {
+    // The recording as it is now (a copy: the flight may record on while the file is written).
+    auto p = std::make_shared<Path>(flight_.recorded());
+    p->fovDeg = settings_.fovDeg;
+    if (p->frames.empty()) {
+        emit errorOccurred(tr("Cannot save the recording"), tr("nothing has been recorded"));
+        return;
+    }
+    QtConcurrent::run(&fileJobs_, [this, file, p] {
+        const QString error = errorOf([&] { backend_.writePath(file.toStdString(), *p); });
+        QMetaObject::invokeMethod(
+            this,
+            [this, file, error] {
+                if (error.isEmpty())
+                    emit recordingSaved(file);
+                else
+                    emit errorOccurred(tr("Cannot save the recording"), error);
+            },
+            Qt::QueuedConnection);
+    });
 }
 
-bool AppController::openPath(const QString& path) {
-    try {
-        Path p = backend_.readPath(path.toStdString());
-        if (p.frames.empty()) throw InputError(path.toStdString() + ": the path has no frames");
-        if (!study_) throw InputError("open a study before playing a path");
-        flight_.loadPlayback(std::move(p));
-        return true;
-    } catch (const std::exception& e) {
-        emit errorOccurred(tr("Cannot open the path"), QString::fromStdString(e.what()));
-        return false;
+void AppController::openPath(const QString& file, bool play) {
+    if (!study_) {
+        emit errorOccurred(tr("Cannot open the path"), tr("open a study before playing a path"));
+        return;
     }
+    const std::uint64_t request = ++pathsAsked_;
+    QtConcurrent::run(&fileJobs_, [this, file, request, play] {
+        auto p = std::make_shared<Path>();
+        const QString error = errorOf([&] {
+            *p = backend_.readPath(file.toStdString());
+            if (p->frames.empty()) throw InputError(file.toStdString() + ": the path has no frames");
+        });
+        QMetaObject::invokeMethod(
+            this, [this, request, file, p, error, play] { onPathRead(request, file, p, error, play); },
+            Qt::QueuedConnection);
+    });
 }
+
+void AppController::onPathRead(std::uint64_t request, const QString& file, std::shared_ptr<Path> path,
+                               const QString& error, bool play) {
+    // One worker and queued calls: results arrive in the order asked.
+    pathsDone_ = request;
+    if (request != pathsAsked_) return; // a newer open was asked for while this file was read
+    if (error.isEmpty() && !study_) {
+        emit errorOccurred(tr("Cannot open the path"), tr("open a study before playing a path"));
+        return;
+    }
+    if (!error.isEmpty()) {
+        emit errorOccurred(tr("Cannot open the path"), error);
+        return;
+    }
+    flight_.loadPlayback(std::move(*path));
+    if (play) flight_.play();
+    emit pathOpened(file);
+}
+
+void AppController::waitForFileJobs() { fileJobs_.waitForDone(); }
 
 namespace {
 // A QImage's pixels as tightly packed RGBA rows (what Backend::writePng takes).

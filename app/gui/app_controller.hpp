@@ -19,6 +19,7 @@
 #include <QImage>
 #include <QObject>
 #include <QSize>
+#include <QThreadPool>
 #include <QTimer>
 
 #include <cstdint>
@@ -88,10 +89,19 @@ public:
     [[nodiscard]] ViewParams currentView() const;
     [[nodiscard]] RenderSettings currentRenderSettings() const;
 
-    // Files. Each returns false and emits errorOccurred on failure. The callers (the window's
-    // dialogs, the script) have already confirmed overwriting: see messages.hpp.
-    bool saveRecording(const QString& path);
-    bool openPath(const QString& path);
+    // Files. The callers (the window's dialogs, the script) have already confirmed overwriting:
+    // see messages.hpp. Path files are read and written off the GUI thread, one job at a time
+    // in the order asked (a save, then an open of the same file, reads what was saved): an
+    // hour's recording is 12 MB, about 1 s to parse and 0.2 s to format, which held the window
+    // still when done here. Each ends in a signal: recordingSaved or pathOpened, or
+    // errorOccurred. The recording is saved as it is when asked; the destructor waits for the
+    // jobs, so a save asked for before closing is on disk.
+    void saveRecording(const QString& path);
+    // Loads the path for playback when it has been read (and plays it when `play`); the newest
+    // request wins: a path asked for before another one is read is dropped.
+    void openPath(const QString& path, bool play = true);
+    [[nodiscard]] bool pathOpening() const { return pathsAsked_ != pathsDone_; }
+    void waitForFileJobs(); // tests: until every path job has run (its signal still queued)
     // The endoluminal view as PNG: size empty = the last frame as shown; otherwise rendered
     // offscreen at that size by the same engine, in the background (screenshotSaved or
     // errorOccurred follow). `with`: more images saved in the same set (the window's, for a
@@ -115,6 +125,8 @@ signals:
     void seriesChoice(const vcnav::io::SeriesInfo& loaded, const std::vector<vcnav::io::SeriesInfo>& others);
     void errorOccurred(const QString& title, const QString& message);
     void screenshotSaved(const QString& path);
+    void recordingSaved(const QString& path);
+    void pathOpened(const QString& path); // the flight is in playback (playing if asked)
     void statusMessage(const QString& message); // for the status bar
     void openCancelled();
 
@@ -158,6 +170,12 @@ private:
     bool recoveryWriting_ = false;
     QFuture<void> recoveryJob_;
     QFuture<void> shot_;  // the offscreen screenshot in flight
+    // Path files: one worker, so jobs run in the order asked. pathsAsked_/pathsDone_ count the
+    // opens asked for and those whose result has arrived (GUI thread only).
+    QThreadPool fileJobs_;
+    std::uint64_t pathsAsked_ = 0, pathsDone_ = 0;
+    void onPathRead(std::uint64_t request, const QString& file, std::shared_ptr<Path> path, const QString& error,
+                    bool play);
     QFuture<void> build_; // a renderer being built for a new transfer function (installRenderer)
     bool buildAgain_ = false;
     std::uint64_t renderersInstalled_ = 0;

@@ -66,10 +66,17 @@ MainWindow::MainWindow(AppController& app, QWidget* parent) : QMainWindow(parent
         recordAction_->setChecked(on);
         refreshStatus();
     });
-    connect(&app_, &AppController::errorOccurred, this,
-            [this](const QString& title, const QString& msg) { showError(this, title, msg); });
+    connect(&app_, &AppController::errorOccurred, this, [this](const QString& title, const QString& msg) {
+        statusBar()->clearMessage(); // "Saving ..." or "Reading ..." has ended
+        showError(this, title, msg);
+    });
     connect(&app_, &AppController::screenshotSaved, this,
             [this](const QString& path) { statusBar()->showMessage(tr("Saved %1").arg(path), 5000); });
+    connect(&app_, &AppController::recordingSaved, this,
+            [this](const QString& path) { statusBar()->showMessage(tr("Saved %1").arg(path), 5000); });
+    connect(&app_, &AppController::pathOpened, this, [this](const QString& path) {
+        statusBar()->showMessage(tr("Playing %1").arg(QFileInfo(path).fileName()), 5000);
+    });
     connect(&app_, &AppController::statusMessage, this,
             [this](const QString& message) { statusBar()->showMessage(message, 8000); });
     connect(&app_, &AppController::openCancelled, this,
@@ -551,13 +558,20 @@ void MainWindow::saveRecordingDialog() {
     const QString f = QFileDialog::getSaveFileName(this, tr("Save the recording"), QStringLiteral("flight.json"),
                                                    tr("Path files (*.json)"));
     if (f.isEmpty()) return;
-    if (app_.saveRecording(f)) statusBar()->showMessage(tr("Saved %1").arg(f), 5000);
+    app_.saveRecording(f); // written in the background: recordingSaved or errorOccurred follow
+    statusBar()->showMessage(tr("Saving %1...").arg(f));
 }
 
 void MainWindow::openPathDialog() {
     const QString f = QFileDialog::getOpenFileName(this, tr("Open a path file"), QString(), tr("Path files (*.json);;All files (*)"));
     if (f.isEmpty()) return;
-    if (app_.openPath(f)) app_.flight().play();
+    openPathFile(f);
+}
+
+void MainWindow::openPathFile(const QString& f) {
+    // Read in the background (an hour's path file is 12 MB): pathOpened or errorOccurred follow.
+    app_.openPath(f);
+    if (app_.pathOpening()) statusBar()->showMessage(tr("Reading %1...").arg(f));
 }
 
 void MainWindow::setEndoViewSize(QSize size) {
@@ -607,7 +621,7 @@ void MainWindow::dropEvent(QDropEvent* e) {
     // A path file dropped while a study is open is played back; anything else is a study.
     if (f.endsWith(QStringLiteral(".json"), Qt::CaseInsensitive) && !f.endsWith(QStringLiteral(".raw.json")) &&
         app_.study() && QFileInfo(f).isFile()) {
-        if (app_.openPath(f)) app_.flight().play();
+        openPathFile(f);
     } else {
         lastDir_ = f;
         app_.open(f);

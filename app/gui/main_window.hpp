@@ -56,6 +56,7 @@ public:
     void saveWindowScreenshotDialog();
     void saveRecordingDialog();
     void openPathDialog();
+    void openPathFile(const QString& file);
 
 protected:
     void closeEvent(QCloseEvent* e) override;

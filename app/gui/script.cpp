@@ -50,15 +50,28 @@ void ScriptRunner::onStudy() {
     firstFrame_ = app_.framesDisplayed();
     clock_.start();
     if (!cl_.playPath.isEmpty()) {
-        if (!app_.openPath(cl_.playPath)) return;
-        app_.flight().play();
+        // Read in the background; the flight (and the frames counted) start when it is loaded.
+        waitingForPath_ = true;
+        connect(&app_, &AppController::pathOpened, this, [this] {
+            waitingForPath_ = false;
+            firstFrame_ = app_.framesDisplayed();
+            clock_.restart();
+        });
+        connect(&app_, &AppController::errorOccurred, this, [this] {
+            // The path could not be read (with --quit the run has failed): no flight then.
+            if (waitingForPath_ && !app_.pathOpening()) {
+                waitingForPath_ = false;
+                checkFlightEnded();
+            }
+        });
+        app_.openPath(cl_.playPath);
     } else if (cl_.autopilot != Autopilot::Off) {
         app_.flight().startAutopilot(cl_.autopilot);
     }
 }
 
 void ScriptRunner::onFrame() {
-    if (!flying_ || finishing_ || !cl_.scripted()) return;
+    if (!flying_ || waitingForPath_ || finishing_ || !cl_.scripted()) return;
     renderMsSum_ += app_.lastFrame().stats.renderMs;
     ++rendered_;
     const auto shown = app_.framesDisplayed() - firstFrame_;
@@ -70,10 +83,14 @@ void ScriptRunner::onFrame() {
     // the autopilot flies or a path plays the flight goes on even when no frame is in work: a
     // frame that renders faster than the ticker's interval leaves the renderer idle between
     // ticks (found by a GUI audit: a 64x64 view ended such a run after 3 frames, exit 0).
+    checkFlightEnded();
+}
+
+void ScriptRunner::checkFlightEnded() {
     QTimer::singleShot(0, this, [this] {
         const FlightController& fl = app_.flight();
         const bool flightGoesOn = fl.mode() == FlightController::Mode::Autopilot || fl.playing();
-        if (!finishing_ && !flightGoesOn && !app_.frames().busy()) finish();
+        if (!finishing_ && !waitingForPath_ && !flightGoesOn && !app_.frames().busy()) finish();
     });
 }
 

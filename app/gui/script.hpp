@@ -25,6 +25,7 @@ signals:
 private:
     void onStudy();
     void onFrame();
+    void checkFlightEnded(); // finishes the run once no flight goes on (after the events queued)
     void finish();
     void fail(const QString& message);
     void maybeQuit();
@@ -32,7 +33,7 @@ private:
     CommandLine cl_;
     AppController& app_;
     MainWindow& window_;
-    bool flying_ = false, finishing_ = false, failed_ = false;
+    bool flying_ = false, waitingForPath_ = false, finishing_ = false, failed_ = false;
     std::uint64_t firstFrame_ = 0;
     int pendingShots_ = 0;
     QElapsedTimer clock_;

@@ -1,7 +1,8 @@
 // The recovery copy of a recording (app/gui: rewritten once a second while recording) at a
 // recording's length in minutes (30 frames per second): the GUI thread's cost per copy, the
 // whole path formatted by serializePath against PathText (the second's 30 new frames formatted,
-// the text copied). The file write itself runs off the GUI thread and is not timed.
+// the text copied). The file write itself runs off the GUI thread and is not timed. And the
+// reverse: a path file of that length parsed (parsePath; what opening it for playback costs).
 //
 //   bench_recovery_copy [--benchmark_filter=...]
 #include "vcnav/io/json_files.hpp"
@@ -45,8 +46,18 @@ void BM_PathTextSecond(benchmark::State& state) {
     }
 }
 
+void BM_ParseWhole(benchmark::State& state) {
+    const std::string text = io::serializePath(recording(state.range(0) * 60 * 30));
+    for (auto _ : state) {
+        Path p = io::parsePath(text);
+        benchmark::DoNotOptimize(p.frames.data());
+    }
+    state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(text.size()));
+}
+
 } // namespace
 
+BENCHMARK(BM_ParseWhole)->Arg(1)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SerializeWhole)->Arg(1)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PathTextSecond)->Arg(1)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -24,7 +24,7 @@ endfunction()
 vcnav_gui_test(test_gui_controller
   commandLine cacheRoundTrip cacheEntryFailingChecksIsRebuilt cacheEntryOfSeveralSeriesFailingChecksIsRebuilt
   mesaShaderCacheOffOnLowDisk openGood openBadFile preprocessCancel autopilotStartStop
-  recordAndPlayBack viewScreenshot tfPresetBuildsOffTheGuiThread eventLoopRespondsWhileRendering)
+  recordAndPlayBack pathFilesOffTheGuiThread viewScreenshot tfPresetBuildsOffTheGuiThread eventLoopRespondsWhileRendering)
 vcnav_gui_test(test_gui_window
   badFileShowsMessageBoxAndAppKeepsWorking endoOnlyHidesSideViews flyAndExport mprClickMovesCamera)
 

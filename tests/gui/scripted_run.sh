@@ -140,4 +140,11 @@ run_app 60 "$tmp/tube.mha" --play "$tmp/short.json" --size 32x32 --endo-only --q
 [ $rc -eq 0 ] || fail "playback gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
 frames=$(sed -n 's/^vcnav: \([0-9]*\) frames in.*/\1/p' "$tmp/out")
 [ -n "$frames" ] && [ "$frames" -ge 40 ] || fail "the playback ended early: $(cat "$tmp/out")"
+
+# A path file that does not parse (it is read off the GUI thread, the error arrives later):
+# exit 2, one line naming the file, no flight.
+printf '{"format":"vcnav-path","version":1,"frames":[{"t":0,"eye":[1,2]}]}' >"$tmp/bad-path.json"
+run_app 60 "$tmp/tube.mha" --play "$tmp/bad-path.json" --size 32x32 --endo-only --quit
+[ $rc -eq 2 ] || fail "a broken path file gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
+[ "$(wc -l <"$tmp/err")" -eq 1 ] && grep -q "bad-path.json" "$tmp/err" || fail "broken path file: $(cat "$tmp/err")"
 echo "OK"

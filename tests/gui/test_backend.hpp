@@ -6,6 +6,7 @@
 #include "backend.hpp"
 
 #include <QTemporaryDir>
+#include <QThread>
 #include <atomic>
 #include <memory>
 #include <optional>
@@ -36,8 +37,16 @@ public:
     std::unique_ptr<ViewRenderer> makeRenderer(const Volume& volume, const FloatField& renderDistance,
                                                const TransferFunction& tf) override;
     std::unique_ptr<FlightCamera> makeCamera(const Study& study) override { return real_->makeCamera(study); }
-    Path readPath(const std::filesystem::path& file) override { return real_->readPath(file); }
-    void writePath(const std::filesystem::path& file, const Path& path) override { real_->writePath(file, path); }
+    // readPath and writePath sleep this long first (a path file of an hour's flight).
+    std::atomic<int> pathFileDelayMs{0};
+    Path readPath(const std::filesystem::path& file) override {
+        QThread::msleep(static_cast<unsigned long>(pathFileDelayMs.load()));
+        return real_->readPath(file);
+    }
+    void writePath(const std::filesystem::path& file, const Path& path) override {
+        QThread::msleep(static_cast<unsigned long>(pathFileDelayMs.load()));
+        real_->writePath(file, path);
+    }
     TransferFunction parseTransferFunction(const std::string& json) override {
         return real_->parseTransferFunction(json);
     }

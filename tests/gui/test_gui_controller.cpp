@@ -379,7 +379,10 @@ private slots:
             QVERIFY(glm::length(recovered.frames[i].pose.eye - rec.frames[i].pose.eye) < 1e-9);
         }
         const QString file = path("flight.json");
-        QVERIFY(app->saveRecording(file));
+        QSignalSpy saved(app.get(), &AppController::recordingSaved);
+        app->saveRecording(file);
+        QVERIFY(waitFor([&] { return saved.count() == 1; }));
+        QCOMPARE(saved.at(0).at(0).toString(), file);
         // A second recording replaces the copy with its own frames only.
         QVERIFY(record(Autopilot::Retrograde, 5));
         app->waitForRecoveryCopy();
@@ -399,8 +402,13 @@ private slots:
         const Path back = io::readPath(file.toStdString());
         QCOMPARE(back.frames.size(), rec.frames.size());
 
-        QVERIFY(app->openPath(file));
+        QSignalSpy opened(app.get(), &AppController::pathOpened);
+        app->openPath(file, /*play=*/false);
+        QVERIFY(app->pathOpening());
+        QVERIFY(waitFor([&] { return opened.count() == 1; }));
+        QVERIFY(!app->pathOpening());
         QVERIFY(fl.mode() == FlightController::Mode::Playback);
+        QVERIFY(!fl.playing());
         QVERIFY(glm::length(fl.pose().eye - rec.frames.front().pose.eye) < 1e-6);
         fl.stepFrames(1);
         QVERIFY(glm::length(fl.pose().eye - rec.frames[1].pose.eye) < 1e-6);
@@ -422,9 +430,73 @@ private slots:
             QVERIFY(f.open(QIODevice::WriteOnly));
             f.write(R"({"format":"vcnav-path","version":1,"frames":[{"t":0,"eye":[1,2]}]})");
         }
-        QVERIFY(!app->openPath(path("bad.json")));
-        QCOMPARE(errors.count(), 1);
+        app->openPath(path("bad.json"));
+        QVERIFY(waitFor([&] { return errors.count() == 1; }));
+        QVERIFY(errors.at(0).at(1).toString().contains(QStringLiteral("bad.json")));
+        QVERIFY(!app->pathOpening());
+        QCOMPARE(opened.count(), 1);
         QVERIFY(fl.mode() == FlightController::Mode::Manual);
+    }
+
+    // Path files are read and written off the GUI thread (an hour's recording: 12 MB, about a
+    // second to parse), in the order asked; the newest open wins; closing waits for a save.
+    void pathFilesOffTheGuiThread() {
+        test::TestBackend b;
+        auto app = openTube(b);
+        QVERIFY(app);
+        auto& fl = app->flight();
+        app->setLockstep(true);
+        fl.startRecording();
+        fl.startAutopilot(Autopilot::Antegrade);
+        app->requestFrame();
+        QVERIFY(waitFor([&] { return fl.recorded().frames.size() >= 8; }, 30000));
+        fl.stopAutopilot();
+        fl.stopRecording();
+        const Path rec = fl.recorded();
+        b.pathFileDelayMs = 700;
+        QSignalSpy saved(app.get(), &AppController::recordingSaved), opened(app.get(), &AppController::pathOpened),
+            errors(app.get(), &AppController::errorOccurred);
+        int ticks = 0;
+        QTimer timer;
+        connect(&timer, &QTimer::timeout, [&] { ++ticks; });
+        timer.start(10);
+        // A save, then an open of the same file: the open reads what the save wrote.
+        const QString file = path("slow.json");
+        QElapsedTimer t;
+        t.start();
+        app->saveRecording(file);
+        app->openPath(file, /*play=*/false);
+        QVERIFY2(t.elapsed() < 350, qPrintable(QString("asking took %1 ms").arg(t.elapsed())));
+        QVERIFY(app->pathOpening());
+        QVERIFY(waitFor([&] { return opened.count() == 1; }));
+        QCOMPARE(saved.count(), 1);
+        QCOMPARE(errors.count(), 0);
+        QVERIFY2(ticks >= 10, qPrintable(QString("only %1 timer ticks in %2 ms").arg(ticks).arg(t.elapsed())));
+        QVERIFY(fl.mode() == FlightController::Mode::Playback);
+        QCOMPARE(static_cast<std::size_t>(fl.player().frameCount()), rec.frames.size());
+        fl.stopPlayback();
+        // The newest open wins: the missing file's error is dropped, the second file plays.
+        app->openPath(path("missing.json"), false);
+        app->openPath(file, /*play=*/true);
+        QVERIFY(waitFor([&] { return opened.count() == 2; }));
+        QVERIFY(!app->pathOpening());
+        QTest::qWait(50);
+        QCOMPARE(errors.count(), 0);
+        QVERIFY(fl.mode() == FlightController::Mode::Playback);
+        QVERIFY(fl.playing());
+        fl.stopPlayback();
+        // A save asked for just before closing is on disk, whole, when the controller is gone.
+        const QString last = path("closing.json");
+        app->saveRecording(last);
+        QVERIFY(!QFile::exists(last));
+        app.reset();
+        QCOMPARE(io::readPath(last.toStdString()).frames.size(), rec.frames.size());
+        // Without a study: an error at once, nothing read.
+        AppController bare(b, AppSettings{});
+        QSignalSpy bareErrors(&bare, &AppController::errorOccurred);
+        bare.openPath(file);
+        QCOMPARE(bareErrors.count(), 1);
+        QVERIFY(!bare.pathOpening());
     }
 
     void viewScreenshot() {
