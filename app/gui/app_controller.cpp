@@ -108,7 +108,10 @@ AppController::AppController(Backend& backend, AppSettings settings, QObject* pa
 }
 
 AppController::~AppController() {
-    fileJobs_.waitForDone(); // a recording being saved is written whole
+    // A recording being saved is written whole (an open not yet begun is skipped). A failure
+    // here can only go to stderr: the window has already checked its saves (closeEvent).
+    closing_.store(true);
+    fileJobs_.waitForDone();
     waitForRecoveryCopy();
     shot_.waitForFinished();
     build_.waitForFinished();
@@ -374,7 +377,7 @@ void AppController::onFrame(const FrameResult& r) {
     if (displayed_ > 1 && dt > 0.0) fps_ = fps_ <= 0.0 ? 1.0 / dt : 0.8 * fps_ + 0.2 / dt;
     emit frameDisplayed();
     emit statusChanged();
-    if (lockstep_) {
+    if (lockstep_ && r.serial >= pathFromSerial_) {
         // One fixed step of simulated time per displayed frame; a frame is requested only when
         // the pose changes, so a still camera ends the chain (the script then stops waiting).
         flight_.tick(lockstepDt_);
@@ -395,7 +398,7 @@ QString errorOf(F&& job) {
         job();
         return {};
     } catch (const std::bad_alloc&) {
-        return QObject::tr("Not enough memory.");
+        return QCoreApplication::translate("vcnav::gui::AppController", "Not enough memory.");
     } catch (const std::exception& e) {
         return QString::fromStdString(e.what());
     }
@@ -404,21 +407,29 @@ QString errorOf(F&& job) {
 
 void AppController::saveRecording(const QString& file) {
     // The recording as it is now (a copy: the flight may record on while the file is written).
-    auto p = std::make_shared<Path>(flight_.recorded());
+    std::shared_ptr<Path> p;
+    if (const QString error = errorOf([&] { p = std::make_shared<Path>(flight_.recorded()); }); !error.isEmpty()) {
+        emit errorOccurred(tr("Cannot save the recording"), error);
+        return;
+    }
     p->fovDeg = settings_.fovDeg;
     if (p->frames.empty()) {
         emit errorOccurred(tr("Cannot save the recording"), tr("nothing has been recorded"));
         return;
     }
+    ++fileJobsQueued_;
     QtConcurrent::run(&fileJobs_, [this, file, p] {
         const QString error = errorOf([&] { backend_.writePath(file.toStdString(), *p); });
         QMetaObject::invokeMethod(
             this,
             [this, file, error] {
-                if (error.isEmpty())
+                --fileJobsQueued_;
+                if (error.isEmpty()) {
                     emit recordingSaved(file);
-                else
+                } else {
+                    ++savesFailed_;
                     emit errorOccurred(tr("Cannot save the recording"), error);
+                }
             },
             Qt::QueuedConnection);
     });
@@ -430,37 +441,54 @@ void AppController::openPath(const QString& file, bool play) {
         return;
     }
     const std::uint64_t request = ++pathsAsked_;
-    QtConcurrent::run(&fileJobs_, [this, file, request, play] {
+    latestPathAsked_.store(request);
+    ++fileJobsQueued_;
+    QtConcurrent::run(&fileJobs_, [this, file, request, play, study = study_] {
         auto p = std::make_shared<Path>();
-        const QString error = errorOf([&] {
+        // A newer open asked for meanwhile, or the controller closing: this file is not read.
+        const bool wanted = latestPathAsked_.load() == request && !closing_.load();
+        const QString error = !wanted ? QString() : errorOf([&] {
             *p = backend_.readPath(file.toStdString());
             if (p->frames.empty()) throw InputError(file.toStdString() + ": the path has no frames");
         });
         QMetaObject::invokeMethod(
-            this, [this, request, file, p, error, play] { onPathRead(request, file, p, error, play); },
+            this,
+            [this, request, file, p, error, play, study, wanted] {
+                --fileJobsQueued_;
+                onPathRead(request, file, wanted ? p : nullptr, error, play, study);
+            },
             Qt::QueuedConnection);
     });
 }
 
 void AppController::onPathRead(std::uint64_t request, const QString& file, std::shared_ptr<Path> path,
-                               const QString& error, bool play) {
+                               const QString& error, bool play, const std::shared_ptr<const Study>& askedIn) {
     // One worker and queued calls: results arrive in the order asked.
     pathsDone_ = request;
-    if (request != pathsAsked_) return; // a newer open was asked for while this file was read
-    if (error.isEmpty() && !study_) {
-        emit errorOccurred(tr("Cannot open the path"), tr("open a study before playing a path"));
+    if (request != pathsAsked_ || (!path && error.isEmpty())) return; // a newer open was asked for
+    if (study_ != askedIn) {
+        // Another study was opened while the file was read: a path belongs to the study it was
+        // asked for (opening a study ends any playback, flight.cpp).
+        emit statusMessage(tr("%1 was not played: another study was opened").arg(QFileInfo(file).fileName()));
         return;
     }
     if (!error.isEmpty()) {
         emit errorOccurred(tr("Cannot open the path"), error);
         return;
     }
+    // Frames requested before this belong to the view before the path (ScriptRunner and the
+    // lockstep tick leave them out).
+    pathFromSerial_ = frames_.lastSerial() + 1;
     flight_.loadPlayback(std::move(*path));
     if (play) flight_.play();
     emit pathOpened(file);
 }
 
-void AppController::waitForFileJobs() { fileJobs_.waitForDone(); }
+void AppController::finishFileJobs() {
+    fileJobs_.waitForDone();
+    // Their results, queued to this object: delivered now (errorOccurred, recordingSaved, ...).
+    QCoreApplication::sendPostedEvents(this, QEvent::MetaCall);
+}
 
 namespace {
 // A QImage's pixels as tightly packed RGBA rows (what Backend::writePng takes).

@@ -22,6 +22,7 @@
 #include <QThreadPool>
 #include <QTimer>
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -92,16 +93,22 @@ public:
     // Files. The callers (the window's dialogs, the script) have already confirmed overwriting:
     // see messages.hpp. Path files are read and written off the GUI thread, one job at a time
     // in the order asked (a save, then an open of the same file, reads what was saved): an
-    // hour's recording is 12 MB, about 1 s to parse and 0.2 s to format, which held the window
+    // hour's recording is 12 MB, 0.6 s to parse and 0.2 s to format, which held the window
     // still when done here. Each ends in a signal: recordingSaved or pathOpened, or
-    // errorOccurred. The recording is saved as it is when asked; the destructor waits for the
-    // jobs, so a save asked for before closing is on disk.
+    // errorOccurred. The recording is saved as it is when asked.
     void saveRecording(const QString& path);
-    // Loads the path for playback when it has been read (and plays it when `play`); the newest
-    // request wins: a path asked for before another one is read is dropped.
+    // Loads the path for playback when it has been read (and plays it when `play`). The newest
+    // request wins (an older one not yet read is skipped); a path read after another study was
+    // opened is not played (statusMessage says so).
     void openPath(const QString& path, bool play = true);
     [[nodiscard]] bool pathOpening() const { return pathsAsked_ != pathsDone_; }
-    void waitForFileJobs(); // tests: until every path job has run (its signal still queued)
+    [[nodiscard]] bool fileJobsPending() const { return fileJobsQueued_ > 0; }
+    // Waits for every path job and delivers its signals now (closing: a save that fails is shown
+    // while the window can still be kept open; savesFailed() counts them).
+    void finishFileJobs();
+    [[nodiscard]] std::uint64_t savesFailed() const { return savesFailed_; }
+    // Frames of a serial below this were requested before the path now played was loaded.
+    [[nodiscard]] std::uint64_t pathFromSerial() const { return pathFromSerial_; }
     // The endoluminal view as PNG: size empty = the last frame as shown; otherwise rendered
     // offscreen at that size by the same engine, in the background (screenshotSaved or
     // errorOccurred follow). `with`: more images saved in the same set (the window's, for a
@@ -174,8 +181,12 @@ private:
     // opens asked for and those whose result has arrived (GUI thread only).
     QThreadPool fileJobs_;
     std::uint64_t pathsAsked_ = 0, pathsDone_ = 0;
+    int fileJobsQueued_ = 0; // asked for, result not yet delivered (GUI thread)
+    std::uint64_t savesFailed_ = 0, pathFromSerial_ = 0;
+    std::atomic<std::uint64_t> latestPathAsked_{0}; // read by the worker: skip a superseded open
+    std::atomic<bool> closing_{false};
     void onPathRead(std::uint64_t request, const QString& file, std::shared_ptr<Path> path, const QString& error,
-                    bool play);
+                    bool play, const std::shared_ptr<const Study>& askedIn);
     QFuture<void> build_; // a renderer being built for a new transfer function (installRenderer)
     bool buildAgain_ = false;
     std::uint64_t renderersInstalled_ = 0;

@@ -85,7 +85,8 @@ public:
                                                                      const TransferFunction& tf) = 0;
     // Borrowed: study must outlive the camera.
     [[nodiscard]] virtual std::unique_ptr<FlightCamera> makeCamera(const Study& study) = 0;
-    // Path and image files (atomic writers).
+    // Path and image files (atomic writers). readPath and writePath run on a worker thread
+    // (AppController's file jobs), at the same time as the other methods: keep them stateless.
     [[nodiscard]] virtual Path readPath(const std::filesystem::path& file) = 0;
     virtual void writePath(const std::filesystem::path& file, const Path& path) = 0;
     [[nodiscard]] virtual TransferFunction parseTransferFunction(const std::string& json) = 0;

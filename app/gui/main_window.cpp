@@ -605,6 +605,18 @@ void MainWindow::saveSettings() {
 }
 
 void MainWindow::closeEvent(QCloseEvent* e) {
+    if (app_.fileJobsPending()) {
+        // A recording being saved: wait for it here, where a failure can still be shown and the
+        // window kept open (the recording is in memory; save it elsewhere).
+        QApplication::setOverrideCursor(Qt::WaitCursor);
+        const auto failed = app_.savesFailed();
+        app_.finishFileJobs();
+        QApplication::restoreOverrideCursor();
+        if (app_.savesFailed() != failed) {
+            e->ignore();
+            return;
+        }
+    }
     saveSettings();
     QMainWindow::closeEvent(e);
 }

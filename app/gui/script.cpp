@@ -47,14 +47,12 @@ void ScriptRunner::fail(const QString& message) {
 void ScriptRunner::onStudy() {
     if (flying_) return;
     flying_ = true;
-    firstFrame_ = app_.framesDisplayed();
     clock_.start();
     if (!cl_.playPath.isEmpty()) {
         // Read in the background; the flight (and the frames counted) start when it is loaded.
         waitingForPath_ = true;
         connect(&app_, &AppController::pathOpened, this, [this] {
             waitingForPath_ = false;
-            firstFrame_ = app_.framesDisplayed();
             clock_.restart();
         });
         connect(&app_, &AppController::errorOccurred, this, [this] {
@@ -72,10 +70,11 @@ void ScriptRunner::onStudy() {
 
 void ScriptRunner::onFrame() {
     if (!flying_ || waitingForPath_ || finishing_ || !cl_.scripted()) return;
+    // A frame asked for before the path was loaded (the study's first view) is not the flight's.
+    if (!cl_.playPath.isEmpty() && app_.lastFrame().serial < app_.pathFromSerial()) return;
     renderMsSum_ += app_.lastFrame().stats.renderMs;
     ++rendered_;
-    const auto shown = app_.framesDisplayed() - firstFrame_;
-    if (cl_.frames > 0 && shown >= static_cast<std::uint64_t>(cl_.frames)) {
+    if (cl_.frames > 0 && rendered_ >= cl_.frames) {
         finish();
         return;
     }

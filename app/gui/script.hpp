@@ -34,7 +34,6 @@ private:
     AppController& app_;
     MainWindow& window_;
     bool flying_ = false, waitingForPath_ = false, finishing_ = false, failed_ = false;
-    std::uint64_t firstFrame_ = 0;
     int pendingShots_ = 0;
     QElapsedTimer clock_;
     double renderMsSum_ = 0.0;

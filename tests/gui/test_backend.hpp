@@ -37,10 +37,13 @@ public:
     std::unique_ptr<ViewRenderer> makeRenderer(const Volume& volume, const FloatField& renderDistance,
                                                const TransferFunction& tf) override;
     std::unique_ptr<FlightCamera> makeCamera(const Study& study) override { return real_->makeCamera(study); }
-    // readPath and writePath sleep this long first (a path file of an hour's flight).
+    // readPath and writePath sleep this long first (a path file of an hour's flight); readPath
+    // also waits while holdPathReads is set.
     std::atomic<int> pathFileDelayMs{0};
+    std::atomic<bool> holdPathReads{false};
     Path readPath(const std::filesystem::path& file) override {
         QThread::msleep(static_cast<unsigned long>(pathFileDelayMs.load()));
+        while (holdPathReads.load()) QThread::msleep(2);
         return real_->readPath(file);
     }
     void writePath(const std::filesystem::path& file, const Path& path) override {

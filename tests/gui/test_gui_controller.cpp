@@ -22,6 +22,7 @@
 
 #include <sys/stat.h> // mkfifo
 
+#include <algorithm>
 #include <limits>
 
 using namespace vcnav;
@@ -485,7 +486,30 @@ private slots:
         QVERIFY(fl.mode() == FlightController::Mode::Playback);
         QVERIFY(fl.playing());
         fl.stopPlayback();
+        // A path read while another study is opened is not played in it.
+        b.pathFileDelayMs = 0;
+        b.holdPathReads = true;
+        QSignalSpy studies(app.get(), &AppController::studyChanged), notes(app.get(), &AppController::statusMessage);
+        app->openPath(file);
+        app->open(tubeFile_);
+        QVERIFY(waitFor([&] { return studies.count() == 1; }));
+        b.holdPathReads = false;
+        QVERIFY(waitFor([&] { return !app->pathOpening(); }));
+        QCOMPARE(opened.count(), 2);
+        QCOMPARE(errors.count(), 0);
+        QVERIFY(fl.mode() != FlightController::Mode::Playback);
+        QVERIFY(std::any_of(notes.begin(), notes.end(),
+                            [](const QList<QVariant>& n) { return n.at(0).toString().contains(QStringLiteral("not played")); }));
+        // finishFileJobs (the window's close) waits for the jobs and delivers their results at
+        // once: a save that fails is reported before the window could go.
+        app->saveRecording(path("no-such-folder/x.json"));
+        QVERIFY(app->fileJobsPending());
+        app->finishFileJobs();
+        QVERIFY(!app->fileJobsPending());
+        QCOMPARE(errors.count(), 1);
+        QCOMPARE(app->savesFailed(), 1u);
         // A save asked for just before closing is on disk, whole, when the controller is gone.
+        b.pathFileDelayMs = 700;
         const QString last = path("closing.json");
         app->saveRecording(last);
         QVERIFY(!QFile::exists(last));
