@@ -142,12 +142,15 @@ struct Accum {
     // again before it hit (a shell thinner than a step under a narrow-band transfer function).
     std::int64_t visCell = -1;
     std::int64_t visK = -1;
+    std::int64_t visK0 = -1; // the k of visCell's sample (-1: none)
     bool passage = false;
     // Called for a sample in a visible cell before the first hit; idempotent for one k (approach8
     // and march may both see the sample where approach8 stopped).
     void noteVisible(std::int64_t k, std::size_t base) {
-        if (visK < 0) visCell = static_cast<std::int64_t>(base);
-        else if (k > visK + 1) passage = true;
+        if (visK < 0) {
+            visCell = static_cast<std::int64_t>(base);
+            visK0 = k;
+        } else if (k > visK + 1) passage = true;
         visK = k;
     }
     // The cell the next frame's reprojection takes for this ray (Renderer::Impl::historyCells):

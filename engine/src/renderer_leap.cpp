@@ -595,7 +595,18 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                     const std::size_t p = px[r];
                     probed.add(acc[r]);
                     writePixel(out, p, acc[r]);
-                    pixelDone[p] = (acc[r].firstK >= 0 && acc[r].firstK < kStartOf(rays[r], depthBuf[p])) ? 2 : 1;
+                    // Marked where the probe found a surface nearer than the reprojected start:
+                    // its first hit, or (passages: a closed-band transfer function) its first
+                    // sample in a visible cell. A shell thinner than a step shows only where a
+                    // sample happens to fall in its band, a speckle of pixels: without the
+                    // second rule a speckle that no periphery pixel touches is never reached
+                    // (measured: floating objects 96x96, --jerk 10, a +-5 HU tent, 3 missed
+                    // first hits in frame 32, pixels whose neighbours' probes went through the
+                    // shell without a hit).
+                    const std::int64_t kStart = kStartOf(rays[r], depthBuf[p]);
+                    const bool nearer = (acc[r].firstK >= 0 && acc[r].firstK < kStart) ||
+                                        (recordPassages && acc[r].visK0 >= 0 && acc[r].visK0 < kStart);
+                    pixelDone[p] = nearer ? 2 : 1;
                 }
             }
             for (long q = 0; q < n; ++q) {

@@ -175,7 +175,7 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
     // steps (the next k needs this sample's field and cell), so two chains keep the core busy.
     struct Group {
         __m256d Ox, Oy, Oz, Dx, Dy, Dz, T0, KE, K, K0, samples, jumps;
-        __m256d visCell, visK, passage; // Accum's passage record (Accum::noteVisible), per lane
+        __m256d visCell, visK, visK0, passage; // Accum's passage record (Accum::noteVisible), per lane
         bool active;
         // The group's last step, where none of its rays went on: the live rays' samples there.
         alignas(16) int cell[3][4], base[4];
@@ -204,15 +204,17 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         G.samples = _mm256_setzero_pd();
         G.jumps = _mm256_setzero_pd();
         if (recordPassages) {
-            alignas(32) double vc[4], vk[4], ps[4];
+            alignas(32) double vc[4], vk[4], vk0[4], ps[4];
             for (int r = 0; r < 4; ++r) {
                 const Accum& a = acc[4 * gI + r];
                 vc[r] = static_cast<double>(a.visCell);
                 vk[r] = static_cast<double>(a.visK);
+                vk0[r] = static_cast<double>(a.visK0);
                 ps[r] = a.passage ? -1.0 : 0.0; // sign bit set: a lane mask for the blends
             }
             G.visCell = _mm256_load_pd(vc);
             G.visK = _mm256_load_pd(vk);
+            G.visK0 = _mm256_load_pd(vk0);
             G.passage = _mm256_cmp_pd(_mm256_load_pd(ps), _mm256_setzero_pd(), _CMP_LT_OQ);
         }
         G.active = true;
@@ -317,7 +319,9 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
                 const __m256d seen = _mm256_cmp_pd(G.visK, zero, _CMP_GE_OQ);
                 const __m256d gapped = _mm256_cmp_pd(K, _mm256_add_pd(G.visK, one), _CMP_GT_OQ);
                 G.passage = _mm256_or_pd(G.passage, _mm256_and_pd(vis, _mm256_and_pd(seen, gapped)));
-                G.visCell = _mm256_blendv_pd(G.visCell, _mm256_cvtepi32_pd(base), _mm256_andnot_pd(seen, vis));
+                const __m256d first = _mm256_andnot_pd(seen, vis);
+                G.visCell = _mm256_blendv_pd(G.visCell, _mm256_cvtepi32_pd(base), first);
+                G.visK0 = _mm256_blendv_pd(G.visK0, K, first);
                 G.visK = _mm256_blendv_pd(G.visK, K, vis);
             }
             __m128 f[3];
@@ -374,13 +378,15 @@ __attribute__((target("avx2"))) void Renderer::Impl::approach8(const FrameCtx& c
         _mm256_store_pd(ss, useField ? grp[gI].samples : _mm256_sub_pd(grp[gI].K, grp[gI].K0));
         _mm256_store_pd(js, grp[gI].jumps);
         if (recordPassages) {
-            alignas(32) double vc[4], vk[4];
+            alignas(32) double vc[4], vk[4], vk0[4];
             _mm256_store_pd(vc, grp[gI].visCell);
             _mm256_store_pd(vk, grp[gI].visK);
+            _mm256_store_pd(vk0, grp[gI].visK0);
             const int passed = _mm256_movemask_pd(grp[gI].passage);
             for (int r = 0; r < 4; ++r) {
                 acc[4 * gI + r].visCell = static_cast<std::int64_t>(vc[r]);
                 acc[4 * gI + r].visK = static_cast<std::int64_t>(vk[r]);
+                acc[4 * gI + r].visK0 = static_cast<std::int64_t>(vk0[r]);
                 acc[4 * gI + r].passage = (passed >> r) & 1;
             }
         }

@@ -811,3 +811,34 @@ TEST(Leap, PassagesThroughThinShellsAreRecorded) {
         }
     }
 }
+
+// Under a narrow band a shell thinner than a step shows only where a sample falls in its band:
+// a speckle of pixels. On a jerky flight a shell that comes into view from the side is found by
+// the new-object detection only if its flood reaches the speckle, so the flood also goes on from
+// a probe that went through visible cells nearer than its start without a hit (renderer_leap.cpp,
+// step 4). Without that rule this flight missed 9 first hits (scalar and AVX2 alike; 1 to 9 with
+// turns of 6 to 20 degrees at 64x64 and 96x96); with it none (new-object pixels 3 -> 1094).
+TEST(Leap, DetectionFloodsThroughShellsItPassedThrough) {
+    const TubeSpec t = floatingObjectsTube();
+    TestScene ts = makeScene(tubeVolume(t), narrowBandTf(5.0));
+    const Grid& g = ts.volume->grid();
+    for (int simd = 0; simd < 2; ++simd) {
+        Renderer leap(ts.scene()), prc(ts.scene());
+        RenderSettings s; // the defaults
+        s.mode = RenderMode::LEAP;
+        s.threads = 2;
+        s.simd = simd == 1;
+        std::size_t missed = 0, newObjects = 0;
+        for (int f = 0; f < 60; ++f) { // turns of 10 degrees between frames
+            const CameraPose p = turned(tubePose(t, g, 20.0 + 1.0 * f), (f % 2 ? 5.0 : -5.0) * M_PI / 180.0);
+            const ViewParams v = viewAt(p, 64, 64, 90.0);
+            Frame a, b;
+            prc.render(v, prcSettings(), a);
+            leap.render(v, s, b);
+            missed += compare(a, b, 0.5).missedFirstHits;
+            newObjects += b.stats.newObjectPixels;
+        }
+        std::printf("[ measured ] simd %d: missed first hits %zu, new-object pixels %zu\n", simd, missed, newObjects);
+        EXPECT_EQ(missed, 0u) << "simd " << simd;
+    }
+}
