@@ -373,7 +373,7 @@ struct Renderer::Impl {
     std::vector<double> rayColA, rayRowB; // this frame's FrameCtx::colA, rowB
     // LEAP scratch (sized once per image size).
     std::vector<float> depthBuf;            // reprojected depth, +inf = hole
-    std::vector<std::uint8_t> pixelDone;    // 1: final colour already written (detection)
+    std::vector<std::uint8_t> pixelDone;    // detection: 1 probed (final colour written), 2 probed and marked (floods)
     std::vector<std::uint8_t> pixelVisited; // detection: probed
     std::vector<std::int32_t> pixelUnique;  // previous pixel -> unique cell index (-1 none)
     // LEAP's unique cells (renderer_leap.cpp, stage 1): one bit per cell, set while a frame's

@@ -512,8 +512,9 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
 
     // (4) New incoming objects (paper sec. 5): the first and last covered pixel of every row
     // and column (and, LeapOptions::holeBorders, every covered pixel beside a hole) are re-cast
-    // by DFB from t0; where the surface found is nearer than the
-    // reprojected depth, the pixel is marked and its covered, unvisited 8-neighbours are
+    // by DFB from t0; where the surface found is nearer than the reprojected depth (or, with
+    // passages, the probe sampled a visible cell nearer than it: below), the pixel is marked
+    // and its covered, unvisited 8-neighbours are
     // re-cast in turn, until nothing more is marked. A re-cast pixel is rendered completely
     // there (its ray is the DFB ray), so the final pass skips it.
     pixelDone.assign(pixels, 0);
@@ -597,7 +598,9 @@ void Renderer::Impl::renderLeap(const FrameCtx& c, const RenderSettings& s, Fram
                     writePixel(out, p, acc[r]);
                     // Marked where the probe found a surface nearer than the reprojected start:
                     // its first hit, or (passages: a closed-band transfer function) its first
-                    // sample in a visible cell. A shell thinner than a step shows only where a
+                    // sample in a visible cell (a cell whose corners span the band; the sample
+                    // itself may have opacity 0). Either way the pixel itself is exact (its
+                    // probe cast it from t0); the rule only adds probes. A shell thinner than a step shows only where a
                     // sample happens to fall in its band, a speckle of pixels: without the
                     // second rule a speckle that no periphery pixel touches is never reached
                     // (measured: floating objects 96x96, --jerk 10, a +-5 HU tent, 3 missed

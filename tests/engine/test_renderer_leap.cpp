@@ -822,13 +822,14 @@ TEST(Leap, DetectionFloodsThroughShellsItPassedThrough) {
     const TubeSpec t = floatingObjectsTube();
     TestScene ts = makeScene(tubeVolume(t), narrowBandTf(5.0));
     const Grid& g = ts.volume->grid();
+    std::size_t newObjects[2] = {0, 0};
     for (int simd = 0; simd < 2; ++simd) {
         Renderer leap(ts.scene()), prc(ts.scene());
         RenderSettings s; // the defaults
         s.mode = RenderMode::LEAP;
         s.threads = 2;
         s.simd = simd == 1;
-        std::size_t missed = 0, newObjects = 0;
+        std::size_t missed = 0;
         for (int f = 0; f < 60; ++f) { // turns of 10 degrees between frames
             const CameraPose p = turned(tubePose(t, g, 20.0 + 1.0 * f), (f % 2 ? 5.0 : -5.0) * M_PI / 180.0);
             const ViewParams v = viewAt(p, 64, 64, 90.0);
@@ -836,9 +837,14 @@ TEST(Leap, DetectionFloodsThroughShellsItPassedThrough) {
             prc.render(v, prcSettings(), a);
             leap.render(v, s, b);
             missed += compare(a, b, 0.5).missedFirstHits;
-            newObjects += b.stats.newObjectPixels;
+            newObjects[simd] += b.stats.newObjectPixels;
+            EXPECT_EQ(b.stats.leapFellBack, f == 0) << f; // LEAP's reprojection on every later frame
         }
-        std::printf("[ measured ] simd %d: missed first hits %zu, new-object pixels %zu\n", simd, missed, newObjects);
+        std::printf("[ measured ] simd %d: missed first hits %zu, new-object pixels %zu\n", simd, missed,
+                    newObjects[simd]);
         EXPECT_EQ(missed, 0u) << "simd " << simd;
     }
+    // The same record either way; and the rule's floods (3 new-object pixels without it).
+    EXPECT_EQ(newObjects[0], newObjects[1]);
+    EXPECT_GT(newObjects[1], 100u);
 }

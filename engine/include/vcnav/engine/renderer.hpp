@@ -72,7 +72,10 @@ struct LeapOptions {
     // cell started the next frame's rays beyond the shell where they sample inside the band.
     // Applies only where the transfer function has such a closed band (opacity 0 again above
     // it within the volume's HU range); under a ramp (the presets) nothing changes
-    // (renderer_impl.hpp, historyCells; measured: README "Renderer").
+    // (renderer_impl.hpp, historyCells; measured: README "Renderer"). With it the new-object
+    // detection's flood also goes on from a probe that sampled a visible cell nearer than its
+    // start (such a shell shows only as a speckle of pixels; renderer_leap.cpp, step 4), so
+    // false turns off both.
     bool recordPassages = true;
     bool square = true;             // 4*s2 square (true) or the 2*s2 circle (false)
     // Widen every footprint by this many pixels (0: the paper). Far away a cell is smaller than
