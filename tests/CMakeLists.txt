@@ -47,6 +47,10 @@ foreach(_t ${_cli_tests})
     # it (-LE slow); the engine code it runs is the sanitizer stage's engine and bench tests'.
     set_property(TEST cli.${_name} APPEND PROPERTY LABELS slow)
   endif()
+  if(VCNAV_SANITIZE)
+    # Scripts that repeat a check under several options run one option set there (leap_real_ct).
+    set_property(TEST cli.${_name} APPEND PROPERTY ENVIRONMENT "VCNAV_SANITIZED=1")
+  endif()
   if(VCNAV_SANITIZE AND _name STREQUAL "bench")
     # The vtk mode loads Mesa's GL driver under Xvfb, which leaks in a module that is unloaded
     # before LeakSanitizer reports (no name to suppress); address and UB checks stay on.

@@ -30,11 +30,18 @@ VOL=$CHEST PATHFILE=$TMP/path.json FRAMES=0:8
 # The first frame and turns beyond the fallback's 20 degrees (the autopilot's own turn adds to
 # the jerk) go to DFB; LEAP must render most of the others (MAXFELL, 4 by default).
 source "$(dirname "$0")/lib/leap_check.sh"
+# Under the sanitizers (VCNAV_SANITIZED, tests/CMakeLists.txt) one run per volume and flight:
+# the other options' runs take the same code paths on the same data, three minutes more there,
+# and the Release stage runs them all.
+variants() { [ -z "${VCNAV_SANITIZED:-}" ]; }
+variants || echo "note: sanitizer build: one option set per flight (the Release stage runs every one)"
 leap_check 15 hole-check=0
-leap_check 20 hole-check=0
-leap_check 15 hole-check=1
-leap_check 20 hole-check=1
-leap_check 15 mesh=1
+if variants; then
+    leap_check 20 hole-check=0
+    leap_check 15 hole-check=1
+    leap_check 20 hole-check=1
+    leap_check 15 mesh=1
+fi
 
 # The paper's sec. 6 case on real data: the same flight played backwards (the camera backs
 # down the airway looking forward, so walls and branches enter the view from behind and from
@@ -61,11 +68,14 @@ if [ -f "$ABDOMEN" ]; then
         >"$TMP/fly.txt" || fail "fly (abdomen): $(tail -1 "$TMP/fly.txt")"
     VOL=$ABDOMEN PATHFILE=$TMP/abdomen.json FRAMES=0:30
     leap_check 15 hole-check=0
-    leap_check 15 hole-check=1
-    leap_check 15 sub-depth=1
-    leap_check 15 mesh=1
+    if variants; then
+        leap_check 15 hole-check=1
+        leap_check 15 sub-depth=1
+        leap_check 15 mesh=1
+    fi
     # The hit mesh's widening (README "The hit mesh"): frames 255-264 of the antegrade flight
     # hold a pixel that mesh-px=2 missed (frame 262, measured); the default (3) must miss none.
+    variants || { echo "leap_real_ct: ok"; exit 0; }
     "$CLI" fly "$ABDOMEN" -o "$TMP/abdomen-ante.json" --speed 40 --fps 15 --continue-segments \
         >"$TMP/fly.txt" || fail "fly (abdomen, antegrade): $(tail -1 "$TMP/fly.txt")"
     PATHFILE=$TMP/abdomen-ante.json FRAMES=255:265
