@@ -440,13 +440,13 @@ void AppController::openPath(const QString& file, bool play) {
         emit errorOccurred(tr("Cannot open the path"), tr("open a study before playing a path"));
         return;
     }
-    const std::uint64_t request = ++pathsAsked_;
-    latestPathAsked_.store(request);
+    const std::uint64_t request = pathsAsked_.load() + 1;
+    pathsAsked_.store(request);
     ++fileJobsQueued_;
     QtConcurrent::run(&fileJobs_, [this, file, request, play, study = study_] {
         auto p = std::make_shared<Path>();
         // A newer open asked for meanwhile, or the controller closing: this file is not read.
-        const bool wanted = latestPathAsked_.load() == request && !closing_.load();
+        const bool wanted = pathsAsked_.load() == request && !closing_.load();
         const QString error = !wanted ? QString() : errorOf([&] {
             *p = backend_.readPath(file.toStdString());
             if (p->frames.empty()) throw InputError(file.toStdString() + ": the path has no frames");
@@ -465,7 +465,7 @@ void AppController::onPathRead(std::uint64_t request, const QString& file, std::
                                const QString& error, bool play, const std::shared_ptr<const Study>& askedIn) {
     // One worker and queued calls: results arrive in the order asked.
     pathsDone_ = request;
-    if (request != pathsAsked_ || (!path && error.isEmpty())) return; // a newer open was asked for
+    if (request != pathsAsked_.load() || (!path && error.isEmpty())) return; // a newer open was asked for
     if (study_ != askedIn) {
         // Another study was opened while the file was read: a path belongs to the study it was
         // asked for (opening a study ends any playback, flight.cpp).

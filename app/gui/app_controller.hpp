@@ -101,7 +101,7 @@ public:
     // request wins (an older one not yet read is skipped); a path read after another study was
     // opened is not played (statusMessage says so).
     void openPath(const QString& path, bool play = true);
-    [[nodiscard]] bool pathOpening() const { return pathsAsked_ != pathsDone_; }
+    [[nodiscard]] bool pathOpening() const { return pathsAsked_.load() != pathsDone_; }
     [[nodiscard]] bool fileJobsPending() const { return fileJobsQueued_ > 0; }
     // Waits for every path job and delivers its signals now (closing: a save that fails is shown
     // while the window can still be kept open; savesFailed() counts them).
@@ -178,12 +178,13 @@ private:
     QFuture<void> recoveryJob_;
     QFuture<void> shot_;  // the offscreen screenshot in flight
     // Path files: one worker, so jobs run in the order asked. pathsAsked_/pathsDone_ count the
-    // opens asked for and those whose result has arrived (GUI thread only).
+    // opens asked for (written by the GUI thread, read by the worker too: it skips a superseded
+    // open) and those whose result has arrived (GUI thread only).
     QThreadPool fileJobs_;
-    std::uint64_t pathsAsked_ = 0, pathsDone_ = 0;
+    std::atomic<std::uint64_t> pathsAsked_{0};
+    std::uint64_t pathsDone_ = 0;
     int fileJobsQueued_ = 0; // asked for, result not yet delivered (GUI thread)
     std::uint64_t savesFailed_ = 0, pathFromSerial_ = 0;
-    std::atomic<std::uint64_t> latestPathAsked_{0}; // read by the worker: skip a superseded open
     std::atomic<bool> closing_{false};
     void onPathRead(std::uint64_t request, const QString& file, std::shared_ptr<Path> path, const QString& error,
                     bool play, const std::shared_ptr<const Study>& askedIn);

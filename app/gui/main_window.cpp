@@ -70,10 +70,9 @@ MainWindow::MainWindow(AppController& app, QWidget* parent) : QMainWindow(parent
         statusBar()->clearMessage(); // "Saving ..." or "Reading ..." has ended
         showError(this, title, msg);
     });
-    connect(&app_, &AppController::screenshotSaved, this,
-            [this](const QString& path) { statusBar()->showMessage(tr("Saved %1").arg(path), 5000); });
-    connect(&app_, &AppController::recordingSaved, this,
-            [this](const QString& path) { statusBar()->showMessage(tr("Saved %1").arg(path), 5000); });
+    const auto saved = [this](const QString& path) { statusBar()->showMessage(tr("Saved %1").arg(path), 5000); };
+    connect(&app_, &AppController::screenshotSaved, this, saved);
+    connect(&app_, &AppController::recordingSaved, this, saved);
     connect(&app_, &AppController::pathOpened, this, [this](const QString& path) {
         statusBar()->showMessage(tr("Playing %1").arg(QFileInfo(path).fileName()), 5000);
     });
