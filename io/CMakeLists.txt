@@ -9,6 +9,7 @@ find_package(nlohmann_json REQUIRED)
 set(_formats_srcs
     ${CMAKE_CURRENT_SOURCE_DIR}/src/atomic_file.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/json_files.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/path_json_fast.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/files.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/raw_read.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/dicom_assembly.cpp)

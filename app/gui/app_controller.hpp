@@ -93,8 +93,8 @@ public:
     // Files. The callers (the window's dialogs, the script) have already confirmed overwriting:
     // see messages.hpp. Path files are read and written off the GUI thread, one job at a time
     // in the order asked (a save, then an open of the same file, reads what was saved): an
-    // hour's recording is 12 MB, 0.6 s to parse and 0.2 s to format, which held the window
-    // still when done here. Each ends in a signal: recordingSaved or pathOpened, or
+    // hour's recording is 12 MB, 0.03 s to parse (0.35-0.6 s before parsePath's one-pass
+    // route) and 0.2 s to format, which held the window still when done here. Each ends in a signal: recordingSaved or pathOpened, or
     // errorOccurred. The recording is saved as it is when asked.
     void saveRecording(const QString& path);
     // Loads the path for playback when it has been read (and plays it when `play`). The newest

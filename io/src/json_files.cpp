@@ -142,6 +142,12 @@ std::string readTextFile(const fs::path& file, std::size_t maxBytes) {
 // Path files
 
 Path parsePath(std::string_view text) {
+    Path path;
+    if (detail::parsePathFast(text, path)) return path;
+    return detail::parsePathChecked(text);
+}
+
+Path detail::parsePathChecked(std::string_view text) {
     const std::string what = "path file";
     const json root = parseJson(text, what);
     checkHeader(root, "vcnav-path", what);

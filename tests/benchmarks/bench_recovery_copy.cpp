@@ -2,7 +2,8 @@
 // recording's length in minutes (30 frames per second): the GUI thread's cost per copy, the
 // whole path formatted by serializePath against PathText (the second's 30 new frames formatted,
 // the text copied). The file write itself runs off the GUI thread and is not timed. And the
-// reverse: a path file of that length parsed (parsePath; what opening it for playback costs).
+// reverse: a path file of that length parsed (parsePath; what opening it for playback costs),
+// and by parsePath's checked route alone.
 //
 //   bench_recovery_copy [--benchmark_filter=...]
 #include "vcnav/io/json_files.hpp"
@@ -46,18 +47,24 @@ void BM_PathTextSecond(benchmark::State& state) {
     }
 }
 
-void BM_ParseWhole(benchmark::State& state) {
+template <Path (*parse)(std::string_view)>
+void parseWhole(benchmark::State& state) {
     const std::string text = io::serializePath(recording(state.range(0) * 60 * 30));
     for (auto _ : state) {
-        Path p = io::parsePath(text);
+        Path p = parse(text);
         benchmark::DoNotOptimize(p.frames.data());
     }
     state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(text.size()));
 }
+// parsePath (its fast route takes these files) and its checked route alone (nlohmann's tree),
+// which every path file took before the fast route.
+void BM_ParseWhole(benchmark::State& state) { parseWhole<io::parsePath>(state); }
+void BM_ParseCheckedRoute(benchmark::State& state) { parseWhole<io::detail::parsePathChecked>(state); }
 
 } // namespace
 
 BENCHMARK(BM_ParseWhole)->Arg(1)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ParseCheckedRoute)->Arg(1)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SerializeWhole)->Arg(1)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PathTextSecond)->Arg(1)->Arg(10)->Arg(60)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

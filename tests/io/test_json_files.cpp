@@ -10,8 +10,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <bit>
 #include <chrono>
 #include <future>
+#include <random>
 
 using namespace vcnav;
 using namespace vcnav::io;
@@ -136,6 +138,132 @@ TEST(PathJson, LargePathIsFine) {
     const Path q = parsePath(serializePath(p));
     ASSERT_EQ(q.frames.size(), p.frames.size());
     EXPECT_EQ(q.frames.back().pose.eye, p.frames.back().pose.eye);
+}
+
+// parsePath's fast route (io/src/path_json_fast.cpp) against its checked route (nlohmann's tree):
+// wherever the fast route accepts a text, both give the same Path bit for bit; where it
+// defers, parsePath's answer (Path or error) is the checked route's.
+namespace {
+std::uint64_t bitsOf(double v) { return std::bit_cast<std::uint64_t>(v); }
+// "" when equal bit for bit, else what differs.
+std::string differs(const Path& a, const Path& b) {
+    if (bitsOf(a.fovDeg) != bitsOf(b.fovDeg)) return "fov_deg";
+    if (a.frames.size() != b.frames.size()) return "frame count";
+    for (std::size_t i = 0; i < a.frames.size(); ++i) {
+        const PathFrame &x = a.frames[i], &y = b.frames[i];
+        if (bitsOf(x.t) != bitsOf(y.t)) return "frame " + std::to_string(i) + " t";
+        for (int c = 0; c < 3; ++c)
+            if (bitsOf(x.pose.eye[c]) != bitsOf(y.pose.eye[c]) || bitsOf(x.pose.forward[c]) != bitsOf(y.pose.forward[c]) ||
+                bitsOf(x.pose.up[c]) != bitsOf(y.pose.up[c]))
+                return "frame " + std::to_string(i) + " vectors";
+    }
+    return "";
+}
+// The checked route's answer: a Path, or the error's text.
+std::string checkedOf(const std::string& text, Path& out) {
+    try {
+        out = io::detail::parsePathChecked(text);
+    } catch (const JsonError& e) {
+        return e.what();
+    }
+    return "";
+}
+// Returns whether the fast route accepted the text; fails the test where the routes disagree.
+bool routesAgree(const std::string& text) {
+    Path fast, checked;
+    const bool accepted = io::detail::parsePathFast(text, fast);
+    const std::string error = checkedOf(text, checked);
+    if (accepted) {
+        EXPECT_EQ(error, "") << "the fast route accepted what the checked route refuses:\n" << text;
+        EXPECT_EQ(differs(fast, checked), "") << text;
+    }
+    // parsePath itself: the checked route's Path or error.
+    try {
+        const Path p = parsePath(text);
+        EXPECT_EQ(error, "") << text;
+        if (error.empty()) {
+            EXPECT_EQ(differs(p, checked), "") << text;
+        }
+    } catch (const JsonError& e) {
+        EXPECT_EQ(std::string(e.what()), error) << text;
+    }
+    return accepted;
+}
+} // namespace
+
+// The forms the fast route is for, and numbers at the edges of what it reads: it accepts them,
+// with the checked route's doubles.
+TEST(PathJson, FastRouteAcceptsPlainFilesWithTheSameDoubles) {
+    Path p;
+    p.fovDeg = 1.0 / 3.0;
+    const double odd[] = {0.0, -0.0, 1e-300, -4.9406564584124654e-324, 2.2250738585072014e-308, 1.7976931348623157e308,
+                          0.1, 1.0 / 3.0, 123456789012345678.0, -9007199254740993.0, 1e22, 5e-324};
+    for (std::size_t i = 0; i < std::size(odd); ++i)
+        p.frames.push_back({static_cast<double>(i), {{odd[i], -odd[i], odd[(i + 1) % std::size(odd)]}, {odd[i], 0, 1}, {0, -1, odd[i]}}});
+    EXPECT_TRUE(routesAgree(serializePath(p)));
+    EXPECT_TRUE(routesAgree(kPath)); // unknown keys with nested values, key order, spacing
+    // Integer literals (the checked route keeps them as 64-bit integers) and other spellings.
+    for (const char* number : {"0", "-0", "7", "-12", "9007199254740993", "-9223372036854775808", "9223372036854775808",
+                               "18446744073709551615", "18446744073709551616", "-9223372036854775809",
+                               "123456789012345678901234567890", "1E3", "1e+3", "-0.0", "0.5e-3", "2.5E-310",
+                               "100000000000000000000000.0"}) {
+        const std::string text = std::string(R"({"frames":[{"up":[0,1,0],"forward":[0,0,1],"eye":[)") + number +
+                                 ",\t" + number + "\r\n," + number + R"(],"t":)" + number +
+                                 R"(}],"version":1,"format":"vcnav-path","space":"world-mm"} )";
+        EXPECT_TRUE(routesAgree(text)) << number;
+    }
+    // Deferred, with the checked route's answer: escapes, repeated keys, out-of-range numbers,
+    // errors of every kind.
+    for (const std::string& text : {
+             std::string(R"({"format":"vcnav-\u0070ath","version":1,"frames":[{"t":0,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]}]})"),
+             frame1(R"({"t":1,"t":2,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})"),
+             frame1(R"({"t":1e999,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})"),
+             frame1(R"({"t":1e-999,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})"),
+             frame1(R"({"t":-1,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})"),
+             frame1(R"({"t":1,"eye":[0,0,0],"forward":[0,0,0],"up":[0,1,0]})"),
+             frame1(R"({"t":1,"eye":[0,0,0],"forward":[0,0,1]})"), frame1("{}"),
+             frame1(R"({"t":1,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0],})"),
+             frame1(R"({"t":01,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})"),
+             std::string("\xEF\xBB\xBF") + frame1(R"({"t":1,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})"),
+             std::string(R"({"format":"vcnav-path","version":1.0,"frames":[{"t":0,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]}]})"),
+             std::string(R"({"format":"vcnav-path","version":1,"fov_deg":180,"frames":[{"t":0,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]}]})"),
+             std::string(R"({"format":"vcnav-path","version":1,"frames":[]})"),
+             std::string(R"({"format":"vcnav-path","version":1,"frames":[{"t":0,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]}]} x)"),
+         })
+        EXPECT_FALSE(routesAgree(text)) << text;
+}
+
+// Thousands of small edits of valid files (a byte replaced, inserted, deleted or doubled, from
+// JSON's own characters): the two routes never disagree, and the fast route still accepts a
+// good share of the edits that leave a valid file.
+TEST(PathJson, FastAndCheckedRoutesAgreeOnEditedFiles) {
+    Path p;
+    p.fovDeg = 70.0;
+    for (int i = 0; i < 3; ++i) p.frames.push_back({i * 0.04, {{i * 0.5, -1.0 / 3.0, 1e-5}, {0, 0, 1}, {0, -1, 0}}});
+    const std::vector<std::string> seeds = {serializePath(p), kPath};
+    const std::string alphabet = "{}[],:\"0123456789-+.eE tfnrula\\\n";
+    std::mt19937 rng(20261221);
+    int accepted = 0, valid = 0;
+    for (int n = 0; n < 6000; ++n) {
+        std::string text = seeds[static_cast<std::size_t>(n) % seeds.size()];
+        const int edits = 1 + static_cast<int>(rng() % 3);
+        for (int e = 0; e < edits; ++e) {
+            const std::size_t at = rng() % text.size();
+            const char c = alphabet[rng() % alphabet.size()];
+            switch (rng() % 4) {
+            case 0: text[at] = c; break;
+            case 1: text.insert(text.begin() + static_cast<std::ptrdiff_t>(at), c); break;
+            case 2: text.erase(at, 1); break;
+            default: text.insert(at, text.substr(at, 1 + rng() % 8)); break;
+            }
+        }
+        Path ignored;
+        valid += checkedOf(text, ignored).empty();
+        accepted += routesAgree(text);
+        if (::testing::Test::HasFailure()) break;
+    }
+    EXPECT_GT(valid, 100);
+    EXPECT_GT(accepted, valid / 2) << valid << " valid edits";
 }
 
 // A recording's text built up a few frames at a time, with its last frame replaced between

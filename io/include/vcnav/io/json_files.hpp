@@ -16,6 +16,17 @@ namespace vcnav::io {
 [[nodiscard]] std::string serializePath(const Path& path);
 void writePath(const std::filesystem::path& file, const Path& path);
 
+// parsePath's two routes (not a contract; for tests). parsePathChecked builds nlohmann's JSON
+// tree and checks every field in the order the contract lists them: every error message comes
+// from it. parsePathFast reads plain files in one pass with no tree (path_json_fast.cpp):
+// true and `out` set when it accepts the text, which it does only where parsePathChecked
+// would give the same Path; false to leave the text to parsePathChecked. parsePath tries the
+// fast route first.
+namespace detail {
+[[nodiscard]] Path parsePathChecked(std::string_view json);
+[[nodiscard]] bool parsePathFast(std::string_view json, Path& out);
+} // namespace detail
+
 // The text of a path file that grows frame by frame (a recording, whose recovery copy is
 // rewritten every second): each update() formats only the frames added since the last one, so
 // a copy of an hour's recording (108000 frames, 12 MB) costs a copy of its text (1.8 ms), not
