@@ -49,6 +49,9 @@ void checkDepth(std::string_view text, const std::string& what) {
 }
 
 json parseJson(std::string_view text, const std::string& what) {
+    // nlohmann's lexer takes a NUL byte for the end of the input and would ignore what follows.
+    if (const auto nul = text.find('\0'); nul != std::string_view::npos)
+        throw JsonError(what + ": invalid JSON: a NUL byte at offset " + std::to_string(nul));
     checkDepth(text, what);
     try {
         return json::parse(text.begin(), text.end());

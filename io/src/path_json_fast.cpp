@@ -11,7 +11,8 @@
 // error message, and every rarer form (escapes in strings, non-ASCII text, repeated keys, a
 // byte-order mark, numbers out of range), comes from one place. What it accepts:
 // - JSON's grammar (RFC 8259) with the whitespace JSON allows; any value under unknown keys
-//   (checked as strictly, nested at most kMaxDepth deep, as checkDepth counts);
+//   (checked as strictly, numbers in range included, nested at most kMaxDepth deep, as
+//   checkDepth counts);
 // - strings of printable ASCII with no backslash;
 // - each known key at most once in its object; every field the checked route requires, of
 //   the type it requires, within the ranges it requires.
@@ -21,8 +22,8 @@
 // literal with strtod (correctly rounded in glibc). std::from_chars is correctly rounded too,
 // so both give the same double, with one exception: "-0" is the integer 0, i.e. +0.0, where
 // from_chars gives -0.0; it is mapped to +0.0 below. from_chars refuses values out of range
-// (1e999, which strtod makes infinite, and underflows): those defer, as non-finite values
-// are errors there anyway. tests/io/test_json_files.cpp compares the two routes on the
+// (1e999 and 400-digit integers, which the checked route refuses as "number overflow"
+// wherever they stand, and underflows): those defer, under unknown keys too. tests/io/test_json_files.cpp compares the two routes on the
 // files vcnav writes and on thousands of mutations of them.
 #include "vcnav/io/json_files.hpp"
 
@@ -224,9 +225,10 @@ private:
         case 'f': return literal("false");
         case 'n': return literal("null");
         default: {
-            std::string_view token;
-            bool integer = false;
-            return numberToken(token, integer);
+            // Converted, not only scanned: the checked route refuses a number whose value is not
+            // finite (1e999, a 400-digit integer) wherever it stands.
+            double v = 0.0;
+            return number(v);
         }
         }
     }

@@ -88,6 +88,8 @@ TEST(PathJson, ErrorsNameFrameAndField) {
     has(errorOf(R"({"format":"vcnav-path","version":1,"fov_deg":"wide","frames":[]})"), "'fov_deg'");
     has(errorOf(R"([1,2])"), "top level");
     has(errorOf(""), "invalid JSON");
+    has(errorOf(frame1(R"({"t":1,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})") + std::string("\0junk", 5)), "NUL byte");
+    has(errorOf(frame1(R"({"t":1,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0],"x":1e999})")), "invalid JSON");
     has(errorOf(R"({"format":"vcnav-path","version":1,"frames":[)"), "invalid JSON");
     has(errorOf(std::string(100000, '[') + std::string(100000, ']')), "nesting");
     has(errorOf(R"({"format":"vcnav-path","version":1,"frames":[{"t":0,"eye":)" + std::string(70, '[')), "nesting");
@@ -219,6 +221,9 @@ TEST(PathJson, FastRouteAcceptsPlainFilesWithTheSameDoubles) {
              frame1(R"({"t":1,"t":2,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})"),
              frame1(R"({"t":1e999,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})"),
              frame1(R"({"t":1e-999,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})"),
+             frame1(R"({"t":1,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0],"note":[-1e400]})"),
+             frame1(R"({"t":1,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})").insert(1, R"("x":)" + std::string(401, '7') + ","),
+             frame1(R"({"t":1,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})") + std::string("\0{{ junk", 8),
              frame1(R"({"t":-1,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]})"),
              frame1(R"({"t":1,"eye":[0,0,0],"forward":[0,0,0],"up":[0,1,0]})"),
              frame1(R"({"t":1,"eye":[0,0,0],"forward":[0,0,1]})"), frame1("{}"),
