@@ -15,6 +15,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fcntl.h>
 #include <fstream>
@@ -87,6 +88,10 @@ struct MetaHeader {
     std::array<std::vector<double>, 3> rect; // our exact rectilinear coordinates (empty: uniform axis)
     // The voxels are in one external file (not a printf pattern or a LIST of slice files).
     bool oneDataFile() const { return dataFile.find('%') == std::string::npos && dataFile.rfind("LIST", 0) != 0; }
+    // For a LIST or a pattern: the slice files MetaIO will open, in order, each holding
+    // voxelsPerFile voxels.
+    std::vector<fs::path> sliceFiles;
+    std::int64_t voxelsPerFile = 0;
 };
 
 std::vector<std::string> words(const std::string& v) {
@@ -105,6 +110,94 @@ bool parseDoubles(const std::string& v, std::vector<double>& out) {
         out.push_back(d);
     }
     return true;
+}
+
+// The slice files of `ElementDataFile = LIST [nD]` (names on the lines after it) or of a printf
+// pattern (`slice%03d.raw [min [max [step]]]`), as MetaIO (ITK 5.2) reads them. MetaIO skips a
+// slice file it cannot open, and a name line it cannot read, and leaves those voxels zero,
+// without an error; its pattern goes to sprintf unchecked, and a step of 0 loops for ever.
+// So the forms are checked here, and anything MetaIO would not read in full is refused: every
+// name present (on a line of its own that ends in a newline: MetaIO drops a last line without
+// one), no leading blank, no name longer than MetaIO's 1024-byte line; a pattern with one
+// integer conversion (%d, %i, %0Nd) and nothing else after a '%', integer bounds, a positive
+// step, as many files as slices. The files' sizes are checked by the caller.
+void sliceFiles(const fs::path& path, std::istream& rest, const std::vector<std::int64_t>& dimSize, MetaHeader& h) {
+    const auto ndims = static_cast<int>(dimSize.size());
+    const std::string where = path.string() + ": ElementDataFile '" + h.dataFile + "': ";
+    const auto w = words(h.dataFile);
+    auto integer = [&](const std::string& word) {
+        char* end = nullptr;
+        errno = 0;
+        const long v = std::strtol(word.c_str(), &end, 10);
+        if (end != word.c_str() + word.size() || errno == ERANGE || v < -1000000000L || v > 1000000000L)
+            throw FormatError(where + "'" + word + "' is not an integer");
+        return static_cast<int>(v);
+    };
+    auto product = [&](int from, int to) {
+        std::int64_t p = 1;
+        for (int a = from; a < to; ++a) p *= dimSize[static_cast<std::size_t>(a)];
+        return p;
+    };
+    const fs::path folder = path.parent_path();
+    auto resolve = [&](const std::string& name) { return fs::path(name).is_absolute() ? fs::path(name) : folder / name; };
+    if (h.dataFile.rfind("LIST", 0) == 0) {
+        if (w[0] != "LIST" || w.size() > 2) throw FormatError(where + "expected 'LIST' or 'LIST nD'");
+        int fileDims = w.size() > 1 ? integer(w[1].substr(0, w[1].find_first_of("Dd"))) : ndims - 1;
+        if (fileDims < 0) throw FormatError(where + "a slice file cannot have " + w[1] + " dimensions");
+        if (fileDims == 0 || fileDims > ndims) fileDims = ndims - 1;
+        const std::int64_t files = product(fileDims, ndims);
+        h.voxelsPerFile = product(0, fileDims);
+        std::string line;
+        for (std::int64_t i = 0; i < files; ++i) {
+            const bool got = static_cast<bool>(std::getline(rest, line));
+            if (!got || rest.eof())
+                throw FormatError(where + "the header lists " + std::to_string(i) + " slice files, the volume needs " +
+                                  std::to_string(files) + " (each name on a line of its own)");
+            while (!line.empty() && (std::isspace(static_cast<unsigned char>(line.back())) ||
+                                     !std::isprint(static_cast<unsigned char>(line.back()))))
+                line.pop_back();
+            if (line.empty() || std::isspace(static_cast<unsigned char>(line.front())) || line.size() >= 1023)
+                throw FormatError(where + "slice file name " + std::to_string(i + 1) +
+                                  " is empty, starts with a blank or is longer than 1022 bytes");
+            h.sliceFiles.push_back(resolve(line));
+        }
+        return;
+    }
+    // A pattern.
+    if (w.size() > 4) throw FormatError(where + "a pattern with blanks in the file name is not supported");
+    const std::string& fmt = w[0];
+    int conversions = 0;
+    for (std::size_t i = 0; i < fmt.size(); ++i) {
+        if (fmt[i] != '%') continue;
+        std::size_t j = i + 1;
+        while (j < fmt.size() && std::isdigit(static_cast<unsigned char>(fmt[j]))) ++j;
+        if (j == fmt.size() || (fmt[j] != 'd' && fmt[j] != 'i') || ++conversions > 1 || j - i > 4)
+            throw FormatError(where + "the pattern must hold one integer conversion (%d, %i or %0Nd) and no other '%'");
+        i = j;
+    }
+    const int slices = static_cast<int>(dimSize.back());
+    int minV = 1, maxV = slices, step = 1;
+    if (w.size() >= 2) {
+        minV = integer(w[1]);
+        maxV = minV + slices - 1;
+    }
+    if (w.size() >= 3) {
+        maxV = integer(w[2]);
+        step = (maxV - minV) / slices;
+    }
+    if (w.size() >= 4) step = integer(w[3]);
+    if (step <= 0) throw FormatError(where + "the step between slice numbers must be positive");
+    const std::int64_t named = maxV < minV ? 0 : 1 + (static_cast<std::int64_t>(maxV) - minV) / step;
+    if (named < slices)
+        throw FormatError(where + "names " + std::to_string(named) + " slice files, the volume has " +
+                          std::to_string(slices) + " slices");
+    h.voxelsPerFile = product(0, ndims - 1);
+    for (int k = 0; k < slices; ++k) {
+        char name[1100];
+        const int n = std::snprintf(name, sizeof name, fmt.c_str(), minV + k * step);
+        if (n < 0 || n >= 1023) throw FormatError(where + "a slice file name longer than 1022 bytes");
+        h.sliceFiles.push_back(resolve(name));
+    }
 }
 
 MetaHeader readMetaHeader(const fs::path& path) {
@@ -150,6 +243,7 @@ MetaHeader readMetaHeader(const fs::path& path) {
     if (dw.size() != static_cast<std::size_t>(ndims))
         throw FormatError(path.string() + ": DimSize must list " + std::to_string(ndims) + " sizes");
     std::array<std::int64_t, 3> dims{1, 1, 1};
+    std::vector<std::int64_t> dimSize;
     for (std::size_t a = 0; a < dw.size(); ++a) {
         char* end = nullptr;
         errno = 0;
@@ -158,6 +252,7 @@ MetaHeader readMetaHeader(const fs::path& path) {
             throw FormatError(path.string() + ": DimSize '" + *ds + "' must be positive integers");
         if (a < 3) dims[a] = d;
         else if (d != 1) throw FormatError(path.string() + ": a 4-D image with more than one volume");
+        dimSize.push_back(d);
     }
     try {
         checkVolumeSize(dims, sizeof(std::int16_t));
@@ -183,6 +278,11 @@ MetaHeader readMetaHeader(const fs::path& path) {
     if (const std::string* c = find("HeaderSize")) h.headerSize = std::atoll(c->c_str());
     h.dataFile = *find("ElementDataFile");
     h.local = h.dataFile == "LOCAL" || h.dataFile == "Local" || h.dataFile == "local";
+    if (!h.local && !h.oneDataFile()) {
+        if (h.compressed)
+            throw FormatError(path.string() + ": compressed slice files (ElementDataFile LIST or a pattern) are not supported");
+        sliceFiles(path, in, dimSize, h);
+    }
     for (int a = 0; a < 3; ++a) {
         const std::string* v = find(detail::rectilinearFieldName(a));
         if (!v) continue;
@@ -300,15 +400,31 @@ LoadedVolume loadItkVolume(const fs::path& path, const std::string& format) {
         const auto need = static_cast<std::uintmax_t>(count) * io->GetComponentSize();
         std::uintmax_t have = 0;
         std::string dataName = path.string();
+        // MetaIO seeks to HeaderSize from the start of the data file, the .mha itself for LOCAL
+        // (measured: a LOCAL HeaderSize inside the header reads header text as voxels).
+        const auto skip = static_cast<std::uintmax_t>(std::max<std::int64_t>(meta.headerSize, 0));
         if (meta.local) {
-            have = bytes - std::min<std::uintmax_t>(bytes, meta.headerBytes);
+            if (skip > 0 && skip < meta.headerBytes)
+                throw FormatError(path.string() + ": HeaderSize = " + std::to_string(skip) + " lies inside the header (" +
+                                  std::to_string(meta.headerBytes) + " bytes)");
+            have = bytes - std::min<std::uintmax_t>(bytes, std::max<std::uintmax_t>(meta.headerBytes, skip));
         } else if (meta.oneDataFile()) {
             const fs::path data = path.parent_path() / meta.dataFile;
             dataName = data.string();
             have = fileSizeOrThrow(data);
-            if (meta.headerSize > 0) have -= std::min<std::uintmax_t>(have, static_cast<std::uintmax_t>(meta.headerSize));
+            have -= std::min(have, skip);
         } else {
-            have = need; // a list of slice files: ITK checks each
+            // Each slice file must hold its voxels (MetaIO leaves a missing one zero).
+            const auto needFile = static_cast<std::uintmax_t>(meta.voxelsPerFile) * io->GetComponentSize();
+            for (const fs::path& file : meta.sliceFiles) {
+                std::uintmax_t size = fileSizeOrThrow(file);
+                size -= std::min(size, skip);
+                if (size < needFile)
+                    throw FormatError(file.string() + ": a slice file of " + path.string() + " holds " +
+                                      std::to_string(size) + " bytes, the header promises " + std::to_string(needFile) +
+                                      " (truncated or lying header)");
+            }
+            have = need;
         }
         if (have < need)
             throw FormatError(dataName + ": the header promises " + std::to_string(dims[0]) + "x" +

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <random>
 #include <tuple>
@@ -295,6 +296,88 @@ TEST(MhaBroken, TruncatedAndLyingHeaders) {
     rect2.insert(rect2.find("ElementType"), "VcnavCoordinatesZ = 0 1 2 3 3 4 5 6\n");
     test::spit(dir / "rect2.mha", rect2);
     expectInputError(dir / "rect2.mha");
+}
+
+// ElementDataFile as a LIST of slice files or a printf pattern (io/src/volume_read.cpp,
+// sliceFiles): read in full they give the LOCAL file's voxels; where MetaIO would leave slices
+// zero (a file missing or short, a name line missing, a pattern naming too few) or loop for
+// ever (a step of 0), or the pattern is not a plain integer conversion, a one-line error. So
+// does a LOCAL HeaderSize beyond the file or inside the header.
+TEST(MhaBroken, SliceFilesReadInFullOrRefused) {
+    TempDir dir;
+    const Volume v = test::patternVolume(Grid::uniform({6, 5, 4}, {1, 1, 1}));
+    writeMha(dir / "ok.mha", v);
+    const std::string payload = mhaPayload(test::slurp(dir / "ok.mha"));
+    ASSERT_EQ(payload.size(), 6u * 5u * 4u * 2u);
+    const std::size_t slice = 6 * 5 * 2;
+    for (int k = 0; k < 4; ++k) {
+        char name[32];
+        std::snprintf(name, sizeof name, "s%03d.raw", 10 + 2 * k);
+        test::spit(dir / name, payload.substr(static_cast<std::size_t>(k) * slice, slice));
+    }
+    auto hdr = [](const std::string& dataFile) {
+        return "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+               "ElementSpacing = 1 1 1\nDimSize = 6 5 4\nElementType = MET_SHORT\nElementDataFile = " + dataFile + "\n";
+    };
+    auto sameVoxels = [&](const std::string& file) {
+        const LoadedVolume l = loadVolume(dir / file);
+        ASSERT_EQ(l.volume.grid().dims(), v.grid().dims());
+        for (int k = 0; k < 4; ++k)
+            for (int j = 0; j < 5; ++j)
+                for (int i = 0; i < 6; ++i) ASSERT_EQ(l.volume.at(i, j, k), v.at(i, j, k)) << file << " " << i << j << k;
+    };
+    test::spit(dir / "list.mhd", hdr("LIST") + "s010.raw\ns012.raw\ns014.raw\n" + (dir / "s016.raw").string() + "\n");
+    sameVoxels("list.mhd");
+    test::spit(dir / "list2d.mhd", hdr("LIST 2D") + "s010.raw\ns012.raw\ns014.raw\ns016.raw\n");
+    sameVoxels("list2d.mhd");
+    test::spit(dir / "pattern.mhd", hdr("s%03d.raw 10 16 2"));
+    sameVoxels("pattern.mhd");
+    test::spit(dir / "pattern2.mhd", hdr("s%03d.raw 10 17"));  // step (17 - 10) / 4 = 1: s011 is missing
+    expectInputError(dir / "pattern2.mhd", "s011.raw");
+
+    test::spit(dir / "short_list.mhd", hdr("LIST") + "s010.raw\ns012.raw\ns014.raw\n");
+    expectInputError(dir / "short_list.mhd", "lists 3 slice files, the volume needs 4");
+    test::spit(dir / "no_newline.mhd", hdr("LIST") + "s010.raw\ns012.raw\ns014.raw\ns016.raw");
+    expectInputError(dir / "no_newline.mhd", "lists 3");
+    test::spit(dir / "blank.mhd", hdr("LIST") + "s010.raw\n\ns014.raw\ns016.raw\n");
+    expectInputError(dir / "blank.mhd", "name 2");
+    test::spit(dir / "missing.mhd", hdr("LIST") + "s010.raw\ns012.raw\nnone.raw\ns016.raw\n");
+    expectInputError(dir / "missing.mhd", "none.raw");
+    test::spit(dir / "s099.raw", payload.substr(0, slice - 1));
+    test::spit(dir / "short_file.mhd", hdr("LIST") + "s010.raw\ns012.raw\ns099.raw\ns016.raw\n");
+    expectInputError(dir / "short_file.mhd", "s099.raw");
+    test::spit(dir / "few.mhd", hdr("s%03d.raw 10 14 2"));
+    expectInputError(dir / "few.mhd", "names 3 slice files, the volume has 4");
+    test::spit(dir / "step0.mhd", hdr("s%03d.raw 10 16 0"));
+    expectInputError(dir / "step0.mhd", "step");
+    test::spit(dir / "step0b.mhd", hdr("s%03d.raw 10 12")); // MetaIO's own step (12 - 10) / 4 = 0
+    expectInputError(dir / "step0b.mhd", "step");
+    for (const char* bad : {"s%s.raw 1 4 1", "s%d%d.raw", "s%n.raw", "s%%%d.raw", "s%5.raw", "s%03x.raw"}) {
+        test::spit(dir / "fmt.mhd", hdr(bad));
+        expectInputError(dir / "fmt.mhd", "one integer conversion");
+    }
+    test::spit(dir / "notint.mhd", hdr("s%03d.raw 1e3 16 2"));
+    expectInputError(dir / "notint.mhd", "not an integer");
+    test::spit(dir / "zlist.mhd", hdr("LIST").insert(hdr("LIST").find("ElementDataFile"), "CompressedData = True\n") + "s010.raw\n");
+    expectInputError(dir / "zlist.mhd", "compressed slice files");
+
+    // LOCAL with HeaderSize: MetaIO seeks there from the start of the file.
+    const std::string local = hdr("LOCAL");
+    const std::string withSize = local.substr(0, local.find("ElementDataFile")) + "HeaderSize = 999999\nElementDataFile = LOCAL\n";
+    test::spit(dir / "hs_beyond.mha", withSize + payload);
+    expectInputError(dir / "hs_beyond.mha", "holds 0");
+    const std::string inside = local.substr(0, local.find("ElementDataFile")) + "HeaderSize = 20\nElementDataFile = LOCAL\n";
+    test::spit(dir / "hs_inside.mha", inside + payload);
+    expectInputError(dir / "hs_inside.mha", "inside the header");
+    const std::string pad = "PADDING!"; // between the header and the voxels, skipped by HeaderSize
+    std::string atSize;
+    for (std::size_t n = 0; n != atSize.size() + pad.size();) { // HeaderSize = the header's length + the pad's
+        if (!atSize.empty()) n = atSize.size() + pad.size();
+        atSize = local.substr(0, local.find("ElementDataFile")) + "HeaderSize = " + std::to_string(n) +
+                 "\nElementDataFile = LOCAL\n";
+    }
+    test::spit(dir / "hs_exact.mha", atSize + pad + payload);
+    sameVoxels("hs_exact.mha");
 }
 
 TEST(MhaBroken, UnknownExtension) {
