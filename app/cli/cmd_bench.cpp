@@ -383,6 +383,10 @@ int cmdBench(const ArgList& argv) {
     // Every output is checked here and staged; all are put in place together at the end, so a
     // run that fails leaves none of its files and the earlier ones as they were (DESIGN.md sec. 6).
     io::OutputTransaction outputs;
+    // An output that is one of the files read would replace it.
+    if (!isPhantomSpec(volumeSpec)) outputs.addInput(volumeSpec, "the volume");
+    if (auto p = args.value("--path")) outputs.addInput(*p, "the --path file");
+    if (auto t = args.value("--tf")) outputs.addInput(*t, "the --tf file");
     const std::optional<std::string> jsonOut = args.value("--json");
     std::optional<std::filesystem::path> jsonStaged;
     if (jsonOut) jsonStaged = outputs.stageFile(requireExtension("--json", *jsonOut, ".json"), "--json");

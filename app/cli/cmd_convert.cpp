@@ -2,9 +2,11 @@
 // with the exact coordinates of rectilinear axes in the MetaImage header (io/volume_io.hpp).
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "vcnav/io/atomic_file.hpp"
 #include "vcnav/io/volume_io.hpp"
 
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 namespace vcnav::cli {
@@ -26,8 +28,11 @@ int cmdConvert(const ArgList& argv) {
         throw UsageError("the output must be a .mha file: " + out);
     io::LoadOptions opt;
     opt.seriesUid = args.value("--series");
+    io::OutputTransaction outputs;
+    outputs.addInput(args.positional()[0], "the volume");
+    const std::filesystem::path staged = outputs.stageFile(out, "-o");
     const io::LoadedVolume l = io::loadVolume(args.positional()[0], opt);
-    io::writeMha(out, l.volume);
+    outputs.write([&] { io::writeMha(staged, l.volume); });
     std::printf("wrote %s (%d x %d x %d, %s grid)\n", out.c_str(), l.volume.dims()[0], l.volume.dims()[1],
                 l.volume.dims()[2], toString(l.volume.grid().kind()));
     return 0;

@@ -47,10 +47,28 @@ struct Inputs {
     std::optional<FloatField> navDistance;
 };
 
+// The files of a preprocess folder that fly reads.
+constexpr const char* kPreprocessed[] = {"lumen.mha", "centerline.json"};
+
+// A folder that holds any of preprocess's files is taken for one (and then must hold what fly
+// reads), not for a DICOM folder.
+bool isPreprocessFolder(const std::filesystem::path& in) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    if (!fs::is_directory(in, ec)) return false;
+    for (const char* name : {"lumen.mha", "centerline.json", "report.json", "distance.mha", "empty.mha"})
+        if (fs::exists(in / name, ec)) return true;
+    return false;
+}
+
 Inputs loadInputs(const std::filesystem::path& in) {
     namespace fs = std::filesystem;
     Inputs r;
-    if (fs::is_directory(in) && fs::exists(in / "lumen.mha") && fs::exists(in / "centerline.json")) {
+    if (isPreprocessFolder(in)) {
+        for (const char* name : kPreprocessed)
+            if (!fs::exists(in / name))
+                throw InputError(in.string() + ": a preprocess folder without " + name +
+                                 " (run vcnav-cli preprocess again, or fly the volume itself)");
         const io::LoadedVolume lv = io::loadVolume(in / "lumen.mha");
         r.lumen = Mask(lv.volume.grid(), 0);
         for (std::size_t i = 0; i < r.lumen.size(); ++i) r.lumen.values()[i] = lv.volume.values()[i] != 0 ? 1 : 0;
@@ -59,7 +77,14 @@ Inputs loadInputs(const std::filesystem::path& in) {
     }
     const VolumeSource src = loadVolumeSource(in.string());
     PreprocessResult pre = preprocess(src.volume, PreprocessOptions{});
-    if (pre.centerline.frames.empty()) throw InputError(in.string() + ": " + whyNoCenterline(pre));
+    if (pre.centerline.frames.empty()) {
+        // fly has no --seed: the seed goes to preprocess, whose folder fly then reads.
+        std::string why = whyNoCenterline(pre);
+        const std::string seed = "give a --seed in the lumen";
+        if (const auto at = why.find(seed); at != std::string::npos)
+            why.replace(at, seed.size(), "run vcnav-cli preprocess with a --seed in the lumen and fly its folder");
+        throw InputError(in.string() + ": " + why);
+    }
     r.lumen = std::move(pre.lumen);
     r.centerline = std::move(pre.centerline);
     r.navDistance = std::move(pre.navDistance);
@@ -79,7 +104,14 @@ int cmdFly(const ArgList& argv) {
     }
     args.expectPositional(1, "VOLUME");
     const std::filesystem::path out = requireExtension("-o", args.required("-o"), ".json");
-    io::checkFileTarget(out); // before the flight
+    // Checked before the flight; an output that is one of the files read would replace it.
+    io::OutputTransaction outputs;
+    const std::filesystem::path in0 = args.positional()[0];
+    if (isPreprocessFolder(in0))
+        for (const char* name : kPreprocessed) outputs.addInput(in0 / name, "the preprocess folder's");
+    else if (!isPhantomSpec(in0.string()))
+        outputs.addInput(in0, "the volume");
+    const std::filesystem::path outStaged = outputs.stageFile(out, "-o");
     // The copies written while flying go to a recovery file beside out, so that a run that fails
     // (a full disk) or is killed leaves an earlier out as it was; out is written at the end.
     const std::filesystem::path recovery = out.string() + ".partial";
@@ -122,7 +154,7 @@ int cmdFly(const ArgList& argv) {
             io::writePath(recovery, p);
             recovered = true;
         });
-        io::writePath(out, rep.path);
+        outputs.write([&] { io::writePath(outStaged, rep.path); });
     } catch (const InputError& e) {
         if (!recovered) throw;
         throw InputError(std::string(e.what()) + "; the last recovery copy of the flight is in " + recovery.string());

@@ -91,6 +91,8 @@ int cmdPreprocess(const ArgList& argv) {
     // a failure (a full disk) leaves DIR as it was. A new DIR is written whole beside it and
     // renamed; in an existing one the files are replaced and other files kept.
     io::OutputTransaction outputs;
+    outputs.addInput(args.positional()[0], "the volume"); // `preprocess pp/lumen.mha -o pp` would replace it
+    if (const auto tf = args.value("--tf")) outputs.addInput(*tf, "the --tf file");
     outputs.stageOutputFolder(outDir, "-o");
     const auto output = [&](const char* name) { return outputs.stageFile(outDir / name, "-o"); };
     const std::filesystem::path lumenOut = output("lumen.mha"), emptyOut = output("empty.mha"),

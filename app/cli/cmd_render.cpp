@@ -78,6 +78,10 @@ int cmdRender(const ArgList& argv) {
     std::optional<std::filesystem::path> depthOut;
     if (auto d = a.value("--depth-out"))
         depthOut = outputs.stageFile(requireExtension("--depth-out", *d, ".mha"), "--depth-out");
+    // An output that is one of the files read would replace it.
+    if (!isPhantomSpec(a.positional()[0])) outputs.addInput(a.positional()[0], "the volume");
+    if (auto p = a.value("--path"); p && *p != "phantom") outputs.addInput(*p, "the --path file");
+    if (auto t = a.value("--tf")) outputs.addInput(*t, "the --tf file");
 
     const auto size = a.size("--size", {256, 256});
     if (size[0] <= 0 || size[1] <= 0 || size[0] > 16384 || size[1] > 16384)

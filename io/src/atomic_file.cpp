@@ -121,9 +121,25 @@ void OutputTransaction::refuseSecondOutput(const fs::path& target, const fs::pat
     }
 }
 
+void OutputTransaction::refuseInputAsOutput(const Input& in, const fs::path& target, const fs::path& key,
+                                            std::string_view option) const {
+    std::error_code ec;
+    if (key != in.key && !fs::equivalent(target, in.path, ec)) return; // equivalent: false when either is missing
+    throw FileError((option.empty() ? std::string("cannot write") : std::string(option)) + " " + target.string() +
+                    ": it is " + in.what + " " + in.path.string() + ", which this command reads");
+}
+
+void OutputTransaction::addInput(const fs::path& input, std::string_view what) {
+    Input in{input, identity(input), std::string(what)};
+    for (const Staged& s : staged_)
+        if (!s.folder) refuseInputAsOutput(in, s.target, s.key, s.option);
+    inputs_.push_back(std::move(in));
+}
+
 fs::path OutputTransaction::stageFile(const fs::path& target, std::string_view option) {
     const fs::path key = identity(target);
     refuseSecondOutput(target, key, option);
+    for (const Input& in : inputs_) refuseInputAsOutput(in, target, key, option);
     const fs::path folderKey = identity(folderOf(target));
     for (const Staged& s : staged_) {
         if (s.folder && s.key == folderKey) {

@@ -146,6 +146,12 @@ expect_usage_error "$SRC" --save-frames "$TMP/none/frames"
 expect_usage_error "$SRC" --save-frames "$TMP/bench.json"
 expect_usage_error "$SRC" --sweep --sweep-out "$TMP/sw" --json "$TMP/sw/./sweep.json"
 [ ! -e "$TMP/b.txt" ] && [ -z "$(ls -A "$TMP/sw")" ] || fail "a refused bench wrote a file"
+# A report onto a file the command reads (the path, the transfer function): refused, the file kept.
+echo '{"format":"vcnav-path","version":1,"frames":[{"t":0,"eye":[0,0,0],"forward":[0,0,1],"up":[0,1,0]}]}' >"$TMP/p.json"
+cp "$TMP/p.json" "$TMP/p.before"
+expect_usage_error "$SRC" --path "$TMP/p.json" --json "$TMP/p.json"
+grep -q "is the --path file" "$TMP/err" || fail "--json onto --path: $(cat "$TMP/err")"
+cmp -s "$TMP/p.json" "$TMP/p.before" || fail "a refused bench changed its --path file"
 
 # The VTK peer: needs an X display; without one it is a clear error.
 rc=0

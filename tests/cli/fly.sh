@@ -72,4 +72,19 @@ expect_usage_error phantom:colon:scale=0.3 -o "$TMP/p.mha"
 # progress possible"); the pull is now capped at the set speed (found by an audit).
 "$CLI" fly phantom:colon:scale=0.3 -o "$TMP/slow.json" --speed 1 --fps 5 >"$TMP/log" || fail "fly at 1 mm/s exited $?"
 grep -q "arrived at the end" "$TMP/log" || fail "fly at 1 mm/s did not arrive: $(cat "$TMP/log")"
+
+# A preprocess folder: fly reads its lumen.mha and centerline.json. An -o onto one of them is
+# refused (the file kept); a folder that lacks one of them says so (not "no DICOM images").
+"$CLI" phantom colon --scale 0.3 -o "$TMP/c.mha" >/dev/null || fail "phantom colon exited $?"
+"$CLI" preprocess "$TMP/c.mha" -o "$TMP/pp" >/dev/null || fail "preprocess exited $?"
+cp "$TMP/pp/centerline.json" "$TMP/centerline.before"
+expect_usage_error "$TMP/pp" -o "$TMP/pp/centerline.json"
+grep -q "is the preprocess folder's $TMP/pp/centerline.json, which this command reads" "$TMP/err" ||
+    fail "-o onto the centerline: $(cat "$TMP/err")"
+cmp -s "$TMP/pp/centerline.json" "$TMP/centerline.before" || fail "a refused fly changed the folder's centerline"
+mkdir "$TMP/pA" && cp "$TMP/pp/lumen.mha" "$TMP/pA/"
+expect_usage_error "$TMP/pA" -o "$TMP/pa.json"
+grep -q "a preprocess folder without centerline.json" "$TMP/err" || fail "incomplete folder: $(cat "$TMP/err")"
+"$CLI" fly "$TMP/pp" -o "$TMP/pp/flight.json" --speed 60 --fps 10 >"$TMP/log" || fail "fly of a preprocess folder exited $?"
+[ -s "$TMP/pp/flight.json" ] || fail "no flight from the preprocess folder"
 echo "fly.sh: ok"

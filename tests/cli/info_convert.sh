@@ -92,6 +92,9 @@ expect_error "unknown format" info "$T/x.dat"
 mkdir -p "$T/junkdir" && echo "not dicom" >"$T/junkdir/a" && head -c 5000 /dev/urandom >"$T/junkdir/b"
 expect_error "folder without DICOM" info "$T/junkdir"
 expect_error "convert into a missing folder" convert "$T/v.mha" -o "$T/missing/dir/out.mha"
+cp "$T/v.mha" "$T/v.before"
+expect_error "convert onto its input" convert "$T/v.mha" -o "$T/./v.mha"
+cmp -s "$T/v.mha" "$T/v.before" || bad "a refused convert changed its input"
 
 # --- real DICOM series -------------------------------------------------------------------------
 CHEST="$DATA/chest-ct-lungfcp"

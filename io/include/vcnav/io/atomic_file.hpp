@@ -54,6 +54,11 @@ public:
     // A folder that receives outputs and may hold other files: an existing one is kept (the
     // outputs in it are staged one by one beside their targets), a new one is staged whole.
     void stageOutputFolder(const std::filesystem::path& target, std::string_view option = {});
+    // A file the command reads (`what`: how to name it, "the volume" or "--path"). An output
+    // that is the same file (the same path, a symbolic or a hard link to it) is refused with a
+    // FileError naming both, whether it was staged before or after: the command would replace
+    // what it read (`render v.mha --depth-out v.mha`, `bench --path p.json --json p.json`).
+    void addInput(const std::filesystem::path& input, std::string_view what);
     // Renames everything staged into place, in the order staged.
     void commit();
     // Runs writeOutputs, which writes the outputs at the paths that the stage functions returned,
@@ -69,7 +74,14 @@ private:
     };
     void refuseSecondOutput(const std::filesystem::path& target, const std::filesystem::path& key,
                             std::string_view option) const;
+    struct Input {
+        std::filesystem::path path, key;
+        std::string what;
+    };
+    void refuseInputAsOutput(const Input& in, const std::filesystem::path& target, const std::filesystem::path& key,
+                             std::string_view option) const;
     std::vector<Staged> staged_;
+    std::vector<Input> inputs_;
 };
 
 } // namespace vcnav::io
