@@ -408,7 +408,15 @@ std::size_t storedToHu(const SliceHeader& h, const unsigned char* buf, std::size
         std::int64_t value = static_cast<std::int64_t>(u);
         if (p.isSigned && ((u >> (p.stored - 1)) & 1u)) value -= static_cast<std::int64_t>(1ull << p.stored);
         const double hu = std::nearbyint(slope * static_cast<double>(value) + intercept);
-        if (hu < -32768.0 || hu > 32767.0) ++clamped;
+        // Below the int16 range: padding (a Pixel Padding Value of -32768 with an intercept of
+        // -1024 is common) and clamped to -32768, air. Above it: no CT value (the extended HU
+        // scale ends at 30710): a rescale that lies, refused as MetaImage, raw and NIfTI are.
+        if (!(hu <= 32767.0))
+            throw DicomError(h.file + ": Rescale Slope " + (h.rescaleSlope.empty() ? "1" : h.rescaleSlope) +
+                             " and Intercept " + (h.rescaleIntercept.empty() ? "0" : h.rescaleIntercept) + " give " +
+                             formatDouble(slope * static_cast<double>(value) + intercept) +
+                             " HU, which does not fit int16 HU (a lying header?)");
+        if (hu < -32768.0) ++clamped;
         dst[i] = static_cast<std::int16_t>(std::clamp(hu, -32768.0, 32767.0));
     }
     return clamped;
@@ -665,7 +673,7 @@ LoadedVolume loadDicomFolder(const fs::path& dir, const LoadOptions& options) {
         for (std::size_t k = 0; k < a.order.size(); ++k)
             clamped += decodeSlice(slices[a.order[k]], a.rows, a.columns, out.volume.data() + k * sliceVoxels);
     }
-    if (clamped) out.notes.push_back(std::to_string(clamped) + " voxels outside the int16 range were clamped");
+    if (clamped) out.notes.push_back(std::to_string(clamped) + " voxels below the int16 range (padding) were clamped to -32768");
     return out;
 }
 

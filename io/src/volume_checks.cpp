@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -133,6 +134,24 @@ std::string num(double v) {
 }
 
 } // namespace
+
+void checkNrrdGeometry(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::string line;
+    std::size_t total = 0;
+    while (std::getline(in, line) && !line.empty() && line != "\r" && total < (1u << 20)) {
+        total += line.size() + 1;
+        std::string lower = line;
+        for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        const auto colon = lower.find(':');
+        if (colon == std::string::npos) continue;
+        const std::string key = lower.substr(0, colon);
+        if (key != "spacings" && key != "space directions" && key != "space origin" && key != "thicknesses") continue;
+        const std::string value = lower.substr(colon + 1);
+        if (value.find("nan") != std::string::npos || value.find("inf") != std::string::npos)
+            throw FormatError(path.string() + ": NRRD field '" + line.substr(0, colon) + "' holds a value that is not a finite number");
+    }
+}
 
 void checkNifti(const fs::path& path) {
     const std::string name = path.string();

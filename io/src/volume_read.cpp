@@ -340,6 +340,7 @@ LoadedVolume loadItkVolume(const fs::path& path, const std::string& format) {
     MetaHeader meta;
     if (format == "mha") meta = readMetaHeader(path);
     if (format == "nifti") checkNifti(path);
+    if (format == "nrrd") checkNrrdGeometry(path);
     StderrSilencer quiet;
     itk::Object::GlobalWarningDisplayOff();
     try {
@@ -481,7 +482,9 @@ LoadedVolume loadItkVolume(const fs::path& path, const std::string& format) {
 
 } // namespace detail
 
-LoadedVolume loadVolume(const fs::path& path, const LoadOptions& options) {
+namespace {
+
+LoadedVolume readVolume(const fs::path& path, const LoadOptions& options) {
     if (path.empty()) throw FileError("no volume path given");
     std::error_code ec;
     const auto st = fs::status(path, ec);
@@ -500,6 +503,32 @@ LoadedVolume loadVolume(const fs::path& path, const LoadOptions& options) {
     throw FormatError(path.string() + ": unknown volume format (expected a DICOM folder, .mha, .mhd, .nrrd, .nhdr, "
                                       ".nii, .nii.gz, or raw data with a JSON sidecar " +
                       path.filename().string() + ".json)");
+}
+
+// Voxel widths a CT volume can have, with room on both sides (micro-CT's micrometres to the
+// thickest slices and the gaps of a series with slices missing). Outside them the header lies
+// or the file is not CT, and the millimetre-based stages would misbehave: the centerline is
+// sampled every 2.5 mm, so a colon of 100 voxels of 1e6 mm took 24 GB (found by an audit).
+constexpr double kMinVoxelMm = 1e-3, kMaxVoxelMm = 100.0;
+
+void checkVoxelWidths(const LoadedVolume& l) {
+    const Grid& g = l.volume.grid();
+    for (int a = 0; a < 3; ++a) {
+        const double lo = g.dim(a) > 1 ? g.minGap(a) : g.spacing(a);
+        const double hi = g.dim(a) > 1 ? g.maxGap(a) : g.spacing(a);
+        const double bad = lo < kMinVoxelMm ? lo : hi;
+        if (lo < kMinVoxelMm || hi > kMaxVoxelMm)
+            throw FormatError(l.source + ": a voxel width of " + detail::formatDouble(bad) + " mm along axis " +
+                              std::to_string(a) + ", outside the 0.001 to 100 mm of CT (a lying header?)");
+    }
+}
+
+} // namespace
+
+LoadedVolume loadVolume(const fs::path& path, const LoadOptions& options) {
+    LoadedVolume l = readVolume(path, options);
+    checkVoxelWidths(l);
+    return l;
 }
 
 } // namespace vcnav::io

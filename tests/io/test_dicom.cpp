@@ -264,6 +264,28 @@ TEST(Dicom, SignedTwelveBitsSlopeAndEightBit) {
     EXPECT_EQ(loadVolume(dir8.path()).volume.at(3, 2, 1), 100);
 }
 
+// A rescale that puts values above int16 is refused (no CT value lies there); one that puts
+// them below (padding) clamps them to -32768 and says so in a note.
+TEST(Dicom, RescaleAboveInt16IsRefusedBelowIsClamped) {
+    TempDir big, pad;
+    std::mt19937 rng(9);
+    writeSeries(big.path(), "1.11", {0, 1}, rng, [](DicomSliceSpec& s, std::size_t) { s.rescaleSlope = 1e30; });
+    test::expectInputError(big.path(), "does not fit int16 HU");
+    writeSeries(pad.path(), "1.12", {0, 1}, rng, [](DicomSliceSpec& s, std::size_t) {
+        s.pixelRepresentation = 1;
+        s.rescaleIntercept = -1024;
+        std::vector<std::int16_t> px(12, 100);
+        px[0] = -32768; // padding
+        s.pixelData = std::vector<std::uint8_t>(reinterpret_cast<const std::uint8_t*>(px.data()),
+                                                reinterpret_cast<const std::uint8_t*>(px.data()) + 24);
+    });
+    const LoadedVolume l = loadVolume(pad.path());
+    EXPECT_EQ(l.volume.at(0, 0, 0), -32768);
+    EXPECT_EQ(l.volume.at(1, 0, 0), 100 - 1024);
+    EXPECT_NE(std::find_if(l.notes.begin(), l.notes.end(), [](const std::string& n) { return n.find("clamped") != std::string::npos; }),
+              l.notes.end());
+}
+
 TEST(Dicom, UnevenGapsGiveRectilinearExactPositions) {
     TempDir dir;
     std::mt19937 rng(8);

@@ -281,6 +281,13 @@ TEST(MhaBroken, TruncatedAndLyingHeaders) {
     expectInputError(dir / "huge.mha");
     test::spit(dir / "zero.mha", header("0 8 8", "1 1 1") + payload);
     expectInputError(dir / "zero.mha");
+    // Voxel widths no CT has (loadVolume: 0.001 to 100 mm); at the bounds they load.
+    for (const char* spacing : {"1e4 1 1", "1 1e-300 1", "1 1 100.5", "0.0009 1 1"}) {
+        test::spit(dir / "width.mha", header("8 8 8", spacing) + payload);
+        expectInputError(dir / "width.mha", "outside the 0.001 to 100 mm of CT");
+    }
+    test::spit(dir / "bounds.mha", header("8 8 8", "0.001 100 1") + payload);
+    EXPECT_EQ(loadVolume(dir / "bounds.mha").volume.grid().spacing(1), 100.0);
     // Values that do not fit int16 HU.
     std::string big(8 * 8 * 8 * 4, '\0');
     const std::int32_t huge = 100000;
@@ -408,6 +415,15 @@ TEST(Nrrd, HandWrittenHeaderGeometryAndVoxels) {
     // Truncated data.
     test::spit(dir / "t.nrrd", hdr + std::string(reinterpret_cast<const char*>(vox.data()), 10));
     expectInputError(dir / "t.nrrd");
+    // ITK took a NaN spacing for 1 mm (found by an audit).
+    const std::string voxels(reinterpret_cast<const char*>(vox.data()), vox.size() * 2);
+    test::spit(dir / "nan.nrrd", "NRRD0004\ntype: short\ndimension: 3\nsizes: 3 2 2\nspacings: nan 1 1\n"
+                                 "endian: little\nencoding: raw\n\n" + voxels);
+    expectInputError(dir / "nan.nrrd", "'spacings' holds a value that is not a finite number");
+    std::string infDir = hdr;
+    infDir.replace(infDir.find("(0,0,2)"), 7, "(0,0,inf)");
+    test::spit(dir / "inf.nrrd", infDir + voxels);
+    expectInputError(dir / "inf.nrrd", "space directions");
 }
 
 TEST(RealData, AbdomenNifti) {
