@@ -72,7 +72,8 @@ int cmdInfo(const ArgList& argv) {
         j["other_series"] = nlohmann::ordered_json::array();
         for (const auto& s : l.otherSeries) j["other_series"].push_back(seriesJson(s));
         j["notes"] = l.notes;
-        std::cout << j.dump(2) << "\n";
+        // A file name that is not UTF-8 (Latin-1, say): its bytes as U+FFFD, the output valid JSON.
+        std::cout << j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) << "\n";
         return 0;
     }
     std::cout << "source:    " << l.source << "\nformat:    " << l.format << "\n";

@@ -2,6 +2,7 @@
 // (DESIGN.md sec. 6): lumen, empty mask, render distance field, centerline and a report.
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/json_out.hpp"
 #include "vcnav/engine/preprocess.hpp"
 #include "vcnav/io/atomic_file.hpp"
 #include "vcnav/io/json_files.hpp"
@@ -28,27 +29,6 @@ const char* kUsage =
     "  --seed x,y,z   world point (LPS mm) in the lumen; repeat to keep several components in\n"
     "                 that order (default: automatic, the colon's air components)\n"
     "  --tf TF.json   transfer function that defines the empty voxels (default: colon preset)\n";
-
-std::string jsonString(const std::string& s) {
-    std::string out = "\"";
-    for (const char c : s) {
-        switch (c) {
-        case '"': out += "\\\""; break;
-        case '\\': out += "\\\\"; break;
-        case '\n': out += "\\n"; break;
-        case '\t': out += "\\t"; break;
-        default:
-            if (static_cast<unsigned char>(c) < 0x20) {
-                char buf[8];
-                std::snprintf(buf, sizeof buf, "\\u%04x", c);
-                out += buf;
-            } else {
-                out += c;
-            }
-        }
-    }
-    return out + "\"";
-}
 
 std::string num(double v) {
     if (!std::isfinite(v)) return "null";
@@ -129,27 +109,27 @@ int cmdPreprocess(const ArgList& argv) {
 
         std::ostringstream j;
         j << "{\n  \"format\": \"vcnav-preprocess-report\",\n  \"version\": 1,\n";
-        j << "  \"input\": " << jsonString(loaded.source) << ",\n  \"input_format\": " << jsonString(loaded.format) << ",\n";
+        j << "  \"input\": " << jsonQuoted(loaded.source) << ",\n  \"input_format\": " << jsonQuoted(loaded.format) << ",\n";
         j << "  \"dims\": [" << grid.dim(0) << ", " << grid.dim(1) << ", " << grid.dim(2) << "],\n";
-        j << "  \"spacing_mm\": " << vec(grid.spacingVec()) << ",\n  \"grid_kind\": " << jsonString(toString(grid.kind())) << ",\n";
+        j << "  \"spacing_mm\": " << vec(grid.spacingVec()) << ",\n  \"grid_kind\": " << jsonQuoted(toString(grid.kind())) << ",\n";
         j << "  \"cleansing\": " << (opts.cleansing ? "true" : "false") << ",\n";
         j << "  \"seeds\": [";
         for (std::size_t i = 0; i < opts.seedsWorld.size(); ++i) j << (i ? ", " : "") << vec(opts.seedsWorld[i]);
         j << "],\n  \"timings_s\": {\n    \"load\": " << num(loadS);
         for (const auto& t : r.timings) {
-            j << ",\n    " << jsonString(t.stage) << ": " << num(t.seconds);
+            j << ",\n    " << jsonQuoted(t.stage) << ": " << num(t.seconds);
             stagesS += t.seconds;
         }
         j << ",\n    \"write\": " << num(writeS) << "\n  },\n  \"cpu_s\": {";
         for (std::size_t i = 0; i < r.timings.size(); ++i)
-            j << (i ? "," : "") << "\n    " << jsonString(r.timings[i].stage) << ": " << num(r.timings[i].cpuSeconds);
+            j << (i ? "," : "") << "\n    " << jsonQuoted(r.timings[i].stage) << ": " << num(r.timings[i].cpuSeconds);
         j << "\n  },\n";
         j << "  \"preprocess_s\": " << num(stagesS) << ",\n  \"total_s\": " << num(totalS) << ",\n";
         j << "  \"peak_memory_bytes\": " << peak << ",\n  \"peak_memory_bytes_preprocess\": " << r.peakMemoryBytes << ",\n";
         // The process's peak resident set at the end of each stage (the stage that raises it set the peak).
         j << "  \"peak_memory_bytes_after\": {";
         for (std::size_t i = 0; i < r.timings.size(); ++i)
-            j << (i ? "," : "") << "\n    " << jsonString(r.timings[i].stage) << ": " << r.timings[i].peakMemoryBytesAfter;
+            j << (i ? "," : "") << "\n    " << jsonQuoted(r.timings[i].stage) << ": " << r.timings[i].peakMemoryBytesAfter;
         j << "\n  },\n";
         j << "  \"int16_volume_bytes\": " << int16Bytes << ",\n";
         j << "  \"peak_memory_vs_int16_volume\": " << num(static_cast<double>(peak) / static_cast<double>(std::max<std::size_t>(1, int16Bytes))) << ",\n";
@@ -157,7 +137,7 @@ int cmdPreprocess(const ArgList& argv) {
         j << "  \"lumen_components\": " << r.lumenComponents << ",\n  \"components\": [";
         for (std::size_t i = 0; i < r.components.size(); ++i) {
             const auto& c = r.components[i];
-            j << (i ? "," : "") << "\n    {\"order\": " << i + 1 << ", \"reason\": " << jsonString(c.reason)
+            j << (i ? "," : "") << "\n    {\"order\": " << i + 1 << ", \"reason\": " << jsonQuoted(c.reason)
               << ", \"volume_ml\": " << num(c.volumeMl) << ", \"mean_air_hu\": " << num(c.meanAirHu)
               << ", \"centroid_world\": " << vec(c.centroidWorld) << "}";
         }
@@ -168,7 +148,7 @@ int cmdPreprocess(const ArgList& argv) {
         j << "  \"navigation_box\": {\"offset\": [" << r.navOffset[0] << ", " << r.navOffset[1] << ", " << r.navOffset[2]
           << "], \"dims\": [" << r.navDims[0] << ", " << r.navDims[1] << ", " << r.navDims[2] << "]},\n";
         j << "  \"notes\": [";
-        for (std::size_t i = 0; i < r.notes.size(); ++i) j << (i ? ", " : "") << jsonString(r.notes[i]);
+        for (std::size_t i = 0; i < r.notes.size(); ++i) j << (i ? ", " : "") << jsonQuoted(r.notes[i]);
         j << "]\n}\n";
         io::writeFileAtomic(reportOut, j.str());
     });

@@ -24,10 +24,40 @@ Json& Json::push(Json value) {
 }
 
 namespace {
-void writeString(std::string& out, const std::string& s) {
-    out += '"';
-    for (const char ch : s) {
+// Length of the well-formed UTF-8 sequence at s[i] (RFC 3629: no overlong forms, no
+// surrogates, at most U+10FFFF), 0 if there is none.
+std::size_t utf8Length(std::string_view s, std::size_t i) {
+    const auto b = [&](std::size_t k) { return i + k < s.size() ? static_cast<unsigned char>(s[i + k]) : 0u; };
+    const unsigned c = b(0);
+    const auto cont = [&](std::size_t k, unsigned lo = 0x80, unsigned hi = 0xBF) { return b(k) >= lo && b(k) <= hi; };
+    if (c < 0x80) return 1;
+    if (c >= 0xC2 && c <= 0xDF) return cont(1) ? 2 : 0;
+    if (c == 0xE0) return cont(1, 0xA0) && cont(2) ? 3 : 0;
+    if ((c >= 0xE1 && c <= 0xEC) || c == 0xEE || c == 0xEF) return cont(1) && cont(2) ? 3 : 0;
+    if (c == 0xED) return cont(1, 0x80, 0x9F) && cont(2) ? 3 : 0;
+    if (c == 0xF0) return cont(1, 0x90) && cont(2) && cont(3) ? 4 : 0;
+    if (c >= 0xF1 && c <= 0xF3) return cont(1) && cont(2) && cont(3) ? 4 : 0;
+    if (c == 0xF4) return cont(1, 0x80, 0x8F) && cont(2) && cont(3) ? 4 : 0;
+    return 0;
+}
+} // namespace
+
+std::string jsonQuoted(std::string_view s) {
+    std::string out = "\"";
+    for (std::size_t i = 0; i < s.size();) {
+        const char ch = s[i];
         const auto c = static_cast<unsigned char>(ch);
+        if (c >= 0x80) {
+            const std::size_t n = utf8Length(s, i);
+            if (n == 0) {
+                out += "\xEF\xBF\xBD"; // U+FFFD for the byte
+                ++i;
+            } else {
+                out.append(s.substr(i, n));
+                i += n;
+            }
+            continue;
+        }
         switch (ch) {
         case '"': out += "\\\""; break;
         case '\\': out += "\\\\"; break;
@@ -43,10 +73,12 @@ void writeString(std::string& out, const std::string& s) {
                 out += ch;
             }
         }
+        ++i;
     }
-    out += '"';
+    return out + '"';
 }
 
+namespace {
 void newline(std::string& out, int indent, int depth) {
     if (indent <= 0) return;
     out += '\n';
@@ -66,7 +98,7 @@ void Json::write(std::string& out, int indent, int depth) const {
         out += buf;
         break;
     }
-    case Type::String: writeString(out, string_); break;
+    case Type::String: out += jsonQuoted(string_); break;
     case Type::Array: {
         // Arrays of scalars stay on one line: per-frame series are long.
         bool flat = true;
@@ -87,7 +119,7 @@ void Json::write(std::string& out, int indent, int depth) const {
         for (std::size_t i = 0; i < object_.size(); ++i) {
             if (i) out += ',';
             newline(out, indent, depth + 1);
-            writeString(out, object_[i].first);
+            out += jsonQuoted(object_[i].first);
             out += indent > 0 ? ": " : ":";
             object_[i].second.write(out, indent, depth + 1);
         }

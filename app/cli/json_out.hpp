@@ -7,10 +7,16 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
 namespace vcnav::cli {
+
+// s as a JSON string literal: quotes, backslashes and control characters escaped, and every
+// byte that is not part of well-formed UTF-8 (a file name in Latin-1, say) replaced by U+FFFD,
+// so that the report stays valid JSON (the path-file reader, nlohmann, refuses such bytes).
+[[nodiscard]] std::string jsonQuoted(std::string_view s);
 
 class Json {
 public:

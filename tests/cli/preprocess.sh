@@ -43,8 +43,14 @@ fluid=$(grep -o '"fluid_voxels": [0-9]*' "$T/pre/report.json" | grep -o '[0-9]*$
 [ "$fluid" -gt 1000 ] || fail "tagged fluid not cleansed ($fluid voxels)"
 
 # --no-cleansing: no fluid in the lumen; a seed in the lumen (the first centerline point).
-run 0 "$CLI" preprocess "$T/colon.mha" -o "$T/nc" --no-cleansing
+# Its input has a file name that is not UTF-8 (a Latin-1 e-acute): report.json stays valid JSON,
+# the byte written as U+FFFD (it was copied raw, which JSON readers refuse).
+latin1="$T/col$(printf '\351').mha"
+cp "$T/colon.mha" "$latin1"
+run 0 "$CLI" preprocess "$latin1" -o "$T/nc" --no-cleansing
 grep -q '"fluid_voxels": 0,' "$T/nc/report.json" || fail "--no-cleansing still cleansed"
+[ "$(jq -r .input "$T/nc/report.json")" = "$T/col$(printf '\357\277\275').mha" ] ||
+    fail "report.json's input: $(jq -r .input "$T/nc/report.json" 2>&1 | head -c 200)"
 seed=$(grep -o '"eye": \[[^]]*\]' "$T/pre/centerline.json" | sed -n 1p | sed 's/.*\[//; s/\]//; s/ //g')
 run 0 "$CLI" preprocess "$T/colon.mha" -o "$T/seeded" --seed "$seed"
 grep -q '"reason": "seed 1"' "$T/seeded/report.json" || fail "the seed did not select the component"
