@@ -2,6 +2,7 @@
 // errors into one stderr line with the exit codes of DESIGN.md sec. 6 (2 bad input, 1 internal).
 #include "cli/commands.hpp"
 #include "vcnav/engine/errors.hpp"
+#include "vcnav/io/atomic_file.hpp"
 
 #include <unistd.h>
 
@@ -63,6 +64,9 @@ void enableHugePages(char** argv) {
 
 int main(int argc, char** argv) {
     enableHugePages(argv);
+    // Before any thread: a Ctrl+C or a SIGTERM (timeout, kill) removes the command's temporary
+    // files and folders before it ends (io/atomic_file.hpp).
+    vcnav::io::removeTemporariesOnSignals();
     if (argc < 2) {
         usage(stderr);
         return 2;

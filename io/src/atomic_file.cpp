@@ -4,10 +4,14 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <fcntl.h>
+#include <mutex>
+#include <pthread.h>
 #include <random>
 #include <string>
+#include <thread>
 #include <unistd.h>
 
 namespace vcnav::io {
@@ -35,7 +39,67 @@ fs::path identity(const fs::path& p) {
     fs::path canon = fs::weakly_canonical(abs, ec);
     return ec ? abs.lexically_normal() : canon;
 }
+
+// The temporaries that exist now (removeTemporariesOnSignals): registered from just before
+// they are created until they are renamed into place or removed.
+struct Temporaries {
+    std::mutex mutex;
+    std::vector<std::pair<fs::path, bool>> entries; // path, is a folder
+};
+Temporaries& temporaries() {
+    static Temporaries t;
+    return t;
+}
+void registerTemporary(const fs::path& p, bool folder) {
+    Temporaries& t = temporaries();
+    const std::lock_guard lock(t.mutex);
+    t.entries.emplace_back(p, folder);
+}
+void unregisterTemporary(const fs::path& p) {
+    Temporaries& t = temporaries();
+    const std::lock_guard lock(t.mutex);
+    const auto it = std::find_if(t.entries.begin(), t.entries.end(), [&](const auto& e) { return e.first == p; });
+    if (it != t.entries.end()) t.entries.erase(it);
+}
+struct TemporaryFile {
+    explicit TemporaryFile(fs::path p) : path(std::move(p)) { registerTemporary(path, false); }
+    ~TemporaryFile() { unregisterTemporary(path); }
+    TemporaryFile(const TemporaryFile&) = delete;
+    TemporaryFile& operator=(const TemporaryFile&) = delete;
+    fs::path path;
+};
+
 } // namespace
+
+void removeTemporariesOnSignals() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        sigset_t set;
+        sigemptyset(&set);
+        for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+            struct sigaction old {};
+            if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue; // e.g. nohup
+            sigaddset(&set, sig);
+        }
+        if (::pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) return;
+        std::thread([set] {
+            int sig = 0;
+            while (::sigwait(&set, &sig) != 0) {
+            }
+            // Held from here on: a temporary made or renamed meanwhile waits for the end.
+            temporaries().mutex.lock();
+            std::error_code ec;
+            for (const auto& [path, folder] : temporaries().entries) {
+                if (folder) fs::remove_all(path, ec);
+                else fs::remove(path, ec);
+            }
+            std::signal(sig, SIG_DFL);
+            ::pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
+            ::raise(sig);
+            ::_exit(128 + sig); // not reached
+        }).detach();
+    });
+}
 
 void checkFileTarget(const fs::path& path) {
     if (path.empty()) throw FileError("output path is empty");
@@ -47,7 +111,8 @@ void checkFileTarget(const fs::path& path) {
 
 void writeViaTemporary(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {
     checkFileTarget(path);
-    const fs::path tmp = temporaryNameFor(path);
+    const TemporaryFile guard(temporaryNameFor(path));
+    const fs::path& tmp = guard.path;
     std::error_code ec;
     try {
         write(tmp);
@@ -107,6 +172,7 @@ OutputTransaction::~OutputTransaction() {
             fs::remove_all(s.temporary, ec);
         else
             fs::remove(s.temporary, ec);
+        unregisterTemporary(s.temporary);
     }
 }
 
@@ -151,6 +217,7 @@ fs::path OutputTransaction::stageFile(const fs::path& target, std::string_view o
     }
     checkFileTarget(target);
     staged_.push_back({target, temporaryNameFor(target), key, false, std::string(option)});
+    registerTemporary(staged_.back().temporary, false);
     return staged_.back().temporary;
 }
 
@@ -166,9 +233,12 @@ fs::path OutputTransaction::stageFolder(const fs::path& target, std::string_view
     if (fs::is_directory(target, ec) && !fs::is_empty(target, ec))
         throw FileError("cannot write the folder " + target.string() + ": it exists and is not empty");
     const fs::path tmp = temporaryNameFor(target);
-    if (!fs::create_directory(tmp, ec) || ec)
+    registerTemporary(tmp, true);
+    if (!fs::create_directory(tmp, ec) || ec) {
+        unregisterTemporary(tmp);
         throw FileError("cannot create a folder beside " + target.string() + ": " +
                         (ec ? ec.message() : std::string("it exists")));
+    }
     staged_.push_back({target, tmp, key, true, std::string(option)});
     return tmp;
 }
@@ -192,6 +262,7 @@ void OutputTransaction::commit() {
             throw FileError("cannot write " + s.target.string() + ": " +
                             (notEmpty ? std::string("the folder is no longer empty") : ec.message()));
         }
+        unregisterTemporary(s.temporary);
         s.temporary.clear();
         fsyncPath(folderOf(s.target));
     }

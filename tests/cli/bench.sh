@@ -153,6 +153,25 @@ expect_usage_error "$SRC" --path "$TMP/p.json" --json "$TMP/p.json"
 grep -q "is the --path file" "$TMP/err" || fail "--json onto --path: $(cat "$TMP/err")"
 cmp -s "$TMP/p.json" "$TMP/p.before" || fail "a refused bench changed its --path file"
 
+# A SIGTERM (timeout, kill) or a SIGHUP (a closed terminal) in the middle of the work: the
+# process ends by that signal and leaves none of its temporaries (the staged --save-frames folder
+# is made before the work; it was left behind, found by an audit). (Not SIGINT here: a script's
+# background job starts with SIGINT ignored, and vcnav-cli keeps an ignored signal ignored.)
+for sig in TERM HUP; do
+    mkdir "$TMP/sig" && cd "$TMP/sig" || fail "mkdir sig"
+    "$CLI" bench "$SRC" --modes prc --frames 0:200 --size 128x128 --threads 1 --save-frames frames --json b.json \
+        >out 2>err &
+    pid=$!
+    for _ in $(seq 200); do [ -n "$(find . -maxdepth 1 -name '.frames.tmp*')" ] && break; sleep 0.05; done
+    [ -n "$(find . -maxdepth 1 -name '.frames.tmp*')" ] || fail "SIG$sig: no staged folder appeared: $(cat err)"
+    kill -"$sig" "$pid"
+    rc=0
+    wait "$pid" || rc=$?
+    [ "$rc" -eq $((128 + $(kill -l "$sig"))) ] || fail "SIG$sig: exit $rc"
+    [ -z "$(ls -A | grep -v -x -e out -e err)" ] || fail "SIG$sig left: $(ls -A)"
+    cd "$TMP" && rm -rf "$TMP/sig"
+done
+
 # The VTK peer: needs an X display; without one it is a clear error.
 rc=0
 env -u DISPLAY "$CLI" bench "$SRC" --size 32x32 --frames 0:1 --modes vtk >/dev/null 2>"$TMP/err" || rc=$?

@@ -30,6 +30,14 @@ void writeViaTemporary(const std::filesystem::path& path,
 // FileError unless a file can be created at path: its folder exists and path is not a folder.
 void checkFileTarget(const std::filesystem::path& path);
 
+// From now on, SIGINT, SIGTERM and SIGHUP (a Ctrl+C, `timeout`, `kill`, a closed terminal)
+// first remove every temporary file and folder that the functions here have made and not yet
+// renamed or removed, then end the process by the same signal (its exit status as before). A
+// signal ignored when this is called stays ignored. The signals are taken by a thread of their
+// own (sigwait), so that the removal runs as ordinary code, not in a signal handler: call it
+// at the start of main, before any other thread exists, so that every thread has them blocked.
+void removeTemporariesOnSignals();
+
 // The outputs of one command, committed together: each is produced under a temporary name
 // beside its target and commit() renames them all into place, so that a failure before commit
 // leaves every target as it was (the destructor removes what was staged and not committed).
