@@ -484,7 +484,9 @@ private slots:
         QTest::qWait(50);
         QCOMPARE(errors.count(), 0);
         QVERIFY(fl.mode() == FlightController::Mode::Playback);
-        QVERIFY(fl.playing());
+        // Playing, or played to the end already: the path is a fraction of a second long, and a
+        // loaded machine can take that long to get here (seen once in the whole suite).
+        QVERIFY2(fl.playing() || fl.playbackTime() > 0.0, "the path opened to play did not play");
         fl.stopPlayback();
         // A path read while another study is opened is not played in it.
         b.pathFileDelayMs = 0;
