@@ -50,13 +50,13 @@ struct Inputs {
 // The files of a preprocess folder that fly reads.
 constexpr const char* kPreprocessed[] = {"lumen.mha", "centerline.json"};
 
-// A folder that holds any of preprocess's files is taken for one (and then must hold what fly
-// reads), not for a DICOM folder.
+// A folder that holds either of the files fly reads is taken for a preprocess folder (and then
+// must hold both), not for a DICOM folder.
 bool isPreprocessFolder(const std::filesystem::path& in) {
     namespace fs = std::filesystem;
     std::error_code ec;
     if (!fs::is_directory(in, ec)) return false;
-    for (const char* name : {"lumen.mha", "centerline.json", "report.json", "distance.mha", "empty.mha"})
+    for (const char* name : kPreprocessed)
         if (fs::exists(in / name, ec)) return true;
     return false;
 }

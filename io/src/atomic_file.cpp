@@ -11,6 +11,7 @@
 #include <pthread.h>
 #include <random>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <unistd.h>
 
@@ -41,15 +42,21 @@ fs::path identity(const fs::path& p) {
 }
 
 // The temporaries that exist now (removeTemporariesOnSignals): registered from just before
-// they are created until they are renamed into place or removed.
+// they are created until they are renamed into place or removed. `mutex` is also held while a
+// temporary is created, written or renamed (writeViaTemporary, stageFolder, commit), so that the
+// signal thread, which takes it and keeps it, removes them between those steps and nothing is
+// made or moved after its pass (a staged folder is not written into while it is removed).
+// Recursive: a writer's temporary is made inside a staged folder's life. Never destroyed (a
+// signal during exit, or a thread still writing, must not find it gone).
 struct Temporaries {
-    std::mutex mutex;
+    std::recursive_mutex mutex;
     std::vector<std::pair<fs::path, bool>> entries; // path, is a folder
 };
 Temporaries& temporaries() {
-    static Temporaries t;
+    static Temporaries& t = *new Temporaries;
     return t;
 }
+std::unique_lock<std::recursive_mutex> lockTemporaries() { return std::unique_lock(temporaries().mutex); }
 void registerTemporary(const fs::path& p, bool folder) {
     Temporaries& t = temporaries();
     const std::lock_guard lock(t.mutex);
@@ -82,11 +89,12 @@ void removeTemporariesOnSignals() {
             sigaddset(&set, sig);
         }
         if (::pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) return;
-        std::thread([set] {
+        const auto taker = [set] {
             int sig = 0;
             while (::sigwait(&set, &sig) != 0) {
             }
-            // Held from here on: a temporary made or renamed meanwhile waits for the end.
+            // Held from here on: a temporary being written or renamed is finished first, and
+            // nothing is made or moved after the pass.
             temporaries().mutex.lock();
             std::error_code ec;
             for (const auto& [path, folder] : temporaries().entries) {
@@ -97,7 +105,12 @@ void removeTemporariesOnSignals() {
             ::pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
             ::raise(sig);
             ::_exit(128 + sig); // not reached
-        }).detach();
+        };
+        try {
+            std::thread(taker).detach();
+        } catch (const std::system_error&) {
+            ::pthread_sigmask(SIG_UNBLOCK, &set, nullptr); // no thread: the signals act as before
+        }
     });
 }
 
@@ -111,6 +124,7 @@ void checkFileTarget(const fs::path& path) {
 
 void writeViaTemporary(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {
     checkFileTarget(path);
+    const auto lock = lockTemporaries();
     const TemporaryFile guard(temporaryNameFor(path));
     const fs::path& tmp = guard.path;
     std::error_code ec;
@@ -233,6 +247,7 @@ fs::path OutputTransaction::stageFolder(const fs::path& target, std::string_view
     if (fs::is_directory(target, ec) && !fs::is_empty(target, ec))
         throw FileError("cannot write the folder " + target.string() + ": it exists and is not empty");
     const fs::path tmp = temporaryNameFor(target);
+    const auto lock = lockTemporaries();
     registerTemporary(tmp, true);
     if (!fs::create_directory(tmp, ec) || ec) {
         unregisterTemporary(tmp);
@@ -253,6 +268,7 @@ void OutputTransaction::stageOutputFolder(const fs::path& target, std::string_vi
 }
 
 void OutputTransaction::commit() {
+    const auto lock = lockTemporaries();
     for (Staged& s : staged_) {
         if (s.temporary.empty()) continue; // inside a staged folder
         std::error_code ec;

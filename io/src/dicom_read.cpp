@@ -29,6 +29,7 @@
 #include <gdcmTrace.h>
 
 #include <algorithm>
+#include <optional>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -153,6 +154,7 @@ private:
         case 0x00280101: us = &h.bitsStored; break;
         case 0x00280102: us = &h.highBit; break;
         case 0x00280103: us = &h.pixelRepresentation; break;
+        case 0x00280120: us = &h.pixelPadding; break;
         default: return;
         }
         std::string v(len, '\0');
@@ -341,6 +343,7 @@ std::optional<SliceHeader> readHeaderUnguarded(const fs::path& file) {
     h.pixelRepresentation = str(0x0028, 0x0103);
     h.rescaleIntercept = str(0x0028, 0x1052);
     h.rescaleSlope = str(0x0028, 0x1053);
+    h.pixelPadding = str(0x0028, 0x0120);
     return h;
 }
 
@@ -389,6 +392,16 @@ std::size_t storedToHu(const SliceHeader& h, const unsigned char* buf, std::size
             throw DicomError(h.file + ": Rescale Intercept '" + h.rescaleIntercept + "' is not a valid number");
         intercept = v[0];
     }
+    // The padding value as a stored value of this slice's signedness (vcnav's walk gives the
+    // 16 bits unsigned, GDCM an SS value signed).
+    std::optional<std::int64_t> padding;
+    if (!h.pixelPadding.empty() && parseNumbers(h.pixelPadding, v) && v.size() == 1 && v[0] == std::floor(v[0]) &&
+        v[0] >= -32768.0 && v[0] <= 65535.0) {
+        auto pad = static_cast<std::int64_t>(v[0]);
+        if (p.isSigned && pad > 32767) pad -= 65536;
+        if (!p.isSigned && pad < 0) pad += 65536;
+        padding = pad;
+    }
     const int shift = p.high - p.stored + 1;
     const std::uint64_t mask = (1ull << p.stored) - 1;
     std::size_t clamped = 0;
@@ -407,6 +420,11 @@ std::size_t storedToHu(const SliceHeader& h, const unsigned char* buf, std::size
         const std::uint64_t u = (static_cast<std::uint64_t>(word) >> shift) & mask;
         std::int64_t value = static_cast<std::int64_t>(u);
         if (p.isSigned && ((u >> (p.stored - 1)) & 1u)) value -= static_cast<std::int64_t>(1ull << p.stored);
+        if (padding && value == *padding) { // outside the scanned field: the lowest HU, whatever the rescale
+            dst[i] = -32768;
+            ++clamped;
+            continue;
+        }
         const double hu = std::nearbyint(slope * static_cast<double>(value) + intercept);
         // Below the int16 range: padding (a Pixel Padding Value of -32768 with an intercept of
         // -1024 is common) and clamped to -32768, air. Above it: no CT value (the extended HU

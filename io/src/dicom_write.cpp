@@ -94,6 +94,7 @@ void writeDicomSlice(const fs::path& file, const DicomSliceSpec& s) {
     putUS(d, 0x0028, 0x0101, s.bitsStored);
     putUS(d, 0x0028, 0x0102, s.highBit);
     putUS(d, 0x0028, 0x0103, s.pixelRepresentation);
+    if (s.pixelPaddingValue) putUS(d, 0x0028, 0x0120, *s.pixelPaddingValue);
     if (s.rescaleIntercept) putString(d, 0x0028, 0x1052, gdcm::VR::DS, ds(*s.rescaleIntercept));
     if (s.rescaleSlope) putString(d, 0x0028, 0x1053, gdcm::VR::DS, ds(*s.rescaleSlope));
     if (s.rescaleSlope || s.rescaleIntercept) putString(d, 0x0028, 0x1054, gdcm::VR::LO, "HU");

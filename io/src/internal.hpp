@@ -53,7 +53,7 @@ private:
 // (truncation, CRC); a compressed MetaImage data stream from `offset` in `dataFile` inflating
 // without error to exactly `need` bytes.
 void checkNifti(const std::filesystem::path& path);
-// A NRRD header's geometry fields (spacings, space directions, space origin, thicknesses)
+// A NRRD header's geometry fields (spacings, space directions, space origin)
 // hold no NaN or infinity: ITK's reader takes a NaN spacing for 1 mm without a word.
 void checkNrrdGeometry(const std::filesystem::path& path);
 void checkCompressedMeta(const std::filesystem::path& dataFile, std::uint64_t offset, std::uint64_t need);

@@ -146,7 +146,8 @@ void checkNrrdGeometry(const fs::path& path) {
         const auto colon = lower.find(':');
         if (colon == std::string::npos) continue;
         const std::string key = lower.substr(0, colon);
-        if (key != "spacings" && key != "space directions" && key != "space origin" && key != "thicknesses") continue;
+        // Not "thicknesses": NRRD writes nan there for an unknown thickness, and vcnav does not use it.
+        if (key != "spacings" && key != "space directions" && key != "space origin") continue;
         const std::string value = lower.substr(colon + 1);
         if (value.find("nan") != std::string::npos || value.find("inf") != std::string::npos)
             throw FormatError(path.string() + ": NRRD field '" + line.substr(0, colon) + "' holds a value that is not a finite number");

@@ -145,6 +145,8 @@ void sliceFiles(const fs::path& path, std::istream& rest, const std::vector<std:
         int fileDims = w.size() > 1 ? integer(w[1].substr(0, w[1].find_first_of("Dd"))) : ndims - 1;
         if (fileDims < 0) throw FormatError(where + "a slice file cannot have " + w[1] + " dimensions");
         if (fileDims == 0 || fileDims > ndims) fileDims = ndims - 1;
+        // n = NDims: MetaIO reads a count it never set (its sub-quantity past the last axis).
+        if (fileDims == ndims) throw FormatError(where + "slice files of as many dimensions as the image are not supported");
         const std::int64_t files = product(fileDims, ndims);
         h.voxelsPerFile = product(0, fileDims);
         std::string line;
@@ -153,12 +155,13 @@ void sliceFiles(const fs::path& path, std::istream& rest, const std::vector<std:
             if (!got || rest.eof())
                 throw FormatError(where + "the header lists " + std::to_string(i) + " slice files, the volume needs " +
                                   std::to_string(files) + " (each name on a line of its own)");
+            if (line.size() >= 1023) // MetaIO's getline into 1024 bytes fails on it, blanks included
+                throw FormatError(where + "slice file name line " + std::to_string(i + 1) + " is longer than 1022 bytes");
             while (!line.empty() && (std::isspace(static_cast<unsigned char>(line.back())) ||
                                      !std::isprint(static_cast<unsigned char>(line.back()))))
                 line.pop_back();
-            if (line.empty() || std::isspace(static_cast<unsigned char>(line.front())) || line.size() >= 1023)
-                throw FormatError(where + "slice file name " + std::to_string(i + 1) +
-                                  " is empty, starts with a blank or is longer than 1022 bytes");
+            if (line.empty() || std::isspace(static_cast<unsigned char>(line.front())))
+                throw FormatError(where + "slice file name " + std::to_string(i + 1) + " is empty or starts with a blank");
             h.sliceFiles.push_back(resolve(line));
         }
         return;
@@ -275,7 +278,14 @@ MetaHeader readMetaHeader(const fs::path& path) {
                 throw FormatError(path.string() + ": " + k + " '" + *v + "' holds a value that is not a finite number");
     }
     if (const std::string* c = find("CompressedData")) h.compressed = (*c == "True" || *c == "true" || *c == "1");
-    if (const std::string* c = find("HeaderSize")) h.headerSize = std::atoll(c->c_str());
+    if (const std::string* c = find("HeaderSize")) {
+        // An integer: MetaIO reads it as a double, so "1e3" would be 1000 there and 1 to atoll.
+        char* end = nullptr;
+        errno = 0;
+        h.headerSize = std::strtoll(c->c_str(), &end, 10);
+        if (c->empty() || end != c->c_str() + c->size() || errno == ERANGE || h.headerSize < -1)
+            throw FormatError(path.string() + ": HeaderSize '" + *c + "' must be an integer of -1 or more");
+    }
     h.dataFile = *find("ElementDataFile");
     h.local = h.dataFile == "LOCAL" || h.dataFile == "Local" || h.dataFile == "local";
     if (!h.local && !h.oneDataFile()) {
@@ -418,7 +428,12 @@ LoadedVolume loadItkVolume(const fs::path& path, const std::string& format) {
             // Each slice file must hold its voxels (MetaIO leaves a missing one zero).
             const auto needFile = static_cast<std::uintmax_t>(meta.voxelsPerFile) * io->GetComponentSize();
             for (const fs::path& file : meta.sliceFiles) {
-                std::uintmax_t size = fileSizeOrThrow(file);
+                std::uintmax_t size = 0;
+                try {
+                    size = fileSizeOrThrow(file);
+                } catch (const FileError& e) {
+                    throw FormatError(path.string() + ": a slice file it lists: " + e.what());
+                }
                 size -= std::min(size, skip);
                 if (size < needFile)
                     throw FormatError(file.string() + ": a slice file of " + path.string() + " holds " +
@@ -514,12 +529,14 @@ constexpr double kMinVoxelMm = 1e-3, kMaxVoxelMm = 100.0;
 void checkVoxelWidths(const LoadedVolume& l) {
     const Grid& g = l.volume.grid();
     for (int a = 0; a < 3; ++a) {
-        const double lo = g.dim(a) > 1 ? g.minGap(a) : g.spacing(a);
-        const double hi = g.dim(a) > 1 ? g.maxGap(a) : g.spacing(a);
+        if (g.dim(a) < 2) continue; // one slice: its width is not used
+        const double lo = g.minGap(a), hi = g.maxGap(a);
         const double bad = lo < kMinVoxelMm ? lo : hi;
         if (lo < kMinVoxelMm || hi > kMaxVoxelMm)
-            throw FormatError(l.source + ": a voxel width of " + detail::formatDouble(bad) + " mm along axis " +
-                              std::to_string(a) + ", outside the 0.001 to 100 mm of CT (a lying header?)");
+            throw FormatError(l.source + ": " +
+                              (l.format == "dicom" && a == 2 ? "a gap between slices" : "a voxel width") + " of " +
+                              detail::formatDouble(bad) + " mm along axis " + std::to_string(a) +
+                              ", outside the 0.001 to 100 mm vcnav reads (a lying header?)");
     }
 }
 

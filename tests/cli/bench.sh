@@ -171,6 +171,24 @@ for sig in TERM HUP; do
     [ -z "$(ls -A | grep -v -x -e out -e err)" ] || fail "SIG$sig left: $(ls -A)"
     cd "$TMP" && rm -rf "$TMP/sig"
 done
+# SIGINT (Ctrl+C) too, for a command started with SIGINT at its default (a script's background
+# job has it ignored: the wrapper restores it, as an interactive shell's foreground job has it).
+if command -v python3 >/dev/null; then
+    mkdir "$TMP/sig" && cd "$TMP/sig" || fail "mkdir sig"
+    python3 -c 'import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); os.execv(sys.argv[1], sys.argv[1:])' \
+        "$CLI" bench "$SRC" --modes prc --frames 0:200 --size 128x128 --threads 1 --save-frames frames >out 2>err &
+    pid=$!
+    for _ in $(seq 200); do [ -n "$(find . -maxdepth 1 -name '.frames.tmp*')" ] && break; sleep 0.05; done
+    [ -n "$(find . -maxdepth 1 -name '.frames.tmp*')" ] || fail "SIGINT: no staged folder appeared: $(cat err)"
+    kill -INT "$pid"
+    rc=0
+    wait "$pid" || rc=$?
+    [ "$rc" -eq 130 ] || fail "SIGINT: exit $rc"
+    [ -z "$(ls -A | grep -v -x -e out -e err)" ] || fail "SIGINT left: $(ls -A)"
+    cd "$TMP" && rm -rf "$TMP/sig"
+else
+    echo "bench.sh: SIGINT case skipped: no python3 to start the command with SIGINT at its default"
+fi
 
 # The VTK peer: needs an X display; without one it is a clear error.
 rc=0

@@ -105,6 +105,9 @@ expect2 "depth map onto the volume, another spelling" "$T/./vol.mha" $CAM -o "$T
 cp "$T/path.json" "$T/path.before"
 mv "$T/path.json" "$T/path.png" && expect2 "image onto the --path file" "$T/vol.mha" --path "$T/path.png" --frame 0 -o "$T/path.png"
 mv "$T/path.png" "$T/path.json"
+rm "$T/hard.json" && ln "$T/path.json" "$T/hard.png" # a hard link: another name, the same file
+expect2 "image onto a hard link to the --path file" "$T/vol.mha" --path "$T/path.json" --frame 0 -o "$T/hard.png"
+grep -q "is the --path file" "$T/err.txt" || fail "hard link: $(cat "$T/err.txt")"
 cmp -s "$T/vol.mha" "$T/vol.before" && cmp -s "$T/path.json" "$T/path.before" || fail "a refused render changed an input"
 cmp -s "$T/r.png" "$T/r.before" || fail "a refused render changed r.png"
 [ ! -e "$T/d.png" ] && [ ! -e "$T/x.jpg" ] && [ ! -e "$T/x.mha" ] || fail "a refused render wrote a file"

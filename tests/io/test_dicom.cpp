@@ -284,6 +284,27 @@ TEST(Dicom, RescaleAboveInt16IsRefusedBelowIsClamped) {
     EXPECT_EQ(l.volume.at(1, 0, 0), 100 - 1024);
     EXPECT_NE(std::find_if(l.notes.begin(), l.notes.end(), [](const std::string& n) { return n.find("clamped") != std::string::npos; }),
               l.notes.end());
+    // A Pixel Padding Value at the top of an unsigned range (65535 - 1024 lies above int16): the
+    // padded pixels are -32768, the series loads; without the padding tag it is refused.
+    for (const bool tagged : {true, false}) {
+        TempDir top;
+        writeSeries(top.path(), tagged ? "1.13" : "1.14", {0, 1}, rng, [&](DicomSliceSpec& s, std::size_t) {
+            s.pixelRepresentation = 0;
+            s.rescaleIntercept = -1024;
+            if (tagged) s.pixelPaddingValue = 65535;
+            std::vector<std::uint16_t> px(12, 1100);
+            px[0] = 65535;
+            s.pixelData = std::vector<std::uint8_t>(reinterpret_cast<const std::uint8_t*>(px.data()),
+                                                    reinterpret_cast<const std::uint8_t*>(px.data()) + 24);
+        });
+        if (!tagged) {
+            test::expectInputError(top.path(), "does not fit int16 HU");
+            continue;
+        }
+        const LoadedVolume t = loadVolume(top.path());
+        EXPECT_EQ(t.volume.at(0, 0, 1), -32768);
+        EXPECT_EQ(t.volume.at(2, 0, 1), 1100 - 1024);
+    }
 }
 
 TEST(Dicom, UnevenGapsGiveRectilinearExactPositions) {

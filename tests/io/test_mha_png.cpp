@@ -284,10 +284,13 @@ TEST(MhaBroken, TruncatedAndLyingHeaders) {
     // Voxel widths no CT has (loadVolume: 0.001 to 100 mm); at the bounds they load.
     for (const char* spacing : {"1e4 1 1", "1 1e-300 1", "1 1 100.5", "0.0009 1 1"}) {
         test::spit(dir / "width.mha", header("8 8 8", spacing) + payload);
-        expectInputError(dir / "width.mha", "outside the 0.001 to 100 mm of CT");
+        expectInputError(dir / "width.mha", "outside the 0.001 to 100 mm vcnav reads");
     }
     test::spit(dir / "bounds.mha", header("8 8 8", "0.001 100 1") + payload);
     EXPECT_EQ(loadVolume(dir / "bounds.mha").volume.grid().spacing(1), 100.0);
+    // A single slice: the width across it is not used, any positive one loads.
+    test::spit(dir / "one_slice.mha", header("8 8 1", "1 1 1e4") + payload.substr(0, 8 * 8 * 2));
+    EXPECT_EQ(loadVolume(dir / "one_slice.mha").volume.grid().dim(2), 1);
     // Values that do not fit int16 HU.
     std::string big(8 * 8 * 8 * 4, '\0');
     const std::int32_t huge = 100000;
@@ -342,6 +345,8 @@ TEST(MhaBroken, SliceFilesReadInFullOrRefused) {
     test::spit(dir / "pattern2.mhd", hdr("s%03d.raw 10 17"));  // step (17 - 10) / 4 = 1: s011 is missing
     expectInputError(dir / "pattern2.mhd", "s011.raw");
 
+    test::spit(dir / "list3d.mhd", hdr("LIST 3D") + "s010.raw\n");
+    expectInputError(dir / "list3d.mhd", "as many dimensions as the image");
     test::spit(dir / "short_list.mhd", hdr("LIST") + "s010.raw\ns012.raw\ns014.raw\n");
     expectInputError(dir / "short_list.mhd", "lists 3 slice files, the volume needs 4");
     test::spit(dir / "no_newline.mhd", hdr("LIST") + "s010.raw\ns012.raw\ns014.raw\ns016.raw");
@@ -376,6 +381,9 @@ TEST(MhaBroken, SliceFilesReadInFullOrRefused) {
     const std::string inside = local.substr(0, local.find("ElementDataFile")) + "HeaderSize = 20\nElementDataFile = LOCAL\n";
     test::spit(dir / "hs_inside.mha", inside + payload);
     expectInputError(dir / "hs_inside.mha", "inside the header");
+    const std::string notInt = local.substr(0, local.find("ElementDataFile")) + "HeaderSize = 1e3\nElementDataFile = LOCAL\n";
+    test::spit(dir / "hs_float.mha", notInt + payload);
+    expectInputError(dir / "hs_float.mha", "HeaderSize '1e3' must be an integer");
     const std::string pad = "PADDING!"; // between the header and the voxels, skipped by HeaderSize
     std::string atSize;
     for (std::size_t n = 0; n != atSize.size() + pad.size();) { // HeaderSize = the header's length + the pad's
@@ -420,6 +428,10 @@ TEST(Nrrd, HandWrittenHeaderGeometryAndVoxels) {
     test::spit(dir / "nan.nrrd", "NRRD0004\ntype: short\ndimension: 3\nsizes: 3 2 2\nspacings: nan 1 1\n"
                                  "endian: little\nencoding: raw\n\n" + voxels);
     expectInputError(dir / "nan.nrrd", "'spacings' holds a value that is not a finite number");
+    // NRRD's own "unknown thickness" is nan: allowed (vcnav does not use thicknesses).
+    test::spit(dir / "thick.nrrd", "NRRD0004\ntype: short\ndimension: 3\nsizes: 3 2 2\nspacings: 1 1 1\n"
+                                   "thicknesses: nan nan 2.5\nendian: little\nencoding: raw\n\n" + voxels);
+    EXPECT_EQ(loadVolume(dir / "thick.nrrd").volume.values(), vox);
     std::string infDir = hdr;
     infDir.replace(infDir.find("(0,0,2)"), 7, "(0,0,inf)");
     test::spit(dir / "inf.nrrd", infDir + voxels);

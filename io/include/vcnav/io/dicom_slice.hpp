@@ -29,6 +29,7 @@ struct DicomSliceSpec {
     std::optional<double> sliceThickness;
     int bitsAllocated = 16, bitsStored = 16, highBit = 15, pixelRepresentation = 1; // 1 = signed
     std::optional<double> rescaleSlope, rescaleIntercept;
+    std::optional<int> pixelPaddingValue; // (0028,0120), its 16 bits written as US
     // Stored pixel values, rows*columns*bitsAllocated/8 bytes, little-endian; nullopt -> no
     // Pixel Data element at all.
     std::optional<std::vector<std::uint8_t>> pixelData;
