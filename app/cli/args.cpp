@@ -8,6 +8,13 @@
 
 namespace vcnav::cli {
 
+namespace {
+// An option name rather than a value: "-o", "--size"; not "-12.5,3,4" or "-.5".
+bool looksLikeOption(const std::string& a) {
+    return a.size() > 1 && a[0] == '-' && !std::isdigit(static_cast<unsigned char>(a[1])) && a[1] != '.';
+}
+} // namespace
+
 Args::Args(const std::vector<std::string>& argv, const OptionSpec& spec) {
     for (std::size_t i = 0; i < argv.size(); ++i) {
         std::string a = argv[i];
@@ -15,7 +22,7 @@ Args::Args(const std::vector<std::string>& argv, const OptionSpec& spec) {
             help_ = true;
             continue;
         }
-        if (a.size() > 1 && a[0] == '-' && !(a.size() > 1 && (std::isdigit(static_cast<unsigned char>(a[1])) || a[1] == '.'))) {
+        if (looksLikeOption(a)) {
             std::string name = a, val;
             bool inlineVal = false;
             if (const auto eq = a.find('='); eq != std::string::npos && a.rfind("--", 0) == 0) {
@@ -29,6 +36,10 @@ Args::Args(const std::vector<std::string>& argv, const OptionSpec& spec) {
             } else if (spec.valued.count(name)) {
                 if (!inlineVal) {
                     if (i + 1 >= argv.size()) throw UsageError("option " + name + " needs a value");
+                    // `--size -o out.png`: the value was left out, not "-o" meant as one.
+                    if (looksLikeOption(argv[i + 1]) && (spec.valued.count(argv[i + 1]) || spec.flags.count(argv[i + 1]) ||
+                                                         argv[i + 1] == "--help" || argv[i + 1] == "-h"))
+                        throw UsageError("option " + name + " needs a value before " + argv[i + 1]);
                     val = argv[++i];
                 }
                 values_.emplace(name, val);
@@ -66,7 +77,8 @@ double parseNumber(const std::string& text, const std::string& what) {
     errno = 0;
     char* end = nullptr;
     const double v = std::strtod(text.c_str(), &end);
-    if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v))
+    // ERANGE with a finite result is an underflow (1e-320, a subnormal, or 0): a number all the same.
+    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
         throw UsageError(what + ": '" + text + "' is not a finite number");
     return v;
 }
@@ -111,7 +123,8 @@ std::array<int, 2> Args::size(const std::string& name, std::array<int, 2> fallba
     auto v = value(name);
     if (!v) return fallback;
     const auto x = v->find('x');
-    if (x == std::string::npos) throw UsageError(name + ": expected WxH, got '" + *v + "'");
+    if (x == std::string::npos || v->find('x', x + 1) != std::string::npos)
+        throw UsageError(name + ": expected WxH, got '" + *v + "'");
     const int w = parseInt(v->substr(0, x), name), h = parseInt(v->substr(x + 1), name);
     if (w < 1 || h < 1 || w > 16384 || h > 16384)
         throw UsageError(name + ": image size must be between 1x1 and 16384x16384, got '" + *v + "'");

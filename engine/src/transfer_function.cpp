@@ -17,12 +17,20 @@ template <class V> V lerpAt(const std::vector<std::pair<double, V>>& pts, double
     const double w = b.first > a.first ? (x - a.first) / (b.first - a.first) : 1.0;
     return a.second + (b.second - a.second) * w;
 }
+// HU of a point at most this far from 0: CT values lie in int16, and between points this far
+// apart the interpolation's differences stay finite (points at -1e308 and 1e308 made every
+// opacity 0: their difference overflowed; found by an audit).
+constexpr double kMaxPointHu = 1e6;
+
 template <class V> void checkSorted(const std::vector<std::pair<double, V>>& pts, const char* field) {
     if (pts.empty()) throw InputError(std::string("transfer function: '") + field + "' has no points");
     for (std::size_t i = 0; i < pts.size(); ++i) {
         if (!std::isfinite(pts[i].first))
             throw InputError(std::string("transfer function: '") + field + "' point " + std::to_string(i) +
                              " has a non-finite HU");
+        if (std::abs(pts[i].first) > kMaxPointHu)
+            throw InputError(std::string("transfer function: '") + field + "' point " + std::to_string(i) +
+                             " lies beyond +-1e6 HU");
         if (i > 0 && pts[i].first < pts[i - 1].first)
             throw InputError(std::string("transfer function: '") + field + "' point " + std::to_string(i) +
                              " is not in increasing HU order");

@@ -62,6 +62,13 @@ expect2 "path and eye" "$T/vol.mha" --path "$T/path.json" --frame 0 $CAM -o "$T/
 expect2 "missing up" "$T/vol.mha" --eye 0,0,0 --forward 1,0,0 -o "$T/x.png"
 expect2 "missing volume" "$T/none.mha" $CAM -o "$T/x.png"
 expect2 "no volume" $CAM -o "$T/x.png"
+expect2 "a value left out" "$T/vol.mha" $CAM --size -o "$T/x.png"
+grep -q "option --size needs a value before -o" "$T/err.txt" || fail "value left out: $(cat "$T/err.txt")"
+expect2 "three sizes" "$T/vol.mha" $CAM --size 64x64x64 -o "$T/x.png"
+grep -q "expected WxH, got '64x64x64'" "$T/err.txt" || fail "three sizes: $(cat "$T/err.txt")"
+# A subnormal component is a number (the camera's vectors keep their direction however short).
+"$CLI" render "$T/vol.mha" --eye -496,-12.5,37.5 --forward 1,1e-320,0 --up 0,0,1 --size 8x8 -o "$T/sub.png" >/dev/null ||
+  fail "a subnormal --forward component was refused"
 
 # Outputs (DESIGN.md sec. 6). A full disk in the middle of the PNG: exit 2, the earlier file kept.
 . "$(dirname "$0")/lib/full_disk.sh"

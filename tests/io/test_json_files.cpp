@@ -329,6 +329,8 @@ TEST(TransferFunctionJson, Errors) {
     has(tfError(R"("opacity":[[0,0.5],[10]],)" + col), "point 1");
     has(tfError(R"("opacity":[[0,0.5],["a",1]],)" + col), "point 1");
     has(tfError(R"("opacity":[[10,0.5],[0,1]],)" + col), "increasing");
+    has(tfError(R"("opacity":[[-1e308,0],[1e308,1]],)" + col), "point 0 lies beyond +-1e6 HU");
+    has(tfError(R"("opacity":[[0,0.5]],"color":[[0,[1,1,1]],[2e6,[1,1,1]]])"), "'color' point 1 lies beyond");
     has(tfError(R"("opacity":[],)" + col), "'opacity' has no points");
     has(tfError(R"("opacity":"x",)" + col), "'opacity' must be an array");
     has(tfError(R"("opacity":[[0,0.5]],"color":[[0,[1,2,1]]])"), "'color' point 0");
