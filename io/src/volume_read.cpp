@@ -62,6 +62,14 @@ std::string oneLine(const char* text) {
             if (p != std::string::npos) s = s.substr(p + 3);
         }
     }
+    // teem's NRRD reader chains every caller's complaint ("[nrrd] nrrdLoad: trouble reading ...
+    // [nrrd] _nrrdEncodingRaw_read: fread got only 2 ..."): the innermost one says what is wrong.
+    if (const auto last = s.rfind("[nrrd] "); last != std::string::npos) {
+        std::string inner = s.substr(last + 7);
+        if (const auto colon = inner.find(": "); colon != std::string::npos && inner.find(' ') > colon)
+            inner = inner.substr(colon + 2); // drop the function's name
+        if (!inner.empty()) s = "NRRD: " + inner;
+    }
     std::string out;
     bool space = false;
     for (char c : s) {

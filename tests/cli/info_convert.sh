@@ -70,6 +70,8 @@ sed 's/^ElementType = .*/ElementType = MET_DOUBLE/' "$T/v.mha" >"$T/type.mha"
 expect_error "mha whose type lies" info "$T/type.mha"
 printf 'NRRD0004\ntype: short\ndimension: 3\nsizes: 100 100 100\nencoding: raw\nendian: little\n\n1234' >"$T/short.nrrd"
 expect_error "truncated nrrd" info "$T/short.nrrd"
+# teem's chain of callers' complaints is cut to the innermost one (it ran to 300+ characters).
+grep -q "cannot read the voxels: NRRD: fread got only 2 2-sized things, not 1000000" "$T/err" || bad "truncated nrrd: $(cat "$T/err")"
 head -c 348 /dev/urandom >"$T/junk.nii"
 expect_error "junk nifti" info "$T/junk.nii"
 printf 'junk' | gzip >"$T/junk.nii.gz"
