@@ -7,6 +7,7 @@
 #include "script.hpp"
 
 #include "vcnav/engine/errors.hpp"
+#include "vcnav/io/atomic_file.hpp"
 
 #include <QApplication>
 #include <QSettings>
@@ -20,6 +21,11 @@
 
 int main(int argc, char** argv) {
     using namespace vcnav::gui;
+    // Before any thread (Qt's, VTK's, the loader's): a Ctrl+C in the terminal, a SIGTERM or a
+    // closed terminal removes the screenshots and path files still being written under their
+    // temporary names before vcnav ends (io/atomic_file.hpp). The study cache's own temporaries
+    // are QSaveFile's; StudyCache removes those it finds abandoned.
+    vcnav::io::removeTemporariesOnSignals();
     // The command line first: --help and a bad option need no display.
     QStringList args;
     for (int i = 0; i < argc; ++i) args << QString::fromLocal8Bit(argv[i]);

@@ -8,7 +8,8 @@
 // size and modification time: a rebuilt vcnav never reads results of older code). The format is
 // a private binary dump (native byte order, a magic and a version, the key repeated inside);
 // any mismatch or read error is a cache miss and the file is removed. Files are written with
-// QSaveFile (temporary file and rename). Only the newest kMaxEntries files are kept.
+// QSaveFile (temporary file and rename). Only the newest kMaxEntries files are kept, and a
+// temporary that no writer has touched for ten minutes (a vcnav killed while storing) is removed.
 #include "study.hpp"
 
 #include <QString>

@@ -514,6 +514,14 @@ LoadedVolume readVolume(const fs::path& path, const LoadOptions& options) {
     if (ec || !fs::exists(st)) throw FileError("cannot read " + path.string() + ": no such file or folder");
     if (fs::is_directory(st)) return detail::loadDicomFolder(path, options);
     const std::string ext = detail::lowerExtension(path);
+    // A series UID names one of a DICOM folder's series; on any other format it would be
+    // ignored, and the reader would not know that the volume shown is not the one asked for.
+    // (The known extensions first: the magic is not read from a file that names its format.)
+    const bool otherFormat = ext == ".mha" || ext == ".mhd" || ext == ".nrrd" || ext == ".nhdr" || ext == ".nii" ||
+                             ext == ".nii.gz";
+    if (options.seriesUid && (otherFormat || !(ext == ".dcm" || ext == ".dicom" || detail::isDicomFile(path))))
+        throw FormatError(path.string() + ": --series " + *options.seriesUid +
+                          " picks a series of a DICOM folder, and this is not DICOM");
     if (ext == ".mha" || ext == ".mhd") return detail::loadItkVolume(path, "mha");
     if (ext == ".nrrd" || ext == ".nhdr") return detail::loadItkVolume(path, "nrrd");
     if (ext == ".nii" || ext == ".nii.gz") return detail::loadItkVolume(path, "nifti");

@@ -98,6 +98,11 @@ expect_error "convert into a missing folder" convert "$T/v.mha" -o "$T/missing/d
 cp "$T/v.mha" "$T/v$(printf '\377\376').mha"
 "$CLI" info "$T/v$(printf '\377\376').mha" --json >"$T/latin.json" || bad "info --json of a non-UTF-8 name exited $?"
 [ "$(jq -r .source "$T/latin.json")" = "$T/v$(printf '\357\277\275\357\277\275').mha" ] || bad "info --json: $(head -c 200 "$T/latin.json")"
+# --series names a DICOM folder's series: on another format it is refused, not ignored.
+expect_error "--series on a MetaImage volume" info "$T/v.mha" --series 1.2.3
+grep -q 'not DICOM' "$T/err" || bad "--series on .mha: $(cat "$T/err")"
+expect_error "--series on a MetaImage volume (convert)" convert "$T/v.mha" --series 1.2.3 -o "$T/series.nrrd"
+[ ! -e "$T/series.nrrd" ] || bad "a refused convert wrote its output"
 cp "$T/v.mha" "$T/v.before"
 expect_error "convert onto its input" convert "$T/v.mha" -o "$T/./v.mha"
 cmp -s "$T/v.mha" "$T/v.before" || bad "a refused convert changed its input"

@@ -66,6 +66,10 @@ expect2 "a value left out" "$T/vol.mha" $CAM --size -o "$T/x.png"
 grep -q "option --size needs a value before -o" "$T/err.txt" || fail "value left out: $(cat "$T/err.txt")"
 expect2 "three sizes" "$T/vol.mha" $CAM --size 64x64x64 -o "$T/x.png"
 grep -q "expected WxH, got '64x64x64'" "$T/err.txt" || fail "three sizes: $(cat "$T/err.txt")"
+expect2 "--series on a phantom" phantom:pipe $CAM --series 1.2.3 -o "$T/x.png"
+grep -q "a phantom has none" "$T/err.txt" || fail "--series on a phantom: $(cat "$T/err.txt")"
+expect2 "--series on a MetaImage volume" "$T/vol.mha" $CAM --series 1.2.3 -o "$T/x.png"
+grep -q "not DICOM" "$T/err.txt" || fail "--series on .mha: $(cat "$T/err.txt")"
 # A subnormal component is a number (the camera's vectors keep their direction however short).
 "$CLI" render "$T/vol.mha" --eye -496,-12.5,37.5 --forward 1,1e-320,0 --up 0,0,1 --size 8x8 -o "$T/sub.png" >/dev/null ||
   fail "a subnormal --forward component was refused"

@@ -147,4 +147,12 @@ printf '{"format":"vcnav-path","version":1,"frames":[{"t":0,"eye":[1,2]}]}' >"$t
 run_app 60 "$tmp/tube.mha" --play "$tmp/bad-path.json" --size 32x32 --endo-only --quit
 [ $rc -eq 2 ] || fail "a broken path file gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
 [ "$(wc -l <"$tmp/err")" -eq 1 ] && grep -q "bad-path.json" "$tmp/err" || fail "broken path file: $(cat "$tmp/err")"
+# A SIGTERM (timeout, kill) or a Ctrl+C ends the open application by that signal (exit 143,
+# 130), within the time the kill allows: since vcnav takes the signals on a thread of its own
+# (io/atomic_file.hpp: temporaries removed first), that thread must re-raise them.
+for sig in TERM INT; do
+  timeout --preserve-status -k 20 -s $sig 6 "$exe" "$tmp/tube.mha" --size 64x48 --endo-only >"$tmp/out" 2>"$tmp/err"; rc=$?
+  want=$(( 128 + $(kill -l $sig) ))
+  [ $rc -eq $want ] || fail "SIG$sig gave exit $rc (want $want, ended by the signal): $(cat "$tmp/out" "$tmp/err")"
+done
 echo "OK"

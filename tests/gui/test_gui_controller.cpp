@@ -12,8 +12,11 @@
 #include "vcnav/io/volume_io.hpp"
 
 #include <QApplication>
+#include <QDir>
 #include <QElapsedTimer>
 #include <QFile>
+#include <QFileInfo>
+#include <QSaveFile>
 #include <QSignalSpy>
 #include <QSurfaceFormat>
 #include <QTemporaryDir>
@@ -21,6 +24,7 @@
 #include <QVTKOpenGLNativeWidget.h>
 
 #include <sys/stat.h> // mkfifo
+#include <sys/time.h> // utimes
 
 #include <algorithm>
 #include <limits>
@@ -161,6 +165,44 @@ private slots:
         QVERIFY(!cache.load(key).has_value());
         QVERIFY(cache.store(key, s)); // QSaveFile renames its new file over it
         QVERIFY(cache.load(key).has_value());
+        // The temporaries of stores that never finished (a vcnav killed while storing): one
+        // untouched for an hour is removed by the next store, one being written is left alone.
+        // Where the file system has O_TMPFILE (ext4, xfs, tmpfs) QSaveFile's temporary has no
+        // name and a killed store leaves nothing; elsewhere (NFS homes) it is "<entry>.XXXXXX",
+        // Qt's naming, which the test uses where QSaveFile makes no named file itself.
+        const auto temporaries = [&] {
+            QStringList names;
+            for (const QString& n : QDir(cache.folder()).entryList(QDir::Files | QDir::Hidden))
+                if (!n.endsWith(QLatin1String(".vcnavcache"))) names << n;
+            return names;
+        };
+        QCOMPARE(temporaries().size(), 0);
+        const auto leaveTemporary = [&](const QString& entry, QSaveFile& f) {
+            const int had = temporaries().size();
+            f.setFileName(cache.fileFor(entry));
+            QVERIFY(f.open(QIODevice::WriteOnly));
+            QVERIFY(f.write("partial", 7) == 7);
+            QVERIFY(f.flush());
+            if (temporaries().size() == had + 1) return; // Qt named it
+            QCOMPARE(temporaries().size(), had);        // O_TMPFILE: no name
+            QFile named(f.fileName() + QStringLiteral(".AbCdEf"));
+            QVERIFY(named.open(QIODevice::WriteOnly));
+            QVERIFY(named.write("partial", 7) == 7);
+        };
+        QSaveFile abandoned;
+        leaveTemporary(QStringLiteral("killed while storing"), abandoned);
+        QCOMPARE(temporaries().size(), 1);
+        const QString abandonedName = temporaries().front();
+        QVERIFY2(abandonedName.startsWith(QFileInfo(abandoned.fileName()).fileName() + "."), qPrintable(abandonedName));
+        const QString abandonedPath = QDir(cache.folder()).filePath(abandonedName);
+        const struct timeval hourAgo[2] = {{::time(nullptr) - 3600, 0}, {::time(nullptr) - 3600, 0}};
+        QCOMPARE(::utimes(abandonedPath.toLocal8Bit().constData(), hourAgo), 0);
+        QSaveFile writing;
+        leaveTemporary(QStringLiteral("being written"), writing);
+        QCOMPARE(temporaries().size(), 2);
+        QVERIFY(cache.store(key, s));
+        QCOMPARE(temporaries().size(), 1);
+        QVERIFY(temporaries().front() != abandonedName);
     }
 
     void openGood() {
