@@ -2,6 +2,7 @@
 // with the exact coordinates of rectilinear axes in the MetaImage header (io/volume_io.hpp).
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/volume_source.hpp"
 #include "vcnav/io/atomic_file.hpp"
 #include "vcnav/io/volume_io.hpp"
 
@@ -29,9 +30,9 @@ int cmdConvert(const ArgList& argv) {
     io::LoadOptions opt;
     opt.seriesUid = args.value("--series");
     io::OutputTransaction outputs;
-    outputs.addInput(args.positional()[0], "the volume");
+    if (!isPhantomSpec(args.positional()[0])) outputs.addInput(args.positional()[0], "the volume");
     const std::filesystem::path staged = outputs.stageFile(out, "-o");
-    const io::LoadedVolume l = io::loadVolume(args.positional()[0], opt);
+    const io::LoadedVolume l = loadVolumeOrPhantom(args.positional()[0], opt);
     outputs.write([&] { io::writeMha(staged, l.volume); });
     std::printf("wrote %s (%d x %d x %d, %s grid)\n", out.c_str(), l.volume.dims()[0], l.volume.dims()[1],
                 l.volume.dims()[2], toString(l.volume.grid().kind()));

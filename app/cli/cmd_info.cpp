@@ -1,6 +1,7 @@
 // vcnav-cli info VOLUME [--series UID] [--json]: what loadVolume made of a file or folder.
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/volume_source.hpp"
 #include "vcnav/io/volume_io.hpp"
 
 #include <nlohmann/json.hpp>
@@ -47,7 +48,7 @@ int cmdInfo(const ArgList& argv) {
     args.expectPositional(1, "VOLUME");
     io::LoadOptions opt;
     opt.seriesUid = args.value("--series");
-    const io::LoadedVolume l = io::loadVolume(args.positional()[0], opt);
+    const io::LoadedVolume l = loadVolumeOrPhantom(args.positional()[0], opt);
     const Grid& g = l.volume.grid();
     const auto [lo, hi] = std::minmax_element(l.volume.values().begin(), l.volume.values().end());
     static const char* axisName[3] = {"x", "y", "z"};

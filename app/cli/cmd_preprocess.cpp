@@ -2,6 +2,7 @@
 // (DESIGN.md sec. 6): lumen, empty mask, render distance field, centerline and a report.
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/volume_source.hpp"
 #include "cli/json_out.hpp"
 #include "vcnav/engine/preprocess.hpp"
 #include "vcnav/io/atomic_file.hpp"
@@ -26,9 +27,13 @@ const char* kUsage =
     "  DIR/lumen.mha (uint8, 1 = lumen), DIR/empty.mha (uint8, 1 = voxel the renderer may skip),\n"
     "  DIR/distance.mha (float32 mm to the nearest non-empty voxel), DIR/centerline.json (path\n"
     "  file) and DIR/report.json (timings per stage, peak memory, lumen volume, centerline).\n"
+    "  VOLUME         a CT volume (DICOM folder, .mha, .nrrd, .nii, raw+json) or a built-in\n"
+    "                 phantom (phantom:colon[:scale=S,...], phantom:pipe, phantom:floating)\n"
     "  --seed x,y,z   world point (LPS mm) in the lumen; repeat to keep several components in\n"
     "                 that order (default: automatic, the colon's air components)\n"
-    "  --tf TF.json   transfer function that defines the empty voxels (default: colon preset)\n";
+    "  --tf TF.json   transfer function that defines the empty voxels (default: colon preset)\n"
+    "  --no-cleansing no electronic cleansing: tagged fluid stays as it is (tissue to the\n"
+    "                 segmentation), for studies without oral contrast\n";
 
 std::string num(double v) {
     if (!std::isfinite(v)) return "null";
@@ -81,7 +86,7 @@ int cmdPreprocess(const ArgList& argv) {
 
     using Clock = std::chrono::steady_clock;
     const auto t0 = Clock::now();
-    io::LoadedVolume loaded = io::loadVolume(args.positional()[0]);
+    io::LoadedVolume loaded = loadVolumeOrPhantom(args.positional()[0]);
     const double loadS = std::chrono::duration<double>(Clock::now() - t0).count();
     const Grid grid = loaded.volume.grid();
     const std::size_t int16Bytes = loaded.volume.size() * sizeof(std::int16_t);

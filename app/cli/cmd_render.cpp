@@ -128,12 +128,10 @@ int cmdRender(const ArgList& argv) {
     Volume loaded;
     if (src) {
         loaded = std::move(src->volume);
-    } else if (isPhantomSpec(a.positional()[0])) {
-        loaded = loadVolumeSource(a.positional()[0]).volume;
     } else {
         io::LoadOptions lo;
         if (auto uid = a.value("--series")) lo.seriesUid = *uid;
-        loaded = std::move(io::loadVolume(a.positional()[0], lo).volume);
+        loaded = std::move(loadVolumeOrPhantom(a.positional()[0], lo).volume);
     }
     struct {
         const Volume& volume;

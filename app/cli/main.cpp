@@ -24,7 +24,7 @@ struct Command {
 const Command kCommands[] = {
     {"info", vcnav::cli::cmdInfo, "describe a volume or DICOM folder (geometry, HU range, series)"},
     {"convert", vcnav::cli::cmdConvert, "write a volume exactly as loaded to .mha"},
-    {"phantom", vcnav::cli::cmdPhantom, "generate the pipe or colon phantom (.mha or DICOM series)"},
+    {"phantom", vcnav::cli::cmdPhantom, "generate the pipe, colon or floating-objects phantom (.mha or DICOM)"},
     {"preprocess", vcnav::cli::cmdPreprocess, "segment the lumen, distance fields, centerline"},
     {"fly", vcnav::cli::cmdFly, "fly the physically based camera on autopilot, record a path"},
     {"render", vcnav::cli::cmdRender, "render one frame to PNG (prc, dfb, leap, oracle)"},

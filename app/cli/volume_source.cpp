@@ -106,4 +106,16 @@ VolumeSource loadVolumeSource(const std::string& spec) {
     return out;
 }
 
+io::LoadedVolume loadVolumeOrPhantom(const std::string& spec, const io::LoadOptions& options) {
+    if (!isPhantomSpec(spec)) return io::loadVolume(spec, options);
+    if (options.seriesUid) throw UsageError("--series picks a series of a DICOM folder; a phantom has none");
+    VolumeSource src = loadVolumeSource(spec);
+    io::LoadedVolume l;
+    l.volume = std::move(src.volume);
+    l.source = spec;
+    l.format = "phantom";
+    l.notes = std::move(src.notes);
+    return l;
+}
+
 } // namespace vcnav::cli

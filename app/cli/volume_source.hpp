@@ -6,6 +6,7 @@
 //   phantom:floating[:seed=N]
 #include "vcnav/engine/path.hpp"
 #include "vcnav/engine/volume.hpp"
+#include "vcnav/io/volume_io.hpp"
 
 #include <optional>
 #include <string>
@@ -23,5 +24,9 @@ struct VolumeSource {
 [[nodiscard]] bool isPhantomSpec(const std::string& spec);
 // Throws InputError (or an io:: error) for a bad spec or an unreadable file.
 [[nodiscard]] VolumeSource loadVolumeSource(const std::string& spec);
+// The VOLUME argument of info, convert and preprocess: io::loadVolume, or a phantom as a
+// LoadedVolume (source the spec, format "phantom", its description as a note). A series UID
+// with a phantom is a UsageError.
+[[nodiscard]] io::LoadedVolume loadVolumeOrPhantom(const std::string& spec, const io::LoadOptions& options = {});
 
 } // namespace vcnav::cli

@@ -98,6 +98,15 @@ expect_error "convert into a missing folder" convert "$T/v.mha" -o "$T/missing/d
 cp "$T/v.mha" "$T/v$(printf '\377\376').mha"
 "$CLI" info "$T/v$(printf '\377\376').mha" --json >"$T/latin.json" || bad "info --json of a non-UTF-8 name exited $?"
 [ "$(jq -r .source "$T/latin.json")" = "$T/v$(printf '\357\277\275\357\277\275').mha" ] || bad "info --json: $(head -c 200 "$T/latin.json")"
+# A phantom spec as VOLUME (as render, fly and bench take it): info names it, convert writes the
+# file `phantom` writes.
+"$CLI" info "phantom:colon:scale=0.3" >"$T/spec.txt" || bad "info of a phantom spec"
+grep -q "^format:    phantom" "$T/spec.txt" || bad "info of a phantom spec: $(head -3 "$T/spec.txt")"
+"$CLI" phantom colon --scale 0.3 --no-path -o "$T/ph.mha" >/dev/null || bad "phantom colon"
+"$CLI" convert "phantom:colon:scale=0.3" -o "$T/ph-spec.mha" >/dev/null || bad "convert of a phantom spec"
+cmp -s "$T/ph.mha" "$T/ph-spec.mha" || bad "convert of a phantom spec differs from the phantom's file"
+expect_error "--series on a phantom" info phantom:pipe --series 1.2.3
+expect_error "an unknown phantom" info phantom:torus
 # --series names a DICOM folder's series: on another format it is refused, not ignored.
 expect_error "--series on a MetaImage volume" info "$T/v.mha" --series 1.2.3
 grep -q 'not DICOM' "$T/err" || bad "--series on .mha: $(cat "$T/err")"

@@ -34,6 +34,11 @@ ls "$T/pre" | grep -q -v -E '^(lumen|empty|distance)\.mha$|^(centerline|report)\
 [ "$(header "$T/pre/empty.mha" DimSize)" = "$(header "$T/colon.mha" DimSize)" ] || fail "empty.mha has other dims"
 grep -q '"format": "vcnav-path"' "$T/pre/centerline.json" || fail "centerline.json is not a path file"
 [ "$(grep -o '"eye"' "$T/pre/centerline.json" | wc -l)" -gt 100 ] || fail "centerline too short"
+# A phantom spec as VOLUME (as render, fly and bench take it): the same outputs as its file.
+run 0 "$CLI" preprocess "phantom:colon:scale=0.4,tagged=1" -o "$T/pre-spec"
+for f in lumen.mha empty.mha distance.mha centerline.json; do
+    cmp -s "$T/pre/$f" "$T/pre-spec/$f" || fail "preprocess of the phantom spec: $f differs from the file's"
+done
 for key in timings_s peak_memory_bytes lumen_volume_ml centerline_length_mm lumen_components '"segmentation"' \
     '"render field"' '"navigation field"' '"centerline"'; do
     grep -q "$key" "$T/pre/report.json" || fail "report.json lacks $key"
