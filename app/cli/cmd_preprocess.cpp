@@ -76,7 +76,8 @@ int cmdPreprocess(const ArgList& argv) {
     // a failure (a full disk) leaves DIR as it was. A new DIR is written whole beside it and
     // renamed; in an existing one the files are replaced and other files kept.
     io::OutputTransaction outputs;
-    outputs.addInput(args.positional()[0], "the volume"); // `preprocess pp/lumen.mha -o pp` would replace it
+    if (!isPhantomSpec(args.positional()[0])) // `preprocess pp/lumen.mha -o pp` would replace it
+        outputs.addInput(args.positional()[0], "the volume");
     if (const auto tf = args.value("--tf")) outputs.addInput(*tf, "the --tf file");
     outputs.stageOutputFolder(outDir, "-o");
     const auto output = [&](const char* name) { return outputs.stageFile(outDir / name, "-o"); };

@@ -89,6 +89,10 @@ CommandLine parseCommandLine(const QStringList& args, bool* help) {
                              a.toStdString() + "')");
         }
     }
+    // Without a VOLUME the built-in phantom opens, which has no series: the UID would be dropped.
+    if (c.seriesUid && c.volume.isEmpty())
+        throw InputError("--series picks a series of a DICOM folder; without a VOLUME the built-in phantom opens, "
+                         "which has none");
     for (const QString* out : {&c.screenshot, &c.windowScreenshot})
         if (!out->isEmpty() && !out->endsWith(QStringLiteral(".png"), Qt::CaseInsensitive))
             throw InputError("screenshots are PNG files: '" + out->toStdString() + "' must end in .png");

@@ -43,7 +43,8 @@ fs::path identity(const fs::path& p) {
 
 // The temporaries that exist now (removeTemporariesOnSignals): registered from just before
 // they are created until they are renamed into place or removed. `mutex` is also held while a
-// temporary is created, written or renamed (writeViaTemporary, stageFolder, commit), so that the
+// temporary is created or renamed (writeFileAtomic, stageFolder, commit) and while
+// writeViaTemporary's writer writes it by name, so that the
 // signal thread, which takes it and keeps it, removes them between those steps and nothing is
 // made or moved after its pass (a staged folder is not written into while it is removed).
 // Recursive: a writer's temporary is made inside a staged folder's life. Never destroyed (a
@@ -157,22 +158,51 @@ void writeAllOrThrow(int fd, std::string_view bytes, const fs::path& target) {
 void writeFileAtomic(const fs::path& path, std::string_view bytes) { writeFileAtomic(path, {bytes}); }
 
 void writeFileAtomic(const fs::path& path, std::initializer_list<std::string_view> parts) {
-    writeViaTemporary(path, [&](const fs::path& tmp) {
-        const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-        if (fd < 0) throw FileError("cannot write " + path.string() + ": " + std::strerror(errno));
-        try {
-            for (const std::string_view bytes : parts) writeAllOrThrow(fd, bytes, path);
-        } catch (...) {
-            ::close(fd);
-            throw;
-        }
+    checkFileTarget(path);
+    // Only the temporary's creation and its rename hold the registry's lock: the signal
+    // thread's pass (removeTemporariesOnSignals) runs before the one or after the other, and
+    // nothing is made or moved after it. The bytes and the fsync do not, so one thread's long
+    // write (a volume, a slow or network disk) does not hold up another's (the GUI thread's
+    // screenshot behind a worker's recovery copy; found by a review). A pass during the write
+    // removes the temporary under the open descriptor: the write goes on into an unlinked file,
+    // and the rename then waits for the lock, which the signal thread never gives back.
+    // (writeViaTemporary keeps the lock throughout: its writers name the file themselves and may
+    // create it again after a pass.)
+    const TemporaryFile guard(temporaryNameFor(path));
+    const fs::path& tmp = guard.path;
+    int fd = -1, openErrno = 0;
+    {
+        const auto lock = lockTemporaries();
+        fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+        openErrno = errno;
+    }
+    if (fd < 0) throw FileError("cannot write " + path.string() + ": " + std::strerror(openErrno));
+    std::error_code ec;
+    try {
+        for (const std::string_view bytes : parts) writeAllOrThrow(fd, bytes, path);
         // Delayed allocation can report a full disk only here.
         const bool synced = ::fsync(fd) == 0;
         const int syncErrno = errno;
         const bool closed = ::close(fd) == 0;
+        const int closeErrno = errno;
+        fd = -1;
         if (!synced || !closed)
-            throw FileError("cannot write " + path.string() + ": " + std::strerror(!synced ? syncErrno : errno));
-    });
+            throw FileError("cannot write " + path.string() + ": " + std::strerror(!synced ? syncErrno : closeErrno));
+    } catch (...) {
+        if (fd >= 0) ::close(fd);
+        fs::remove(tmp, ec);
+        throw;
+    }
+    {
+        const auto lock = lockTemporaries();
+        fs::rename(tmp, path, ec);
+    }
+    if (ec) {
+        const std::string why = ec.message();
+        fs::remove(tmp, ec);
+        throw FileError("cannot write " + path.string() + ": " + why);
+    }
+    fsyncPath(folderOf(path));
 }
 
 // ---------------------------------------------------------------------------------------------

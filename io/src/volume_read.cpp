@@ -513,6 +513,8 @@ LoadedVolume readVolume(const fs::path& path, const LoadOptions& options) {
     const auto st = fs::status(path, ec);
     if (ec || !fs::exists(st)) throw FileError("cannot read " + path.string() + ": no such file or folder");
     if (fs::is_directory(st)) return detail::loadDicomFolder(path, options);
+    // Before anything opens it: a FIFO (or a device) would block the DICOM magic's read for good.
+    if (!fs::is_regular_file(st)) throw FileError("cannot read " + path.string() + ": not a regular file");
     const std::string ext = detail::lowerExtension(path);
     // A series UID names one of a DICOM folder's series; on any other format it would be
     // ignored, and the reader would not know that the volume shown is not the one asked for.

@@ -107,6 +107,10 @@ grep -q "^format:    phantom" "$T/spec.txt" || bad "info of a phantom spec: $(he
 cmp -s "$T/ph.mha" "$T/ph-spec.mha" || bad "convert of a phantom spec differs from the phantom's file"
 expect_error "--series on a phantom" info phantom:pipe --series 1.2.3
 expect_error "an unknown phantom" info phantom:torus
+# A FIFO of no known extension: refused before its DICOM magic is read (the read blocked for good).
+mkfifo "$T/fifo.vol"
+expect_error "a FIFO as the volume" info "$T/fifo.vol"
+grep -q "not a regular file" "$T/err" || bad "a FIFO as the volume: $(cat "$T/err")"
 # --series names a DICOM folder's series: on another format it is refused, not ignored.
 expect_error "--series on a MetaImage volume" info "$T/v.mha" --series 1.2.3
 grep -q 'not DICOM' "$T/err" || bad "--series on .mha: $(cat "$T/err")"

@@ -17,6 +17,10 @@ grep -q -- "--endo-only" "$tmp/help" || fail "--help does not list --endo-only"
 [ $rc -eq 2 ] || fail "bad --frames gave exit $rc"
 [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "bad --frames: not one line: $(cat "$tmp/err")"
 
+"$exe" --series 1.2.3 --quit 2>"$tmp/err"; rc=$?
+[ $rc -eq 2 ] || fail "--series without a volume gave exit $rc"
+[ "$(wc -l <"$tmp/err")" -eq 1 ] && grep -q "built-in phantom" "$tmp/err" || fail "--series without a volume: $(cat "$tmp/err")"
+
 if [ -z "${DISPLAY:-}" ]; then
   echo "SKIP: no display (run under xvfb-run, as scripts/test.sh does)"
   exit 77
@@ -26,13 +30,18 @@ fi
 # client ("could not connect to display", Qt aborts with 134) while the GUI test beside it kept
 # its connection; that is the display, not vcnav, so such a start is retried once, saying so.
 # Any other outcome, a second refusal included, is reported as it is.
+# A run that does not end within the limit gets SIGTERM, and SIGKILL 20 s later (vcnav removes
+# its temporaries first, which waits for a temporary being created or renamed). $TIMEOUT_SIG
+# (default TERM) is the first signal, and with it the status is the application's own.
 run_app() {
   local limit=$1; shift
-  timeout "$limit" "$exe" "$@" >"$tmp/out" 2>"$tmp/err"; rc=$?
+  local opts=(-k 20 -s "${TIMEOUT_SIG:-TERM}")
+  [ -n "${TIMEOUT_SIG:-}" ] && opts+=(--preserve-status)
+  timeout "${opts[@]}" "$limit" "$exe" "$@" >"$tmp/out" 2>"$tmp/err"; rc=$?
   if [ $rc -eq 134 ] && grep -q "could not connect to display" "$tmp/err"; then
     echo "note: the X display refused the connection; retrying once in 2 s"
     sleep 2
-    timeout "$limit" "$exe" "$@" >"$tmp/out" 2>"$tmp/err"; rc=$?
+    timeout "${opts[@]}" "$limit" "$exe" "$@" >"$tmp/out" 2>"$tmp/err"; rc=$?
   fi
 }
 
@@ -151,7 +160,7 @@ run_app 60 "$tmp/tube.mha" --play "$tmp/bad-path.json" --size 32x32 --endo-only 
 # 130), within the time the kill allows: since vcnav takes the signals on a thread of its own
 # (io/atomic_file.hpp: temporaries removed first), that thread must re-raise them.
 for sig in TERM INT; do
-  timeout --preserve-status -k 20 -s $sig 6 "$exe" "$tmp/tube.mha" --size 64x48 --endo-only >"$tmp/out" 2>"$tmp/err"; rc=$?
+  TIMEOUT_SIG=$sig run_app 6 "$tmp/tube.mha" --size 64x48 --endo-only
   want=$(( 128 + $(kill -l $sig) ))
   [ $rc -eq $want ] || fail "SIG$sig gave exit $rc (want $want, ended by the signal): $(cat "$tmp/out" "$tmp/err")"
 done
