@@ -273,7 +273,12 @@ void OverviewView::setStudy(std::shared_ptr<const Study> study, vtkSmartPointer<
     cam->SetFocalPoint(c.x, c.y, c.z);
     cam->SetPosition(pos.x, pos.y, pos.z);
     cam->SetViewUp(head.x, head.y, head.z);
-    renderer_->ResetCamera();
+    // Framed on the lumen's surface (the whole volume if it has none), not on every actor: the
+    // eye's marker still stands at the grid's corner until the first pose arrives, and framing
+    // that as well put a trachea small in a corner of the view (seen on the real chest CT).
+    double b[6] = {0.0, ext.x, 0.0, ext.y, 0.0, ext.z};
+    if (surface && surface->GetNumberOfPoints() > 0) surface->GetBounds(b);
+    renderer_->ResetCamera(b);
     scheduleRender();
 }
 

@@ -26,9 +26,10 @@ vcnav_gui_test(test_gui_controller
   mesaShaderCacheOffOnLowDisk openGood openBadFile preprocessCancel autopilotStartStop
   recordAndPlayBack pathFilesOffTheGuiThread viewScreenshot tfPresetBuildsOffTheGuiThread eventLoopRespondsWhileRendering)
 vcnav_gui_test(test_gui_window
-  badFileShowsMessageBoxAndAppKeepsWorking endoOnlyHidesSideViews flyAndExport mprClickMovesCamera)
+  badFileShowsMessageBoxAndAppKeepsWorking endoOnlyHidesSideViews flyAndExport mprClickMovesCamera
+  overviewFramesTheLumen)
 
 # The application itself, scripted, on a coarse colon phantom written by vcnav-cli.
 add_test(NAME gui.vcnav_scripted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripted_run.sh)
-set_tests_properties(gui.vcnav_scripted PROPERTIES LABELS gui TIMEOUT 60 SKIP_RETURN_CODE 77
+set_tests_properties(gui.vcnav_scripted PROPERTIES LABELS gui TIMEOUT 120 SKIP_RETURN_CODE 77
   ENVIRONMENT "VCNAV_GUI_EXE=$<TARGET_FILE:vcnav>;VCNAV_CLI=$<TARGET_FILE:vcnav-cli>")

@@ -160,7 +160,7 @@ run_app 60 "$tmp/tube.mha" --play "$tmp/bad-path.json" --size 32x32 --endo-only 
 # 130), within the time the kill allows: since vcnav takes the signals on a thread of its own
 # (io/atomic_file.hpp: temporaries removed first), that thread must re-raise them.
 for sig in TERM INT; do
-  TIMEOUT_SIG=$sig run_app 6 "$tmp/tube.mha" --size 64x48 --endo-only
+  TIMEOUT_SIG=$sig run_app 3 "$tmp/tube.mha" --size 64x48 --endo-only
   want=$(( 128 + $(kill -l $sig) ))
   [ $rc -eq $want ] || fail "SIG$sig gave exit $rc (want $want, ended by the signal): $(cat "$tmp/out" "$tmp/err")"
 done

@@ -18,6 +18,8 @@
 #include <QSurfaceFormat>
 #include <QTemporaryDir>
 #include <QTest>
+#include <vtkCamera.h>
+#include <vtkRenderer.h>
 #include <QVTKOpenGLNativeWidget.h>
 #include <vtkRenderWindow.h>
 
@@ -170,6 +172,22 @@ private slots:
         QVERIFY2(after.x < before.x - 1.0, qPrintable(QString("x %1 -> %2").arg(before.x).arg(after.x)));
         QVERIFY(std::abs(after.z - before.z) < 1.0); // stays in the slice
         QVERIFY(app.flight().clearanceMm() >= 2.0 - 1e-6);
+    }
+
+    void overviewFramesTheLumen() {
+        // The overview's camera is centred on the lumen's surface: the tube's axis lies at local
+        // x = y = 19.5 mm (voxel centres 0..39), its lumen from z = 3 to 76. Framing every actor
+        // once took in the eye marker at the grid's corner too (centre about 14.8, 14.8).
+        REQUIRE_GL();
+        Shown shown;
+        QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
+        auto& [backend, app, w] = shown;
+        app.open(tube_);
+        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
+        double fp[3];
+        w.overview()->renderer()->GetActiveCamera()->GetFocalPoint(fp);
+        QVERIFY2(std::abs(fp[0] - 19.5) < 1.0 && std::abs(fp[1] - 19.5) < 1.0 && std::abs(fp[2] - 39.5) < 2.0,
+                 qPrintable(QString("focal point %1 %2 %3").arg(fp[0]).arg(fp[1]).arg(fp[2])));
     }
 };
 
