@@ -51,6 +51,12 @@ class TestGuiWindow : public QObject {
     QString tube_;
     QStringList messages_;
 
+    // The window shown, the tube opened and its first frame displayed.
+    bool showTube(Shown& s) {
+        if (!QTest::qWaitForWindowExposed(&s.w)) return false;
+        s.app.open(tube_);
+        return waitFor([&] { return s.app.framesDisplayed() > 0; });
+    }
 
 private slots:
     void initTestCase() {
@@ -121,10 +127,8 @@ private slots:
     void flyAndExport() {
         REQUIRE_GL();
         Shown shown;
-        QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
+        QVERIFY(showTube(shown));
         auto& [backend, app, w] = shown;
-        app.open(tube_);
-        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
         const glm::dvec3 start = app.flight().pose().eye;
         w.action("autopilotToggle")->trigger();
         QVERIFY(app.flight().mode() == FlightController::Mode::Autopilot);
@@ -154,10 +158,8 @@ private slots:
     void mprClickMovesCamera() {
         REQUIRE_GL();
         Shown shown;
-        QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
+        QVERIFY(showTube(shown));
         auto& [backend, app, w] = shown;
-        app.open(tube_);
-        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
         MprView* axial = w.mprView(0);
         QCOMPARE(axial->axis(), 2);
         axial->renderWindow()->Render();
@@ -180,10 +182,8 @@ private slots:
         // once took in the eye marker at the grid's corner too (centre about 14.8, 14.8).
         REQUIRE_GL();
         Shown shown;
-        QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
+        QVERIFY(showTube(shown));
         auto& [backend, app, w] = shown;
-        app.open(tube_);
-        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
         double fp[3];
         w.overview()->renderer()->GetActiveCamera()->GetFocalPoint(fp);
         QVERIFY2(std::abs(fp[0] - 19.5) < 1.0 && std::abs(fp[1] - 19.5) < 1.0 && std::abs(fp[2] - 39.5) < 2.0,
