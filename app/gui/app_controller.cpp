@@ -371,10 +371,7 @@ void AppController::onFrame(const FrameResult& r) {
     last_ = r;
     lastImage_ = r.image;
     ++displayed_;
-    // Frame rate: exponential average of the intervals between displayed frames.
-    const double dt = static_cast<double>(fpsClock_.nsecsElapsed()) * 1e-9;
-    fpsClock_.restart();
-    if (displayed_ > 1 && dt > 0.0) fps_ = fps_ <= 0.0 ? 1.0 / dt : 0.8 * fps_ + 0.2 / dt;
+    frameRate_.frameAt(fpsClock_.nsecsElapsed());
     emit frameDisplayed();
     emit statusChanged();
     if (lockstep_ && r.serial >= pathFromSerial_) {

@@ -9,6 +9,7 @@
 #include "backend.hpp"
 #include "flight.hpp"
 #include "frame_loop.hpp"
+#include "frame_rate.hpp"
 #include "settings.hpp"
 #include "study_loader.hpp"
 
@@ -86,7 +87,7 @@ public:
     [[nodiscard]] std::uint64_t framesDisplayed() const { return displayed_; }
     // Renderers installed for a change of transfer function (built off the GUI thread).
     [[nodiscard]] std::uint64_t renderersInstalled() const { return renderersInstalled_; }
-    [[nodiscard]] double framesPerSecond() const { return fps_; }
+    [[nodiscard]] double framesPerSecond() const { return frameRate_.fps(); }
     [[nodiscard]] ViewParams currentView() const;
     [[nodiscard]] RenderSettings currentRenderSettings() const;
 
@@ -165,7 +166,7 @@ private:
     QImage lastImage_;
     FrameResult last_;
     std::uint64_t displayed_ = 0;
-    double fps_ = 0.0;
+    FrameRate frameRate_;
     QString pendingPath_;
     OpenRequest lastOpen_; // the last open(), for opening again without the cache
     // The recording's recovery copy: its text kept between copies, and one background writer.

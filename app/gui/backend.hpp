@@ -64,6 +64,10 @@ public:
     virtual void goToStart(Autopilot direction, bool fly, double speedMmPerS) = 0;
     // Why the autopilot stopped ("" while flying or when it reached the end).
     [[nodiscard]] virtual std::string stopMessage() const { return {}; }
+    // After the autopilot stopped before a part too narrow for the clearance: may it go on in
+    // the next passable segment, and then do so (false: nothing changes).
+    [[nodiscard]] virtual bool canContinueInNextSegment() const { return false; }
+    virtual bool continueInNextSegment(double /*speedMmPerS*/) { return false; }
 };
 
 // The libraries, as the GUI uses them. All methods may throw vcnav::InputError (user-readable

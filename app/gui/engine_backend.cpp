@@ -86,6 +86,19 @@ public:
     std::string stopMessage() const override {
         return error_.empty() ? camera_.stop().message : error_;
     }
+    bool canContinueInNextSegment() const override {
+        const auto st = camera_.autopilotState();
+        return (st == camera::AutopilotState::Blocked || st == camera::AutopilotState::Off) &&
+               camera_.stop().state == camera::AutopilotState::Blocked && camera_.stop().hasNextSegment;
+    }
+    bool continueInNextSegment(double speed) override {
+        bool ok = false;
+        guard([&] {
+            camera_.setSpeed(speed);
+            ok = camera_.continueInNextSegment();
+        });
+        return ok;
+    }
 
 private:
     template <class F> void guard(F&& f) {

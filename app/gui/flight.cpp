@@ -101,6 +101,13 @@ void FlightController::stopAutopilot() {
     if (mode_ == Mode::Autopilot) setMode(Mode::Manual);
 }
 
+bool FlightController::continueInNextSegment() {
+    if (!camera_ || mode_ == Mode::Playback || !camera_->continueInNextSegment(speed_)) return false;
+    setMode(Mode::Autopilot);
+    emit poseChanged();
+    return true;
+}
+
 void FlightController::toggleAutopilot() {
     if (mode_ == Mode::Autopilot)
         stopAutopilot();

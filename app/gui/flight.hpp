@@ -55,6 +55,10 @@ public:
     void setSpeed(double mmPerS);
     [[nodiscard]] double speed() const { return speed_; }
     void goToStart(Autopilot direction);
+    // After the autopilot stopped before a part too narrow for the clearance (a collapsed
+    // segment): jump past it to the next passable segment and fly on. False if there is none.
+    [[nodiscard]] bool canContinueInNextSegment() const { return camera_ && camera_->canContinueInNextSegment(); }
+    bool continueInNextSegment();
 
     // Manual steering: held keys (forward -1..1, turn -1..1) and mouse-look angles.
     void setHeld(double forward, double turn);

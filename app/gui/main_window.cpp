@@ -60,7 +60,9 @@ MainWindow::MainWindow(AppController& app, QWidget* parent) : QMainWindow(parent
     connect(&app_.flight(), &FlightController::modeChanged, this, &MainWindow::refreshPlayback);
     connect(&app_.flight(), &FlightController::autopilotFinished, this, [this] {
         const std::string why = app_.flight().stopMessage();
-        statusBar()->showMessage(why.empty() ? tr("Autopilot: end of the centerline") : QString::fromStdString(why), 8000);
+        QString text = why.empty() ? tr("Autopilot: end of the centerline") : QString::fromStdString(why);
+        if (app_.flight().canContinueInNextSegment()) text += tr(" (N: continue in the next segment)");
+        statusBar()->showMessage(text, 15000);
     });
     connect(&app_.flight(), &FlightController::recordingChanged, this, [this](bool on) {
         recordAction_->setChecked(on);
@@ -146,6 +148,13 @@ void MainWindow::buildActions() {
               [&fl] { fl.startAutopilot(Autopilot::Antegrade); });
     addAction(flight, "autopilotRetrograde", tr("Autopilot &retrograde (caecum to rectum)"), QKeySequence(tr("F6")),
               [&fl] { fl.startAutopilot(Autopilot::Retrograde); });
+    addAction(flight, "continueSegment", tr("Continue in the &next segment (past a collapsed part)"),
+              QKeySequence(Qt::Key_N), [this, &fl] {
+                  if (!fl.continueInNextSegment())
+                      statusBar()->showMessage(tr("No next segment to continue in: the autopilot has not stopped "
+                                                  "before a part too narrow to pass"),
+                                               5000);
+              });
     addAction(flight, "goStart", tr("Go to the &start"), QKeySequence(Qt::Key_Home),
               [&fl] { fl.goToStart(Autopilot::Antegrade); });
     addAction(flight, "goEnd", tr("Go to the &end"), QKeySequence(Qt::Key_End),
@@ -377,6 +386,8 @@ void MainWindow::buildStatusBar() {
         statusBar()->addPermanentWidget(l);
         return l;
     };
+    // A long message is cut where the permanent fields begin: the whole of it is the tooltip.
+    connect(statusBar(), &QStatusBar::messageChanged, statusBar(), &QWidget::setToolTip);
     flightLabel_ = label(160);
     modeLabel_ = label(90);
     fpsLabel_ = label(150);

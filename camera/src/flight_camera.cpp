@@ -133,7 +133,9 @@ void FlightCamera::setManual() {
 }
 
 bool FlightCamera::continueInNextSegment() {
-    if (!track_ || state_ != AutopilotState::Blocked) return false;
+    const bool blocked = state_ == AutopilotState::Blocked ||
+                         (state_ == AutopilotState::Off && stop_.state == AutopilotState::Blocked);
+    if (!track_ || !blocked) return false;
     const bool ante = direction_ == Direction::Antegrade;
     if (ante ? run_ + 1 >= track_->runs().size() : run_ == 0) return false;
     const std::size_t next = ante ? run_ + 1 : run_ - 1;

@@ -152,6 +152,30 @@ TEST(Autopilot, StopsBeforeATubeTooNarrowWithoutOscillating) {
     }
 }
 
+TEST(Autopilot, ContinuesInTheNextSegmentAfterTheStopWasHandedToTheUser) {
+    // The GUI reports a Blocked stop by handing control back (setManual); the reader may then
+    // continue in the next segment. A new autopilot start forgets the stop.
+    const NarrowScene s(1.2);
+    const ClearanceField field = ClearanceField::fromLumen(s.lumen);
+    FlightCamera cam(field, s.centerline, s.centerline.frames.front().pose);
+    cam.startAutopilotFromEnd(Direction::Antegrade, 20.0);
+    for (int f = 0; f < 60 * 30 && cam.autopilotState() == AutopilotState::Flying; ++f) cam.update(1.0 / 60.0, {});
+    ASSERT_EQ(cam.autopilotState(), AutopilotState::Blocked) << cam.stop().message;
+    cam.setManual();
+    ASSERT_TRUE(cam.continueInNextSegment());
+    EXPECT_GT(cam.eye().z, s.narrowEnd);
+    EXPECT_EQ(cam.mode(), Mode::Autopilot);
+    // Blocked again from the start, then a fresh start: nothing to continue.
+    FlightCamera again(field, s.centerline, s.centerline.frames.front().pose);
+    again.startAutopilotFromEnd(Direction::Antegrade, 20.0);
+    for (int f = 0; f < 60 * 30 && again.autopilotState() == AutopilotState::Flying; ++f) again.update(1.0 / 60.0, {});
+    ASSERT_EQ(again.autopilotState(), AutopilotState::Blocked);
+    again.setManual();
+    again.startAutopilot(Direction::Antegrade, 20.0);
+    again.setManual();
+    EXPECT_FALSE(again.continueInNextSegment());
+}
+
 TEST(Autopilot, FlyAutopilotReportsAndContinuesSegments) {
     const NarrowScene s(1.2);
     const ClearanceField field = ClearanceField::fromLumen(s.lumen);

@@ -17,7 +17,7 @@
 
 namespace vcnav::gui::test {
 
-Volume tubeVolume() {
+Volume tubeVolume(double neckRadius) {
     Volume v(Grid::uniform({40, 40, 80}, glm::dvec3(1.0), glm::dvec3(-20.0, -20.0, 0.0)), 40);
     for (int k = 0; k < 80; ++k)
         for (int j = 0; j < 40; ++j)
@@ -25,7 +25,8 @@ Volume tubeVolume() {
                 const double x = i - 19.5, y = j - 19.5;
                 const double r = std::sqrt(x * x + y * y);
                 // A small bump on the wall at k = 50, so that images change along the flight.
-                const double radius = 10.0 - ((k > 45 && k < 55 && x > 0) ? 3.0 : 0.0);
+                double radius = 10.0 - ((k > 45 && k < 55 && x > 0) ? 3.0 : 0.0);
+                if (neckRadius > 0.0 && k > 36 && k < 44) radius = neckRadius;
                 if (r < radius && k > 2 && k < 77) v.at(i, j, k) = -1000;
             }
     return v;

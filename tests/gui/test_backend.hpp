@@ -15,7 +15,9 @@
 namespace vcnav::gui::test {
 
 // A tube of air (radius 10 mm) along z in soft tissue, 1 mm voxels, 40 x 40 x 80.
-[[nodiscard]] Volume tubeVolume();
+// neckRadius > 0: the lumen narrows to that radius for z in (36, 44) mm, a part too narrow for
+// the camera's clearance (a collapsed segment) when below about 2 mm.
+[[nodiscard]] Volume tubeVolume(double neckRadius = 0.0);
 
 class TestBackend final : public Backend {
 public:

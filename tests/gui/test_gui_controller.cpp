@@ -3,6 +3,7 @@
 // event loop running while frames render.
 #include "app_controller.hpp"
 #include "command_line.hpp"
+#include "frame_rate.hpp"
 #include "gl_environment.hpp"
 #include "study_cache.hpp"
 #include "test_backend.hpp"
@@ -205,6 +206,25 @@ private slots:
         QVERIFY(temporaries().front() != abandonedName);
     }
 
+    void frameRate() {
+        // Frames 1/30 s apart, then one delivered 0.03 ms after the last (two results in one pass
+        // of the event loop): the rate stays about 30 (the exponential average it replaced read
+        // 6690), a pause keeps the last rate, and frames after it make a new one.
+        FrameRate r;
+        QCOMPARE(r.fps(), 0.0);
+        std::int64_t t = 1'000'000'000;
+        for (int i = 0; i < 40; ++i, t += 33'333'333) r.frameAt(t);
+        QVERIFY2(std::abs(r.fps() - 30.0) < 0.01, qPrintable(QString::number(r.fps())));
+        t -= 33'333'333;
+        r.frameAt(t + 30'000);
+        QVERIFY2(r.fps() > 29.0 && r.fps() < 32.0, qPrintable(QString::number(r.fps())));
+        t += 5'000'000'000;
+        r.frameAt(t);
+        QVERIFY2(r.fps() > 29.0 && r.fps() < 32.0, qPrintable(QString::number(r.fps())));
+        r.frameAt(t + 50'000'000);
+        QVERIFY2(std::abs(r.fps() - 20.0) < 0.01, qPrintable(QString::number(r.fps())));
+    }
+
     void openGood() {
         test::TestBackend b;
         auto app = openTube(b);
@@ -389,6 +409,38 @@ private slots:
         QVERIFY(fl.autopilotDirection() == Autopilot::Antegrade);
         fl.toggleAutopilot();
         QVERIFY(fl.mode() == FlightController::Mode::Manual);
+    }
+
+    void continueInNextSegment() {
+        // A tube with a neck too narrow for the clearance: the autopilot stops before it, says
+        // that N goes on, and N jumps past the neck and flies on to the end.
+        const QString necked = path("necked.mha");
+        io::writeMha(necked.toStdString(), test::tubeVolume(1.2));
+        test::TestBackend b;
+        AppController app(b, AppSettings{});
+        app.setViewSize(QSize(64, 48));
+        app.open(necked);
+        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
+        auto& fl = app.flight();
+        QVERIFY(!fl.canContinueInNextSegment());
+        QVERIFY(!fl.continueInNextSegment());
+        fl.setSpeed(100.0);
+        fl.goToStart(Autopilot::Antegrade);
+        fl.startAutopilot(Autopilot::Antegrade);
+        QVERIFY(waitFor([&] { return fl.mode() == FlightController::Mode::Manual; }, 20000));
+        QVERIFY2(fl.stopMessage().find("too narrow") != std::string::npos, fl.stopMessage().c_str());
+        QVERIFY(fl.canContinueInNextSegment());
+        const double before = fl.pose().eye.z - 40.0; // the neck's middle, world z = local z here
+        QVERIFY2(std::abs(before) > 3.0, qPrintable(QString::number(before)));
+        QVERIFY(fl.continueInNextSegment());
+        QVERIFY(fl.mode() == FlightController::Mode::Autopilot);
+        const double after = fl.pose().eye.z - 40.0;
+        QVERIFY2(before * after < 0.0 && std::abs(after) > 3.0, qPrintable(QString("%1 -> %2").arg(before).arg(after)));
+        QVERIFY(fl.clearanceMm() >= 2.0 - 1e-6);
+        QVERIFY(waitFor([&] { return fl.mode() == FlightController::Mode::Manual; }, 20000));
+        QVERIFY2(fl.stopMessage().find("too narrow") == std::string::npos, fl.stopMessage().c_str());
+        QVERIFY(!fl.canContinueInNextSegment());
+        QVERIFY(!fl.continueInNextSegment());
     }
 
     void recordAndPlayBack() {

@@ -1,0 +1,38 @@
+#pragma once
+// The frame rate the status bar shows: frames displayed over the time they took, across the
+// last kFrames frames within the last kWindowNs. It replaced an exponential average of single
+// intervals, which two results delivered in one pass of the event loop (0.03 ms apart) drove to
+// thousands of fps (seen as "7764.4 fps" after the autopilot stopped on the abdomen CT).
+#include <cstdint>
+#include <deque>
+
+namespace vcnav::gui {
+
+class FrameRate {
+public:
+    static constexpr std::size_t kFrames = 30;
+    static constexpr std::int64_t kWindowNs = 2'000'000'000;
+
+    // A frame displayed at t (nanoseconds, any monotonic clock). After a pause longer than the
+    // window (a still camera renders nothing) a new window begins, and until it holds two
+    // frames fps() keeps the last window's rate.
+    void frameAt(std::int64_t tNs) {
+        if (!times_.empty() && tNs - times_.back() > kWindowNs) {
+            last_ = fps();
+            times_.clear();
+        }
+        times_.push_back(tNs);
+        while (times_.size() > kFrames || tNs - times_.front() > kWindowNs) times_.pop_front();
+    }
+    // Frames per second over the kept frames (see frameAt); 0 before any two frames.
+    [[nodiscard]] double fps() const {
+        if (times_.size() < 2 || times_.back() <= times_.front()) return last_;
+        return static_cast<double>(times_.size() - 1) * 1e9 / static_cast<double>(times_.back() - times_.front());
+    }
+
+private:
+    std::deque<std::int64_t> times_;
+    double last_ = 0.0;
+};
+
+} // namespace vcnav::gui
