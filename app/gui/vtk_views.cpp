@@ -279,6 +279,11 @@ void OverviewView::setStudy(std::shared_ptr<const Study> study, vtkSmartPointer<
     double b[6] = {0.0, ext.x, 0.0, ext.y, 0.0, ext.z};
     if (surface && surface->GetNumberOfPoints() > 0) surface->GetBounds(b);
     renderer_->ResetCamera(b);
+    // The camera's markers in proportion to what is framed: a tenth of its diagonal, 5 to 25 mm
+    // (the view pyramid's depth; 25 mm hid the stomach gas of a 20-slice series).
+    const double diag = std::sqrt((b[1] - b[0]) * (b[1] - b[0]) + (b[3] - b[2]) * (b[3] - b[2]) + (b[5] - b[4]) * (b[5] - b[4]));
+    markerMm_ = std::clamp(0.1 * diag, 5.0, 25.0);
+    eye_->SetScale(markerMm_ / 25.0);
     scheduleRender();
 }
 
@@ -290,8 +295,8 @@ void OverviewView::setCamera(const CameraPose& pose, double fovDeg) {
     const glm::dmat3 rt = glm::transpose(g.direction());
     const glm::dvec3 f = rt * p.forward, u = rt * p.up, r = glm::cross(f, u);
     eye_->SetPosition(eye.x, eye.y, eye.z);
-    // The view pyramid, 25 mm deep: four side triangles.
-    const double depth = 25.0, h = depth * std::tan(glm::radians(fovDeg / 2.0));
+    // The view pyramid, markerMm_ deep: four side triangles.
+    const double depth = markerMm_, h = depth * std::tan(glm::radians(fovDeg / 2.0));
     auto pts = vtkSmartPointer<vtkPoints>::New();
     pts->InsertNextPoint(eye.x, eye.y, eye.z);
     for (auto [sx, sy] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {

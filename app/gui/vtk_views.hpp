@@ -79,6 +79,8 @@ public:
     // surface: the lumen surface in local mm (computed once per study by the owner).
     void setStudy(std::shared_ptr<const Study> study, vtkSmartPointer<vtkPolyData> surface);
     void setCamera(const CameraPose& pose, double fovDeg);
+    // The depth of the view pyramid drawn (mm): a tenth of the framed lumen's diagonal, 5 to 25.
+    [[nodiscard]] double markerSizeMm() const { return markerMm_; }
 
 protected:
     void clickAt(double x, double y) override;
@@ -87,6 +89,7 @@ private:
     std::shared_ptr<const Study> study_;
     vtkSmartPointer<vtkActor> surface_, centerline_, eye_, cone_;
     vtkSmartPointer<vtkPolyData> conePoly_;
+    double markerMm_ = 25.0;
 };
 
 } // namespace vcnav::gui

@@ -188,6 +188,10 @@ private slots:
         w.overview()->renderer()->GetActiveCamera()->GetFocalPoint(fp);
         QVERIFY2(std::abs(fp[0] - 19.5) < 1.0 && std::abs(fp[1] - 19.5) < 1.0 && std::abs(fp[2] - 39.5) < 2.0,
                  qPrintable(QString("focal point %1 %2 %3").arg(fp[0]).arg(fp[1]).arg(fp[2])));
+        // The view pyramid in proportion: a tenth of the lumen's diagonal (about 20 x 20 x 74 mm),
+        // not the 25 mm that dwarfed small lumens.
+        QVERIFY2(w.overview()->markerSizeMm() > 6.0 && w.overview()->markerSizeMm() < 10.0,
+                 qPrintable(QString::number(w.overview()->markerSizeMm())));
     }
 };
 
