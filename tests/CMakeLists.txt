@@ -77,3 +77,12 @@ if(ITK_FOUND)
     target_compile_options(test_itkref PRIVATE -fno-sanitize=pointer-overflow)
   endif()
 endif()
+
+# The install rules (README: "To install after a build"), into a temporary prefix.
+add_test(NAME install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh)
+set(_with_gui 0)
+if(TARGET vcnav)
+  set(_with_gui 1)
+endif()
+set_tests_properties(install PROPERTIES LABELS integration TIMEOUT 300
+  ENVIRONMENT "VCNAV_BUILD_DIR=${CMAKE_BINARY_DIR};VCNAV_WITH_GUI=${_with_gui}")
