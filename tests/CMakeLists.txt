@@ -85,4 +85,4 @@ if(TARGET vcnav)
   set(_with_gui 1)
 endif()
 set_tests_properties(install PROPERTIES LABELS integration TIMEOUT 300
-  ENVIRONMENT "VCNAV_BUILD_DIR=${CMAKE_BINARY_DIR};VCNAV_WITH_GUI=${_with_gui}")
+  ENVIRONMENT "VCNAV_BUILD_DIR=${CMAKE_BINARY_DIR};VCNAV_WITH_GUI=${_with_gui};VCNAV_CMAKE=${CMAKE_COMMAND}")

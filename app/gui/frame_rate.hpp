@@ -24,9 +24,14 @@ public:
         times_.push_back(tNs);
         while (times_.size() > kFrames || tNs - times_.front() > kWindowNs) times_.pop_front();
     }
-    // Frames per second over the kept frames (see frameAt); 0 before any two frames.
+    // Frames per second over the kept frames (see frameAt) once they are at least kMinFrames
+    // over kMinSpanNs (two frames of one pass of the event loop alone would read thousands);
+    // before that the last window's rate, 0 at first. A still spell shorter than the window
+    // counts in it: 10 frames and then 1.9 s of rest read about 4.5 fps, the rate shown.
+    static constexpr std::size_t kMinFrames = 5;
+    static constexpr std::int64_t kMinSpanNs = 250'000'000;
     [[nodiscard]] double fps() const {
-        if (times_.size() < 2 || times_.back() <= times_.front()) return last_;
+        if (times_.size() < kMinFrames || times_.back() - times_.front() < kMinSpanNs) return last_;
         return static_cast<double>(times_.size() - 1) * 1e9 / static_cast<double>(times_.back() - times_.front());
     }
 

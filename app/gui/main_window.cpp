@@ -148,13 +148,17 @@ void MainWindow::buildActions() {
               [&fl] { fl.startAutopilot(Autopilot::Antegrade); });
     addAction(flight, "autopilotRetrograde", tr("Autopilot &retrograde (caecum to rectum)"), QKeySequence(tr("F6")),
               [&fl] { fl.startAutopilot(Autopilot::Retrograde); });
-    addAction(flight, "continueSegment", tr("Continue in the &next segment (past a collapsed part)"),
-              QKeySequence(Qt::Key_N), [this, &fl] {
-                  if (!fl.continueInNextSegment())
-                      statusBar()->showMessage(tr("No next segment to continue in: the autopilot has not stopped "
-                                                  "before a part too narrow to pass"),
-                                               5000);
-              });
+    QAction* next = addAction(flight, "continueSegment", tr("Continue in the &next segment (past a collapsed part)"),
+                              QKeySequence(Qt::Key_N), [this, &fl] {
+                                  if (fl.continueInNextSegment()) return;
+                                  statusBar()->showMessage(
+                                      fl.mode() == FlightController::Mode::Playback
+                                          ? tr("No next segment to continue in during playback")
+                                          : tr("No next segment to continue in: the autopilot has not stopped "
+                                               "here before a part too narrow to pass"),
+                                      5000);
+                              });
+    next->setAutoRepeat(false); // a held N says it once
     addAction(flight, "goStart", tr("Go to the &start"), QKeySequence(Qt::Key_Home),
               [&fl] { fl.goToStart(Autopilot::Antegrade); });
     addAction(flight, "goEnd", tr("Go to the &end"), QKeySequence(Qt::Key_End),

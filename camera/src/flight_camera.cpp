@@ -76,6 +76,8 @@ FlightCamera::Placement FlightCamera::place(CameraPose pose) {
     orientation_ = orientationOf(pose);
     resetMotion();
     noteClearance();
+    // Moved elsewhere after a stop: the stop (and continueInNextSegment's offer) no longer holds.
+    if (state_ != AutopilotState::Flying) stop_ = StopInfo{};
     if (onSubstep) onSubstep(position_);
     return pl;
 }
@@ -133,8 +135,11 @@ void FlightCamera::setManual() {
 }
 
 bool FlightCamera::continueInNextSegment() {
+    // Off: the stop handed to the user, who is still in the segment it blocked (a manual flight
+    // cannot leave it but by place(), which forgets the stop).
     const bool blocked = state_ == AutopilotState::Blocked ||
-                         (state_ == AutopilotState::Off && stop_.state == AutopilotState::Blocked);
+                         (state_ == AutopilotState::Off && stop_.state == AutopilotState::Blocked &&
+                          track_ && !track_->runs().empty() && track_->nearestRun(position_) == run_);
     if (!track_ || !blocked) return false;
     const bool ante = direction_ == Direction::Antegrade;
     if (ante ? run_ + 1 >= track_->runs().size() : run_ == 0) return false;

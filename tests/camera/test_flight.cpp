@@ -174,6 +174,15 @@ TEST(Autopilot, ContinuesInTheNextSegmentAfterTheStopWasHandedToTheUser) {
     again.startAutopilot(Direction::Antegrade, 20.0);
     again.setManual();
     EXPECT_FALSE(again.continueInNextSegment());
+    // Blocked, handed over, then moved elsewhere (a click in a view): the stop is forgotten.
+    FlightCamera moved(field, s.centerline, s.centerline.frames.front().pose);
+    moved.startAutopilotFromEnd(Direction::Antegrade, 20.0);
+    for (int f = 0; f < 60 * 30 && moved.autopilotState() == AutopilotState::Flying; ++f) moved.update(1.0 / 60.0, {});
+    ASSERT_EQ(moved.autopilotState(), AutopilotState::Blocked);
+    moved.setManual();
+    moved.place(s.centerline.frames.front().pose);
+    EXPECT_FALSE(moved.continueInNextSegment());
+    EXPECT_TRUE(moved.stop().message.empty());
 }
 
 TEST(Autopilot, FlyAutopilotReportsAndContinuesSegments) {

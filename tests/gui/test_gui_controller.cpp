@@ -221,8 +221,11 @@ private slots:
         t += 5'000'000'000;
         r.frameAt(t);
         QVERIFY2(r.fps() > 29.0 && r.fps() < 32.0, qPrintable(QString::number(r.fps())));
-        r.frameAt(t + 50'000'000);
-        QVERIFY2(std::abs(r.fps() - 20.0) < 0.01, qPrintable(QString::number(r.fps())));
+        // The new window's first frames: two 0.03 ms apart still show the last rate.
+        r.frameAt(t + 30'000);
+        QVERIFY2(r.fps() > 29.0 && r.fps() < 32.0, qPrintable(QString::number(r.fps())));
+        for (int i = 1; i <= 10; ++i) r.frameAt(t + 30'000 + i * 50'000'000);
+        QVERIFY2(std::abs(r.fps() - 11.0 / 0.50003) < 0.01, qPrintable(QString::number(r.fps())));
     }
 
     void openGood() {
@@ -439,6 +442,7 @@ private slots:
         QVERIFY(fl.clearanceMm() >= 2.0 - 1e-6);
         QVERIFY(waitFor([&] { return fl.mode() == FlightController::Mode::Manual; }, 20000));
         QVERIFY2(fl.stopMessage().find("too narrow") == std::string::npos, fl.stopMessage().c_str());
+        QVERIFY2(fl.stopMessage().find("arrived") != std::string::npos, fl.stopMessage().c_str());
         QVERIFY(!fl.canContinueInNextSegment());
         QVERIFY(!fl.continueInNextSegment());
     }

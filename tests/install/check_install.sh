@@ -2,13 +2,13 @@
 # cmake --install of the build tree into a temporary prefix: the executables, the desktop file
 # and the icon the README lists land where it says, and the installed vcnav-cli runs (its
 # presets and phantoms are compiled in). VCNAV_BUILD_DIR: the build tree; VCNAV_WITH_GUI=1 when
-# the GUI was built.
+# the GUI was built; VCNAV_CMAKE: the cmake that configured it.
 set -u
 build=${VCNAV_BUILD_DIR:?}
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-cmake --install "$build" --prefix "$T/p" >"$T/log" 2>&1 || fail "cmake --install: $(tail -5 "$T/log")"
+"${VCNAV_CMAKE:-cmake}" --install "$build" --prefix "$T/p" >"$T/log" 2>&1 || fail "cmake --install: $(tail -5 "$T/log")"
 [ -x "$T/p/bin/vcnav-cli" ] || fail "no bin/vcnav-cli"
 if [ "${VCNAV_WITH_GUI:-0}" = 1 ]; then
   [ -x "$T/p/bin/vcnav" ] || fail "no bin/vcnav"

@@ -114,9 +114,10 @@ public:
     void setSpeed(double speed);
     // Hands control to the user; the motion carries on from the current state (no jump).
     void setManual();
-    // After a Blocked stop (also when setManual came after it, as the GUI's stop does, and no
-    // autopilot was started since): jump to the start of the next passable run in the travel
-    // direction and fly on. False (nothing changes) if there is none.
+    // After a Blocked stop (also when setManual came after it, as the GUI's stop does, while the
+    // eye is still in the blocked run and neither an autopilot start nor place() came since):
+    // jump to the start of the next passable run in the travel direction and fly on. False
+    // (nothing changes) if there is none.
     bool continueInNextSegment();
 
     // Turns the travel frame at once by angles (a mouse drag, not a force): left (+) about up,
