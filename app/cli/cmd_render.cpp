@@ -99,8 +99,7 @@ int cmdRender(const ArgList& argv) {
     int frame = 0;
     CameraPose pose;
     std::optional<VolumeSource> src;
-    if (a.has("--series") && isPhantomSpec(a.positional()[0]))
-        throw UsageError("--series picks a series of a DICOM folder; a phantom has none");
+    refuseSeriesOfPhantom(a.positional()[0], a.has("--series")); // before a --path phantom is built
     if (byPath) {
         if (*a.value("--path") == "phantom") {
             if (!isPhantomSpec(a.positional()[0])) throw UsageError("--path phantom needs a phantom: VOLUME");

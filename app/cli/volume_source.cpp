@@ -106,9 +106,14 @@ VolumeSource loadVolumeSource(const std::string& spec) {
     return out;
 }
 
+void refuseSeriesOfPhantom(const std::string& spec, bool seriesGiven) {
+    if (seriesGiven && isPhantomSpec(spec))
+        throw UsageError("--series picks a series of a DICOM folder; a phantom has none");
+}
+
 io::LoadedVolume loadVolumeOrPhantom(const std::string& spec, const io::LoadOptions& options) {
     if (!isPhantomSpec(spec)) return io::loadVolume(spec, options);
-    if (options.seriesUid) throw UsageError("--series picks a series of a DICOM folder; a phantom has none");
+    refuseSeriesOfPhantom(spec, options.seriesUid.has_value());
     VolumeSource src = loadVolumeSource(spec);
     io::LoadedVolume l;
     l.volume = std::move(src.volume);

@@ -28,5 +28,7 @@ struct VolumeSource {
 // LoadedVolume (source the spec, format "phantom", its description as a note). A series UID
 // with a phantom is a UsageError.
 [[nodiscard]] io::LoadedVolume loadVolumeOrPhantom(const std::string& spec, const io::LoadOptions& options = {});
+// UsageError when a series UID is given with a phantom spec (it has no series).
+void refuseSeriesOfPhantom(const std::string& spec, bool seriesGiven);
 
 } // namespace vcnav::cli

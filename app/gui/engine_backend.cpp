@@ -86,11 +86,7 @@ public:
     std::string stopMessage() const override {
         return error_.empty() ? camera_.stop().message : error_;
     }
-    bool canContinueInNextSegment() const override {
-        const auto st = camera_.autopilotState();
-        return (st == camera::AutopilotState::Blocked || st == camera::AutopilotState::Off) &&
-               camera_.stop().state == camera::AutopilotState::Blocked && camera_.stop().hasNextSegment;
-    }
+    bool canContinueInNextSegment() const override { return camera_.canContinueInNextSegment(); }
     bool continueInNextSegment(double speed) override {
         bool ok = false;
         guard([&] {

@@ -134,15 +134,20 @@ void FlightCamera::setManual() {
     state_ = AutopilotState::Off;
 }
 
-bool FlightCamera::continueInNextSegment() {
+bool FlightCamera::canContinueInNextSegment() const {
+    if (!track_ || track_->runs().empty()) return false;
     // Off: the stop handed to the user, who is still in the segment it blocked (a manual flight
     // cannot leave it but by place(), which forgets the stop).
     const bool blocked = state_ == AutopilotState::Blocked ||
                          (state_ == AutopilotState::Off && stop_.state == AutopilotState::Blocked &&
-                          track_ && !track_->runs().empty() && track_->nearestRun(position_) == run_);
-    if (!track_ || !blocked) return false;
+                          track_->nearestRun(position_) == run_);
     const bool ante = direction_ == Direction::Antegrade;
-    if (ante ? run_ + 1 >= track_->runs().size() : run_ == 0) return false;
+    return blocked && (ante ? run_ + 1 < track_->runs().size() : run_ > 0);
+}
+
+bool FlightCamera::continueInNextSegment() {
+    if (!canContinueInNextSegment()) return false;
+    const bool ante = direction_ == Direction::Antegrade;
     const std::size_t next = ante ? run_ + 1 : run_ - 1;
     const auto& r = track_->runs()[next];
     const std::size_t i = ante ? r.first : r.last;

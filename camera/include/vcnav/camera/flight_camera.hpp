@@ -119,6 +119,8 @@ public:
     // jump to the start of the next passable run in the travel direction and fly on. False
     // (nothing changes) if there is none.
     bool continueInNextSegment();
+    // Would continueInNextSegment go on now?
+    [[nodiscard]] bool canContinueInNextSegment() const;
 
     // Turns the travel frame at once by angles (a mouse drag, not a force): left (+) about up,
     // up (+) about right. The eye does not move, so the clearance is unaffected.
