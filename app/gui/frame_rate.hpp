@@ -1,8 +1,9 @@
 #pragma once
 // The frame rate the status bar shows: frames displayed over the time they took, across the
-// last kFrames frames within the last kWindowNs. It replaced an exponential average of single
-// intervals, which two results delivered in one pass of the event loop (0.03 ms apart) drove to
-// thousands of fps (seen as "7764.4 fps" after the autopilot stopped on the abdomen CT).
+// last kFrames frames within the last kWindowNs (see fps() for a window just begun). It
+// replaced an exponential average of single intervals, which one very short interval (two
+// results delivered close together; about 0.03 ms gives it) drove to thousands of fps (seen as
+// "7764.4 fps" after the autopilot stopped on the abdomen CT).
 #include <cstdint>
 #include <deque>
 
@@ -14,8 +15,8 @@ public:
     static constexpr std::int64_t kWindowNs = 2'000'000'000;
 
     // A frame displayed at t (nanoseconds, any monotonic clock). After a pause longer than the
-    // window (a still camera renders nothing) a new window begins, and until it holds two
-    // frames fps() keeps the last window's rate.
+    // window (a still camera renders nothing) a new window begins; fps() keeps the last
+    // window's rate until the new one holds enough frames.
     void frameAt(std::int64_t tNs) {
         if (!times_.empty() && tNs - times_.back() > kWindowNs) {
             last_ = fps();

@@ -406,9 +406,9 @@ void StudyCache::prune() const {
     // QSaveFile's temporaries ("<entry>.vcnavcache.XXXXXX", hundreds of MB each) left by a vcnav
     // that was killed or crashed while storing: nothing else would ever remove them. (Where the
     // file system has O_TMPFILE, as ext4 and tmpfs do, Qt's temporary has no name and vanishes
-    // with the process; NFS homes have none.) A writer
-    // still at work (this vcnav's other thread, or another vcnav) keeps its temporary's
-    // modification time fresh; one untouched for ten minutes has been abandoned.
+    // with the process; NFS homes have none.) A writer still at work (this vcnav's other thread,
+    // or another vcnav) keeps its temporary's modification time fresh; one untouched for ten
+    // minutes has been abandoned.
     const QDateTime cutoff = QDateTime::currentDateTimeUtc().addSecs(-600);
     for (const QFileInfo& f : dir.entryInfoList({QStringLiteral("*.vcnavcache.*")}, QDir::Files | QDir::Hidden))
         if (f.lastModified().toUTC() < cutoff) QFile::remove(f.absoluteFilePath());

@@ -43,10 +43,9 @@ fs::path identity(const fs::path& p) {
 
 // The temporaries that exist now (removeTemporariesOnSignals): registered from just before
 // they are created until they are renamed into place or removed. `mutex` is also held while a
-// temporary is created or renamed (writeFileAtomic, stageFolder, commit) and while
-// writeViaTemporary's writer writes it by name, so that the
-// signal thread, which takes it and keeps it, removes them between those steps and nothing is
-// made or moved after its pass (a staged folder is not written into while it is removed).
+// temporary is created or renamed (writeFileAtomic, stageFolder, commit), so that the signal
+// thread, which takes it and keeps it, removes them between those steps and nothing is made or
+// moved after its pass (a staged folder is not written into while it is removed).
 // Recursive: a writer's temporary is made inside a staged folder's life. Never destroyed (a
 // signal during exit, or a thread still writing, must not find it gone).
 struct Temporaries {
@@ -123,27 +122,6 @@ void checkFileTarget(const fs::path& path) {
     if (fs::is_directory(path, ec)) throw FileError("cannot write " + path.string() + ": it is a folder");
 }
 
-void writeViaTemporary(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {
-    checkFileTarget(path);
-    const auto lock = lockTemporaries();
-    const TemporaryFile guard(temporaryNameFor(path));
-    const fs::path& tmp = guard.path;
-    std::error_code ec;
-    try {
-        write(tmp);
-    } catch (...) {
-        fs::remove(tmp, ec);
-        throw;
-    }
-    fsyncPath(tmp);
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        throw FileError("cannot write " + path.string() + ": " + ec.message());
-    }
-    fsyncPath(folderOf(path));
-}
-
 void writeAllOrThrow(int fd, std::string_view bytes, const fs::path& target) {
     std::size_t done = 0;
     while (done < bytes.size()) {
@@ -166,8 +144,6 @@ void writeFileAtomic(const fs::path& path, std::initializer_list<std::string_vie
     // screenshot behind a worker's recovery copy; found by a review). A pass during the write
     // removes the temporary under the open descriptor: the write goes on into an unlinked file,
     // and the rename then waits for the lock, which the signal thread never gives back.
-    // (writeViaTemporary keeps the lock throughout: its writers name the file themselves and may
-    // create it again after a pass.)
     const TemporaryFile guard(temporaryNameFor(path));
     const fs::path& tmp = guard.path;
     int fd = -1, openErrno = 0;

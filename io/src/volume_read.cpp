@@ -516,18 +516,19 @@ LoadedVolume readVolume(const fs::path& path, const LoadOptions& options) {
     // Before anything opens it: a FIFO (or a device) would block the DICOM magic's read for good.
     if (!fs::is_regular_file(st)) throw FileError("cannot read " + path.string() + ": not a regular file");
     const std::string ext = detail::lowerExtension(path);
+    const char* itkFormat = ext == ".mha" || ext == ".mhd"    ? "mha"
+                            : ext == ".nrrd" || ext == ".nhdr" ? "nrrd"
+                            : ext == ".nii" || ext == ".nii.gz" ? "nifti"
+                                                                 : nullptr;
+    // (A file that names its format by its extension is not read for the DICOM magic.)
+    const bool dicom = !itkFormat && (ext == ".dcm" || ext == ".dicom" || detail::isDicomFile(path));
     // A series UID names one of a DICOM folder's series; on any other format it would be
     // ignored, and the reader would not know that the volume shown is not the one asked for.
-    // (The known extensions first: the magic is not read from a file that names its format.)
-    const bool otherFormat = ext == ".mha" || ext == ".mhd" || ext == ".nrrd" || ext == ".nhdr" || ext == ".nii" ||
-                             ext == ".nii.gz";
-    if (options.seriesUid && (otherFormat || !(ext == ".dcm" || ext == ".dicom" || detail::isDicomFile(path))))
+    if (options.seriesUid && !dicom)
         throw FormatError(path.string() + ": --series " + *options.seriesUid +
                           " picks a series of a DICOM folder, and this is not DICOM");
-    if (ext == ".mha" || ext == ".mhd") return detail::loadItkVolume(path, "mha");
-    if (ext == ".nrrd" || ext == ".nhdr") return detail::loadItkVolume(path, "nrrd");
-    if (ext == ".nii" || ext == ".nii.gz") return detail::loadItkVolume(path, "nifti");
-    if (ext == ".dcm" || ext == ".dicom" || detail::isDicomFile(path)) return detail::loadDicomFile(path, options);
+    if (itkFormat) return detail::loadItkVolume(path, itkFormat);
+    if (dicom) return detail::loadDicomFile(path, options);
     // Raw data with a JSON sidecar: X.raw + X.raw.json, or X.json.
     fs::path sidecar = path;
     sidecar += ".json";

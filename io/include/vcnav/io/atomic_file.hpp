@@ -21,12 +21,6 @@ void writeFileAtomic(const std::filesystem::path& path, std::initializer_list<st
 // FileError "cannot write <target>: <reason>" when a write fails (ENOSPC, EFBIG, EIO, ...).
 void writeAllOrThrow(int fd, std::string_view bytes, const std::filesystem::path& target);
 
-// Calls write(tmpPath) to produce the file under a temporary name in the target's folder,
-// then renames it over path. If write throws, the temporary file is removed and the exception
-// propagates; the target is untouched. Used for writers (ITK's) that insist on a file name.
-void writeViaTemporary(const std::filesystem::path& path,
-                       const std::function<void(const std::filesystem::path& tmp)>& write);
-
 // FileError unless a file can be created at path: its folder exists and path is not a folder.
 void checkFileTarget(const std::filesystem::path& path);
 
