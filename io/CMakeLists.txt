@@ -18,8 +18,8 @@ target_include_directories(vcnav_io_formats PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 set_target_properties(vcnav_io_formats PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(vcnav_io_formats PUBLIC vcnav_engine PRIVATE nlohmann_json::nlohmann_json)
 vcnav_strict_warnings(vcnav_io_formats)
-if(VCNAV_BUILD_FUZZERS)
-  return() # the fuzzing build (clang) stops here: no ITK
+if(VCNAV_BUILD_FUZZERS OR VCNAV_TSAN)
+  return() # the fuzzing and ThreadSanitizer builds (clang) stop here: no ITK
 endif()
 
 find_package(ITK REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIOGDCM ITKIOMeta ITKIONRRD ITKIONIFTI

@@ -11,7 +11,7 @@ PACKAGES=(
   libglm-dev nlohmann-json3-dev libpng-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   xvfb xauth jq python3
-  clang libclang-rt-14-dev libomp-dev
+  clang libclang-rt-14-dev libomp-dev libomp-14-dev
 )
 
 missing=()

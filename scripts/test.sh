@@ -2,11 +2,13 @@
 # The README's test command: install dependencies, configure (Release), build with Ninja and
 # run the whole CTest suite (GUI tests under xvfb-run when there is no display), then the
 # reliability stages of issue 8: the unit and integration tests again under AddressSanitizer +
-# UndefinedBehaviorSanitizer (GCC), and the libFuzzer targets for a bounded time (clang).
+# UndefinedBehaviorSanitizer (GCC), the libFuzzer targets for a bounded time (clang), and the
+# engine's tests and io's threaded ones under ThreadSanitizer (clang, libomp with Archer).
 # Exits non-zero on any failure.
 #
 #   VCNAV_SKIP_SANITIZE=1  skip the sanitizer stage      VCNAV_SKIP_FUZZ=1  skip the fuzzers
 #   VCNAV_FUZZ_SECONDS=N   seconds per fuzzer (default 15)
+#   VCNAV_SKIP_TSAN=1      skip the ThreadSanitizer stage
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -42,5 +44,12 @@ if [ -z "${VCNAV_SKIP_FUZZ:-}" ]; then
   cmake --preset fuzz -DVCNAV_FUZZ_SECONDS="${VCNAV_FUZZ_SECONDS:-15}" >/dev/null
   cmake --build --preset fuzz -j "$JOBS"
   ctest --preset fuzz -j "$JOBS"
+fi
+
+if [ -z "${VCNAV_SKIP_TSAN:-}" ]; then
+  echo "== stage 4: the engine's tests and io's threaded tests under ThreadSanitizer"
+  cmake --preset tsan >/dev/null
+  cmake --build --preset tsan -j "$JOBS"
+  ctest --preset tsan -j "$JOBS"
 fi
 echo "== all stages passed"

@@ -16,7 +16,7 @@ namespace {
 Mask blobLumen(const Grid& g, std::mt19937_64& rng, glm::dvec3 lo, glm::dvec3 hi, GridVariant v) {
     std::uniform_real_distribution<double> u(0.0, 1.0);
     std::vector<glm::dvec3> pts;
-    for (int b = 0; b < 6; ++b) pts.push_back(test::boxToWorld(v, lo + (hi - lo) * glm::dvec3(u(rng), u(rng), u(rng))));
+    for (int b = 0; b < 6; ++b) pts.push_back(test::boxToWorld(v, lo + (hi - lo) * glm::dvec3{u(rng), u(rng), u(rng)}));
     return test::tubeLumen(g, pts, [&](std::size_t) { return 3.0 + 3.0 * u(rng); });
 }
 
@@ -33,7 +33,7 @@ TEST_P(ClearanceBounds, LowerBoundBelowExactAndSafeStepKeepsClearance) {
     std::uniform_real_distribution<double> u(0.0, 1.0);
     int validPoints = 0;
     for (int trial = 0; trial < 20000; ++trial) {
-        const glm::dvec3 p = test::boxToWorld(v, lo + (hi - lo) * glm::dvec3(u(rng), u(rng), u(rng)));
+        const glm::dvec3 p = test::boxToWorld(v, lo + (hi - lo) * glm::dvec3{u(rng), u(rng), u(rng)});
         const ClearanceSample s = field.sample(p);
         const double exact = test::exactWallDistanceBelow(lumen, p, 40.0);
         ASSERT_LE(s.lowerBound, exact + 1e-9) << "trial " << trial;
@@ -42,7 +42,7 @@ TEST_P(ClearanceBounds, LowerBoundBelowExactAndSafeStepKeepsClearance) {
         ++validPoints;
         // Walk the full safe step in a random direction: every point of it keeps the rule.
         const double step = field.safeStep(p);
-        glm::dvec3 dir(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+        glm::dvec3 dir{u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5};
         dir = glm::normalize(dir);
         for (int k = 1; k <= 8; ++k) {
             const glm::dvec3 q = p + dir * (step * k / 8.0);

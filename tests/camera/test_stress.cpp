@@ -60,12 +60,12 @@ SessionResult runSession(const StressScene& s, const ClearanceField& field, std:
     // Half the sessions start anywhere in the volume (often inside the wall).
     if (seed % 2 == 0) {
         const Grid& g = s.grid;
-        start.eye = g.indexToWorld(glm::dvec3(u(rng) * (g.dim(0) - 1), u(rng) * (g.dim(1) - 1), u(rng) * (g.dim(2) - 1)));
+        start.eye = g.indexToWorld(glm::dvec3{u(rng) * (g.dim(0) - 1), u(rng) * (g.dim(1) - 1), u(rng) * (g.dim(2) - 1)});
     } else {
         start.eye = s.curve[static_cast<std::size_t>(u(rng) * static_cast<double>(s.curve.size() - 1))];
     }
-    start.forward = glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
-    start.up = glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+    start.forward = glm::dvec3{u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5};
+    start.up = glm::dvec3{u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5};
     FlightCamera cam(field, s.centerline, start, params);
     // The rule is local (DESIGN.md sec. 2): two voxel widths of the cell the eye is in.
     bool substepOk = true;
@@ -94,9 +94,10 @@ SessionResult runSession(const StressScene& s, const ClearanceField& field, std:
             c.push = u(rng) < 0.5 ? glm::dvec3(0.0) : glm::dvec3(in(), in(), in()) * 2000.0;
             if (u(rng) < 0.02) c.thrust = NAN;
             const double m = u(rng);
-            if (m < 0.3)
-                cam.startAutopilot(u(rng) < 0.5 ? Direction::Antegrade : Direction::Retrograde, 5.0 + 150.0 * u(rng));
-            else if (m < 0.5)
+            if (m < 0.3) {
+                const Direction dir = u(rng) < 0.5 ? Direction::Antegrade : Direction::Retrograde;
+                cam.startAutopilot(dir, 5.0 + 150.0 * u(rng));
+            } else if (m < 0.5)
                 cam.setManual();
             else if (m < 0.52)
                 (void)cam.continueInNextSegment();

@@ -21,7 +21,7 @@ struct TestScene {
 
 inline glm::dmat3 randomRotation(std::mt19937& rng) {
     std::normal_distribution<double> n(0.0, 1.0);
-    glm::dvec3 a(n(rng), n(rng), n(rng)), b(n(rng), n(rng), n(rng));
+    glm::dvec3 a{n(rng), n(rng), n(rng)}, b{n(rng), n(rng), n(rng)};
     a = glm::normalize(a);
     b = glm::normalize(b - glm::dot(a, b) * a);
     return glm::dmat3(a, b, glm::cross(a, b));
@@ -29,13 +29,13 @@ inline glm::dmat3 randomRotation(std::mt19937& rng) {
 
 inline Grid randomGrid(std::mt19937& rng, Kind kind, std::array<int, 3> dims, bool rotate) {
     std::uniform_real_distribution<double> u(0.0, 1.0);
-    const glm::dvec3 origin(-500.0 + 40.0 * u(rng), -500.0 + 40.0 * u(rng), -200.0 * u(rng));
+    const glm::dvec3 origin{-500.0 + 40.0 * u(rng), -500.0 + 40.0 * u(rng), -200.0 * u(rng)};
     const glm::dmat3 dir = rotate ? randomRotation(rng) : glm::dmat3(1.0);
     if (kind == Kind::Cubic) return Grid::uniform(dims, glm::dvec3(0.5 + 1.5 * u(rng)), origin, dir);
     if (kind == Kind::Regular) {
         // Anisotropy up to 1:5.
         const double s = 0.4 + 0.6 * u(rng);
-        glm::dvec3 sp(s, s * (1.0 + 4.0 * u(rng)), s * (1.0 + 4.0 * u(rng)));
+        glm::dvec3 sp{s, s * (1.0 + 4.0 * u(rng)), s * (1.0 + 4.0 * u(rng))};
         return Grid::uniform(dims, sp, origin, dir);
     }
     std::array<std::vector<double>, 3> c;
@@ -57,7 +57,7 @@ inline std::unique_ptr<Volume> randomVolume(std::mt19937& rng, const Grid& g) {
     const int blobs = 1 + static_cast<int>(u(rng) * 5);
     std::vector<std::pair<glm::dvec3, double>> b;
     for (int q = 0; q < blobs; ++q) {
-        glm::dvec3 c(u(rng) * ext.x, u(rng) * ext.y, u(rng) * ext.z);
+        glm::dvec3 c{u(rng) * ext.x, u(rng) * ext.y, u(rng) * ext.z};
         const double r = (0.08 + 0.25 * u(rng)) * std::max({ext.x, ext.y, ext.z});
         b.emplace_back(c, r);
     }
@@ -99,6 +99,17 @@ inline TestScene makeScene(std::unique_ptr<Volume> v, TransferFunction tf) {
     s.tf = std::move(tf);
     s.distance = std::make_unique<FloatField>(computeRenderDistance(*s.volume, s.tf));
     return s;
+}
+
+// A random volume on g, then a transfer function from makeTf(rng), drawn in that order. (The
+// order of a call's arguments is unspecified, and GCC and clang differ: every draw from rng in
+// these tests is sequenced, by statements or braced lists, so that both compilers make the same
+// scenes; the ThreadSanitizer stage builds the engine's tests with clang.)
+template <class MakeTf = TransferFunction (*)(std::mt19937&)>
+inline TestScene randomScene(std::mt19937& rng, const Grid& g, MakeTf makeTf = &randomTf) {
+    std::unique_ptr<Volume> v = randomVolume(rng, g);
+    TransferFunction tf = makeTf(rng);
+    return makeScene(std::move(v), std::move(tf));
 }
 
 // A wavy tube (the colon's lumen in miniature): air inside, a soft-tissue wall with a

@@ -47,7 +47,9 @@ TEST(DistanceTransform, ExactOnRandomMasksWithIntegerSpacings) {
     std::mt19937 rng(7);
     for (int trial = 0; trial < 20; ++trial) {
         std::uniform_int_distribution<int> dim(1, 12), sp(1, 3);
-        const Grid g = Grid::uniform({dim(rng), dim(rng), dim(rng)}, glm::dvec3(sp(rng), sp(rng), sp(rng)));
+        const std::array<int, 3> dims{dim(rng), dim(rng), dim(rng)};
+        const glm::dvec3 spacing{sp(rng), sp(rng), sp(rng)};
+        const Grid g = Grid::uniform(dims, spacing);
         Mask m(g);
         std::bernoulli_distribution on(trial % 2 ? 0.02 : 0.2);
         for (auto& v : m.values()) v = on(rng) ? 1 : 0;
@@ -80,7 +82,9 @@ TEST(DistanceTransform, ExactAcrossLineBlocks) {
     std::mt19937 rng(3);
     for (int trial = 0; trial < 6; ++trial) {
         std::uniform_int_distribution<int> dim(17, 37), sp(1, 2);
-        const Grid g = Grid::uniform({dim(rng), dim(rng) / 2, dim(rng) / 3}, glm::dvec3(sp(rng), sp(rng), sp(rng)));
+        const std::array<int, 3> dims{dim(rng), dim(rng) / 2, dim(rng) / 3};
+        const glm::dvec3 spacing{sp(rng), sp(rng), sp(rng)};
+        const Grid g = Grid::uniform(dims, spacing);
         Mask m(g);
         std::bernoulli_distribution on(trial % 3 == 0 ? 0.001 : trial % 3 == 1 ? 0.01 : 0.5);
         for (auto& v : m.values()) v = on(rng) ? 1 : 0;

@@ -24,14 +24,14 @@ ViewParams randomView(std::mt19937& rng, const Grid& g, bool inside, int w, int 
     v.fovDeg = 10.0 + 140.0 * u(rng);
     const glm::dvec3 centre = g.localToWorld(0.5 * ext);
     if (inside) {
-        v.pose.eye = g.localToWorld(glm::dvec3(u(rng) * ext.x, u(rng) * ext.y, u(rng) * ext.z));
-        v.pose.forward = glm::dvec3(n(rng), n(rng), n(rng));
+        v.pose.eye = g.localToWorld(glm::dvec3{u(rng) * ext.x, u(rng) * ext.y, u(rng) * ext.z});
+        v.pose.forward = glm::dvec3{n(rng), n(rng), n(rng)};
     } else {
-        const glm::dvec3 dir = glm::normalize(glm::dvec3(n(rng), n(rng), n(rng)));
+        const glm::dvec3 dir = glm::normalize(glm::dvec3{n(rng), n(rng), n(rng)});
         v.pose.eye = centre + dir * (glm::length(ext) * (0.6 + 1.5 * u(rng)));
-        v.pose.forward = centre - v.pose.eye + glm::dvec3(n(rng), n(rng), n(rng)) * (0.2 * glm::length(ext));
+        v.pose.forward = centre - v.pose.eye + glm::dvec3{n(rng), n(rng), n(rng)} * (0.2 * glm::length(ext));
     }
-    v.pose.up = glm::dvec3(n(rng), n(rng), n(rng));
+    v.pose.up = glm::dvec3{n(rng), n(rng), n(rng)};
     return v;
 }
 
@@ -208,7 +208,7 @@ TEST(Renderer, DfbAndOracleBitIdenticalToPrcOnRandomScenes) {
         std::array<int, 3> dims{6 + static_cast<int>(u(rng) * 18), 6 + static_cast<int>(u(rng) * 18),
                                  5 + static_cast<int>(u(rng) * 14)};
         const Grid g = randomGrid(rng, kind, dims, trial % 4 == 3);
-        TestScene ts = makeScene(randomVolume(rng, g), randomTf(rng));
+        TestScene ts = randomScene(rng, g);
         Renderer prc(ts.scene()), dfb(ts.scene()), oracle(ts.scene());
         double minGap = 1e9;
         for (int a = 0; a < 3; ++a) minGap = std::min(minGap, g.minGap(a));
@@ -271,7 +271,7 @@ TEST(Renderer, FirstHitDepthMatchesExhaustiveSampler) {
     for (int trial = 0; trial < 12; ++trial) {
         const Kind kind = static_cast<Kind>(trial % 3);
         const Grid g = randomGrid(rng, kind, {14, 12, 10}, trial % 2 == 1);
-        TestScene ts = makeScene(randomVolume(rng, g), randomTf(rng));
+        TestScene ts = randomScene(rng, g);
         Renderer r(ts.scene());
         const double step = 0.3 + 0.5 * u(rng);
         const ViewParams v = randomView(rng, g, trial % 3 != 0, 20, 16);
@@ -311,7 +311,7 @@ TEST(Renderer, ShadingMatchesAnIndependentReference) {
     for (int trial = 0; trial < 12; ++trial) {
         const Kind kind = static_cast<Kind>(trial % 3);
         const Grid g = randomGrid(rng, kind, {14, 12, 10}, trial % 2 == 1);
-        TestScene ts = makeScene(randomVolume(rng, g), wholeHuTf(rng));
+        TestScene ts = randomScene(rng, g, wholeHuTf);
         Renderer r(ts.scene());
         const RenderSettings s = settingsFor(RenderMode::PRC, 0.3 + 0.5 * u(rng), 2);
         const ViewParams v = randomView(rng, g, trial % 3 != 0, 24, 20);
@@ -334,7 +334,9 @@ TEST(Renderer, ShadingMatchesAnIndependentReference) {
                 }
             }
     }
-    EXPECT_GT(shaded, channels / 4 / 4) << "the views must shade enough pixels";
+    // Enough shaded pixels for the comparison to mean something: 1274 of the 5760 at this seed
+    // (the scenes drawn in the order renderer_test_util.hpp fixes; the 0.84 mutation below fails).
+    EXPECT_GT(shaded, 1000u) << "the views must shade enough pixels";
     // Measured at b5f23c0: every channel equal (worst 0); a light weight of 0.84 instead of 0.85
     // in shadeComposite puts 0.19% of the channels two levels off, which this fails.
     EXPECT_GE(close, channels * 999 / 1000) << "worst difference " << worst;
@@ -343,7 +345,7 @@ TEST(Renderer, ShadingMatchesAnIndependentReference) {
 TEST(Renderer, SameImageForAnyThreadCountAndTileSize) {
     std::mt19937 rng(11);
     const Grid g = randomGrid(rng, Kind::Rectilinear, {20, 18, 16}, false);
-    TestScene ts = makeScene(randomVolume(rng, g), randomTf(rng));
+    TestScene ts = randomScene(rng, g);
     Renderer r(ts.scene());
     const ViewParams v = randomView(rng, g, true, 64, 48);
     for (RenderMode m : {RenderMode::PRC, RenderMode::DFB, RenderMode::ORACLE}) {
@@ -368,7 +370,7 @@ TEST(Renderer, SameImageForAnyThreadCountAndTileSize) {
 TEST(Renderer, KeptGradientsNeverCrossVolumesOrFrames) {
     std::mt19937 rng(23);
     const Grid g = randomGrid(rng, Kind::Cubic, {16, 14, 12}, false);
-    TestScene a = makeScene(randomVolume(rng, g), randomTf(rng));
+    TestScene a = randomScene(rng, g);
     auto vb = std::make_unique<Volume>(*a.volume);
     const auto& d = g.dims();
     for (int k = 0; k < d[2]; ++k)
@@ -400,7 +402,7 @@ TEST(Renderer, KeptGradientsNeverCrossVolumesOrFrames) {
 TEST(Renderer, CancelledRenderReturnsEarly) {
     std::mt19937 rng(5);
     const Grid g = randomGrid(rng, Kind::Cubic, {16, 16, 16}, false);
-    TestScene ts = makeScene(randomVolume(rng, g), randomTf(rng));
+    TestScene ts = randomScene(rng, g);
     Renderer r(ts.scene());
     std::atomic<bool> cancel{true};
     Frame f;
@@ -557,7 +559,7 @@ TEST(RendererNumerics, FieldOfViewExtremes) {
     for (double fov : {10.0, 45.0, 90.0, 120.0, 150.0}) {
         for (Kind kind : {Kind::Cubic, Kind::Regular, Kind::Rectilinear}) {
             const Grid g = randomGrid(rng, kind, {12, 11, 10}, false);
-            const TestScene ts = makeScene(randomVolume(rng, g), randomTf(rng));
+            const TestScene ts = randomScene(rng, g);
             ViewParams v = randomView(rng, g, true, 24, 18);
             v.fovDeg = fov;
             checkAllModes(ts, v, 0.3, "fov " + std::to_string(fov));
@@ -574,7 +576,7 @@ TEST(RendererNumerics, AnisotropyAndRectilinearGaps) {
                                          std::vector<double>{0, 0.5, 1, 6, 6.5, 11.5}};
     const Grid rect = Grid::rectilinear(c, glm::dvec3(-500.0, -500.0, -500.0));
     for (const Grid* g : {&aniso, &rect}) {
-        const TestScene ts = makeScene(randomVolume(rng, *g), randomTf(rng));
+        const TestScene ts = randomScene(rng, *g);
         for (int cam = 0; cam < 4; ++cam) checkAllModes(ts, randomView(rng, *g, cam < 2, 21, 19), 0.3, "grid");
     }
 }

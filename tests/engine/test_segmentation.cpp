@@ -44,8 +44,8 @@ SynthScene makeScene(const Grid& g, bool fluid, std::uint32_t seed = 1, bool sec
     s.tubeEnd = axis.back();
     std::vector<glm::dvec3> bubbles;
     for (int b = 0; b < 6; ++b)
-        bubbles.push_back(c + glm::dvec3(std::uniform_real_distribution<double>(-20, 20)(rng), 12.0,
-                                         std::uniform_real_distribution<double>(-20, 20)(rng)));
+        bubbles.push_back(c + glm::dvec3{std::uniform_real_distribution<double>(-20, 20)(rng), 12.0,
+                                         std::uniform_real_distribution<double>(-20, 20)(rng)});
     for (int k = 0; k < g.dim(2); ++k)
         for (int j = 0; j < g.dim(1); ++j)
             for (int i = 0; i < g.dim(0); ++i) {
