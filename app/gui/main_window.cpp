@@ -59,10 +59,7 @@ MainWindow::MainWindow(AppController& app, QWidget* parent) : QMainWindow(parent
     connect(&app_.flight(), &FlightController::playbackChanged, this, &MainWindow::refreshPlayback);
     connect(&app_.flight(), &FlightController::modeChanged, this, &MainWindow::refreshPlayback);
     connect(&app_.flight(), &FlightController::autopilotFinished, this, [this] {
-        const std::string why = app_.flight().stopMessage();
-        QString text = why.empty() ? tr("Autopilot: end of the centerline") : QString::fromStdString(why);
-        if (app_.flight().canContinueInNextSegment()) text += tr(" (N: continue in the next segment)");
-        statusBar()->showMessage(text, 15000);
+        showStatus(autopilotStopText(app_.flight().stopMessage(), app_.flight().canContinueInNextSegment()), 15000);
     });
     connect(&app_.flight(), &FlightController::recordingChanged, this, [this](bool on) {
         recordAction_->setChecked(on);
@@ -72,16 +69,16 @@ MainWindow::MainWindow(AppController& app, QWidget* parent) : QMainWindow(parent
         statusBar()->clearMessage(); // "Saving ..." or "Reading ..." has ended
         showError(this, title, msg);
     });
-    const auto saved = [this](const QString& path) { statusBar()->showMessage(tr("Saved %1").arg(path), 5000); };
+    const auto saved = [this](const QString& path) { showStatus(tr("Saved %1").arg(path), 5000); };
     connect(&app_, &AppController::screenshotSaved, this, saved);
     connect(&app_, &AppController::recordingSaved, this, saved);
     connect(&app_, &AppController::pathOpened, this, [this](const QString& path) {
-        statusBar()->showMessage(tr("Playing %1").arg(QFileInfo(path).fileName()), 5000);
+        showStatus(tr("Playing %1").arg(QFileInfo(path).fileName()), 5000);
     });
     connect(&app_, &AppController::statusMessage, this,
-            [this](const QString& message) { statusBar()->showMessage(message, 8000); });
+            [this](const QString& message) { showStatus(message, 8000); });
     connect(&app_, &AppController::openCancelled, this,
-            [this] { statusBar()->showMessage(tr("Opening cancelled"), 5000); });
+            [this] { showStatus(tr("Opening cancelled"), 5000); });
     connect(&app_, &AppController::seriesChoice, this, &MainWindow::onSeriesChoice);
     connect(&app_, &AppController::busyChanged, this, [this](bool busy) {
         progress_->setVisible(busy);
@@ -151,7 +148,7 @@ void MainWindow::buildActions() {
     QAction* next = addAction(flight, "continueSegment", tr("Continue in the &next segment (past a collapsed part)"),
                               QKeySequence(Qt::Key_N), [this, &fl] {
                                   if (fl.continueInNextSegment()) return;
-                                  statusBar()->showMessage(
+                                  showStatus(
                                       fl.mode() == FlightController::Mode::Playback
                                           ? tr("No next segment to continue in during playback")
                                           : tr("No next segment to continue in: the autopilot has not stopped "
@@ -182,7 +179,7 @@ void MainWindow::buildActions() {
     addAction(play, "playRecording", tr("Play the &recording"), QKeySequence(tr("Ctrl+R")), [this, &fl] {
         if (fl.recording()) fl.stopRecording();
         if (fl.recorded().frames.empty()) {
-            statusBar()->showMessage(tr("Nothing recorded yet (R starts recording)"), 5000);
+            showStatus(tr("Nothing recorded yet (R starts recording)"), 5000);
             return;
         }
         fl.loadPlayback(fl.recorded());
@@ -390,8 +387,10 @@ void MainWindow::buildStatusBar() {
         statusBar()->addPermanentWidget(l);
         return l;
     };
-    // A long message is cut where the permanent fields begin: the whole of it is the tooltip.
-    connect(statusBar(), &QStatusBar::messageChanged, statusBar(), &QWidget::setToolTip);
+    // The whole of a message cut by showStatus is the tooltip while it shows.
+    connect(statusBar(), &QStatusBar::messageChanged, statusBar(), [this](const QString& shown) {
+        if (shown.isEmpty()) statusBar()->setToolTip({});
+    });
     flightLabel_ = label(160);
     modeLabel_ = label(90);
     fpsLabel_ = label(150);
@@ -406,6 +405,26 @@ void MainWindow::buildStatusBar() {
     connect(cancel_, &QPushButton::clicked, &app_, &AppController::cancelOpen);
     statusBar()->addWidget(progress_);
     statusBar()->addWidget(cancel_);
+}
+
+void MainWindow::showStatus(const QString& text, int ms) {
+    QStatusBar* bar = statusBar();
+    // QStatusBar draws a message from x = 6 to 2 pixels short of the first permanent field
+    // shown (QStatusBarPrivate::messageRect); before the window is laid out, the bar's width.
+    int right = bar->width() - 12;
+    for (QLabel* l : {flightLabel_, modeLabel_, fpsLabel_, clearLabel_})
+        if (l && l->isVisible()) right = std::min(right, l->x() - 2);
+    const int room = right - 6;
+    const QString shown = room > 0 ? bar->fontMetrics().elidedText(text, Qt::ElideRight, room) : text;
+    bar->showMessage(shown, ms);
+    bar->setToolTip(text);
+}
+
+QString MainWindow::autopilotStopText(const std::string& why, bool canContinue) {
+    if (why.empty()) return tr("Autopilot: end of the centerline");
+    const QString reason = QString::fromStdString(why);
+    return canContinue ? tr("Autopilot stopped, N continues in the next segment: %1").arg(reason)
+                       : tr("Autopilot stopped: %1").arg(reason);
 }
 
 QString MainWindow::statusText() const {
@@ -466,7 +485,7 @@ void MainWindow::onStudyChanged() {
     for (MprView* m : mpr_) m->setStudy(study, image);
     overview_->setStudy(study, lumenSurface(study->pre.lumen));
     endo_->setPlaceholder(QString());
-    statusBar()->showMessage(study->fromCache ? tr("Opened %1 from the cache in %2 s").arg(study->title).arg(study->preprocessSeconds, 0, 'f', 1)
+    showStatus(study->fromCache ? tr("Opened %1 from the cache in %2 s").arg(study->title).arg(study->preprocessSeconds, 0, 'f', 1)
                                               : tr("Opened %1, preprocessed in %2 s").arg(study->title).arg(study->preprocessSeconds, 0, 'f', 1),
                              8000);
     refreshRecent();
@@ -495,7 +514,7 @@ void MainWindow::onSeriesChoice(const io::SeriesInfo& loaded, const std::vector<
     const QString pick = QInputDialog::getItem(this, tr("Choose a series"), tr("This folder holds several series:"),
                                                items, 0, false, &ok);
     if (!ok) {
-        statusBar()->showMessage(tr("Opening cancelled"), 5000);
+        showStatus(tr("Opening cancelled"), 5000);
         return;
     }
     const int i = static_cast<int>(items.indexOf(pick));
@@ -559,7 +578,7 @@ void MainWindow::saveWindowScreenshotDialog() {
     const QString f = QFileDialog::getSaveFileName(this, tr("Save the window"), QStringLiteral("vcnav-window.png"),
                                                    tr("PNG images (*.png)"));
     if (f.isEmpty()) return;
-    if (app_.saveImage(f, grab().toImage())) statusBar()->showMessage(tr("Saved %1").arg(f), 5000);
+    if (app_.saveImage(f, grab().toImage())) showStatus(tr("Saved %1").arg(f), 5000);
 }
 
 void MainWindow::saveRecordingDialog() {
@@ -573,7 +592,7 @@ void MainWindow::saveRecordingDialog() {
                                                    tr("Path files (*.json)"));
     if (f.isEmpty()) return;
     app_.saveRecording(f); // written in the background: recordingSaved or errorOccurred follow
-    statusBar()->showMessage(tr("Saving %1...").arg(f));
+    showStatus(tr("Saving %1...").arg(f), 0);
 }
 
 void MainWindow::openPathDialog() {
@@ -585,7 +604,7 @@ void MainWindow::openPathDialog() {
 void MainWindow::openPathFile(const QString& f) {
     // Read in the background (an hour's path file is 12 MB): pathOpened or errorOccurred follow.
     app_.openPath(f);
-    if (app_.pathOpening()) statusBar()->showMessage(tr("Reading %1...").arg(f));
+    if (app_.pathOpening()) showStatus(tr("Reading %1...").arg(f), 0);
 }
 
 void MainWindow::setEndoViewSize(QSize size) {

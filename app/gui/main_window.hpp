@@ -58,6 +58,14 @@ public:
     void openPathDialog();
     void openPathFile(const QString& file);
 
+    // A message in the status bar for ms milliseconds (0: until the next), cut with an ellipsis
+    // where the permanent fields begin (QStatusBar clips it mid-letter); the whole text is the
+    // status bar's tooltip while it shows.
+    void showStatus(const QString& text, int ms);
+    // The message shown when the autopilot stops: what to do next first (N continues in the
+    // next segment), then the camera's reason, which is long (positions in mm, the clearance).
+    [[nodiscard]] static QString autopilotStopText(const std::string& why, bool canContinue);
+
 protected:
     void closeEvent(QCloseEvent* e) override;
     void dragEnterEvent(QDragEnterEvent* e) override;

@@ -42,15 +42,17 @@ void moveTmpTo(std::uint8_t* row, int n, std::uint8_t dst, std::uint8_t tmp) {
         row[i] = static_cast<std::uint8_t>(((row[i] & tmp) ? (row[i] | dst) : (row[i] & ~dst)) & ~tmp);
 }
 
-// Box dilation of bit src into bit dst (Chebyshev radius r) inside [lo, hi], separable: three
-// passes of (2r+1)-wide ORs along x, y, z, each done on whole rows (vectorisable) and split
-// over the axis it does not read along, so no thread reads a row that another one writes.
-void dilateBit(Mask& m, std::uint8_t src, std::uint8_t dst, int r, Box lo, Box hi) {
+// Box dilation of bit src into bit dst (radius r[a] voxels along axis a) inside [lo, hi]: what
+// lies outside the box is not read. Separable: three passes of (2r[a]+1)-wide ORs along x, y,
+// z, each done on whole rows (vectorisable) and split over the axis it does not read along, so
+// no thread reads a row that another one writes.
+void dilateBit(Mask& m, std::uint8_t src, std::uint8_t dst, Box radius, Box lo, Box hi) {
     const auto& d = m.dims();
     const long nx = d[0], nxy = static_cast<long>(d[0]) * d[1];
     std::uint8_t* p = m.data();
     const int x0 = lo[0], w = hi[0] - lo[0] + 1;
     auto pass = [&](std::uint8_t from, std::uint8_t to, int axis) {
+        const int r = radius[static_cast<std::size_t>(axis)];
         const int par = axis == 2 ? 1 : 2, other = axis == 2 ? 2 : 1;
 #pragma omp parallel
         {
@@ -87,6 +89,7 @@ void dilateBit(Mask& m, std::uint8_t src, std::uint8_t dst, int r, Box lo, Box h
     for (int k = lo[2]; k <= hi[2]; ++k) // ... and kTmp becomes dst
         for (int j = lo[1]; j <= hi[1]; ++j) moveTmpTo(p + x0 + nx * j + nxy * k, w, dst, kTmp);
 }
+void dilateBit(Mask& m, std::uint8_t src, std::uint8_t dst, int r, Box lo, Box hi) { dilateBit(m, src, dst, Box{r, r, r}, lo, hi); }
 
 // Air connected to the border of its axial slice is outside the body. Done per 2-D slice, not
 // in 3-D: a rectal catheter or a gap in the body outline links the lumen to the outside in a
@@ -226,6 +229,36 @@ std::string worldText(glm::dvec3 p) {
     std::ostringstream s;
     s << p.x << "," << p.y << "," << p.z;
     return s.str();
+}
+
+// Per component of rs, the fraction of its voxels that lie within radiusMm, in their own axial
+// slice (a square of side 2 radiusMm: the in-plane box), of air outside the body (kOutside).
+// Uses bit kNearAir of work, which nothing reads after the candidates are made (step 3).
+std::vector<double> fractionBesideTheBody(Mask& work, const RunSet& rs, const std::vector<CompStats>& stats,
+                                          const Grid& g, int axial, double radiusMm) {
+    std::vector<double> out(static_cast<std::size_t>(rs.components), 0.0);
+    if (rs.components == 0 || !(radiusMm > 0.0)) return out;
+    const auto& d = g.dims();
+    Box radius{}, lo{1 << 30, 1 << 30, 1 << 30}, hi{-1, -1, -1};
+    for (std::size_t a = 0; a < 3; ++a)
+        radius[a] = static_cast<int>(a) == axial ? 0 : static_cast<int>(std::ceil(radiusMm / g.minGap(static_cast<int>(a)) - 1e-9));
+    for (const CompStats& c : stats)
+        for (std::size_t a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], std::max(0, c.lo[a] - radius[a]));
+            hi[a] = std::max(hi[a], std::min(d[a] - 1, c.hi[a] + radius[a]));
+        }
+    dilateBit(work, kOutside, kNearAir, radius, lo, hi);
+    std::vector<std::size_t> near(out.size(), 0);
+    const int ny = rs.dims[1];
+    for (long r = 0; r + 1 < static_cast<long>(rs.rowStart.size()); ++r) {
+        const int j = static_cast<int>(r % ny), k = static_cast<int>(r / ny);
+        const std::uint8_t* row = &work.at(0, j, k);
+        for (std::size_t q = rs.rowStart[static_cast<std::size_t>(r)]; q < rs.rowStart[static_cast<std::size_t>(r) + 1]; ++q)
+            for (int i = rs.x0[q]; i <= rs.x1[q]; ++i) near[static_cast<std::size_t>(rs.label[q])] += (row[i] & kNearAir) != 0;
+    }
+    for (std::size_t c = 0; c < out.size(); ++c)
+        out[c] = stats[c].voxels ? static_cast<double>(near[c]) / static_cast<double>(stats[c].voxels) : 0.0;
+    return out;
 }
 
 } // namespace
@@ -449,13 +482,28 @@ Segmentation segmentLumen(const Volume& ct, const SegmentationOptions& o, Volume
             if (!dup) picks.push_back({&cand, comp, describe(stats[static_cast<std::size_t>(comp)], meanAir(comp), why)});
         }
     } else {
+        const std::vector<double> besideBody = fractionBesideTheBody(work, cand, stats, g, axial, o.besideBodyMm);
+        int droppedBeside = 0;
+        double droppedBesideMl = 0.0;
         for (int c = 0; c < cand.components; ++c) {
             const CompStats& s = stats[static_cast<std::size_t>(c)];
             const double ml = static_cast<double>(s.voxels) * voxMm3 / 1000.0;
             if (ml < o.minComponentMl) continue;  // bubbles, noise
             if (lungLike(c)) continue;
             if (s.airVoxels == 0) continue; // fluid without air: not a lumen we can tell
+            if (besideBody[static_cast<std::size_t>(c)] > o.besideBodyMaxFraction) {
+                ++droppedBeside;
+                droppedBesideMl += ml;
+                continue;
+            }
             picks.push_back({&cand, c, describe(s, meanAir(c), "air")});
+        }
+        if (droppedBeside > 0) {
+            std::ostringstream note;
+            note.precision(3);
+            note << droppedBeside << " air pocket(s) beside the body left out (" << droppedBesideMl
+                 << " ml: most of each within " << o.besideBodyMm << " mm of the air outside)";
+            out.notes.push_back(note.str());
         }
         if (picks.empty()) {
             // No bowel-like air (e.g. a chest CT): the airway tree, the largest dark-air region.

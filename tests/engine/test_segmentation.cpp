@@ -116,6 +116,54 @@ TEST(Segmentation, KeepsTheTubeAndDiscardsLungsBubblesAndOutside) {
     EXPECT_EQ(seg.lumen.at(0, 0, 0), 0); // outside air
 }
 
+// Air between the patient's back and the table: closed off in every axial slice (the body lies
+// on the table on both sides of it), so inside the body by the slice rule, but along the outside.
+// The automatic rule leaves it out; a bowel loop 6 mm under the front skin (its near edge within
+// 10 mm of the outside, a fifth of it) stays, and a seed keeps the pocket.
+TEST(Segmentation, LeavesOutAirBetweenTheBackAndTheTable) {
+    const Grid g = Grid::uniform({90, 70, 40}, glm::dvec3(1.0), glm::dvec3(-45, -35, -20));
+    Volume ct(g, -1000);
+    Mask loop(g, 0), pocket(g, 0);
+    std::mt19937 rng(5);
+    std::normal_distribution<double> noise(0.0, 20.0);
+    for (int k = 0; k < g.dim(2); ++k)
+        for (int j = 0; j < g.dim(1); ++j)
+            for (int i = 0; i < g.dim(0); ++i) {
+                const glm::dvec3 p = g.indexToWorld(glm::dvec3(i, j, k));
+                double hu = -1000.0;
+                const double ex = p.x / 38.0, ey = p.y / 30.0;
+                const bool body = ex * ex + ey * ey < 1.0 && p.y < 24.0; // flat back on the table
+                if (body) hu = 40.0;
+                if (p.y >= 24.0 && p.y < 28.0 && std::abs(p.x) < 40.0) hu = 100.0; // the table top
+                if (body && p.y >= 21.0 && std::abs(p.x) < 14.0) { // a 3 mm gap under the back
+                    hu = -1000.0;
+                    pocket.at(i, j, k) = 1;
+                }
+                // A bowel loop along z, radius 7 mm, its edge 6 mm under the front skin (y = -30).
+                if (glm::length(glm::dvec2(p.x, p.y + 17.0)) < 7.0 && std::abs(p.z) < 17.0) {
+                    hu = -1000.0;
+                    loop.at(i, j, k) = 1;
+                }
+                ct.at(i, j, k) = static_cast<std::int16_t>(std::lround(hu + noise(rng)));
+            }
+    const Segmentation seg = segmentLumen(ct, {});
+    ASSERT_EQ(seg.components.size(), 1u);
+    EXPECT_GT(dice(seg.lumen, loop), 0.9);
+    EXPECT_EQ(overlap(seg.lumen, pocket), 0u);
+    ASSERT_EQ(seg.notes.size(), 1u);
+    EXPECT_NE(seg.notes[0].find("1 air pocket(s) beside the body left out"), std::string::npos) << seg.notes[0];
+    // Without the rule the pocket is kept as a second component (so the rule, not another test,
+    // left it out); a seed in it keeps it too.
+    SegmentationOptions off;
+    off.besideBodyMaxFraction = 1.0;
+    EXPECT_EQ(segmentLumen(ct, off).components.size(), 2u);
+    SegmentationOptions seeded;
+    seeded.seedsWorld = {glm::dvec3(0.0, 22.5, 0.0)};
+    const Segmentation kept = segmentLumen(ct, seeded);
+    ASSERT_EQ(kept.components.size(), 1u);
+    EXPECT_GT(dice(kept.lumen, pocket), 0.8) << kept.components[0].volumeMl << " ml kept";
+}
+
 TEST(Segmentation, SeedsSelectComponents) {
     const SynthScene s = makeScene(kGrid, false, 2, true);
     // Automatic: both tubes.

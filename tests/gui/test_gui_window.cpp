@@ -15,6 +15,8 @@
 #include <QDockWidget>
 #include <QFile>
 #include <QSignalSpy>
+#include <QStatusBar>
+#include <QLabel>
 #include <QSurfaceFormat>
 #include <QTemporaryDir>
 #include <QTest>
@@ -174,6 +176,40 @@ private slots:
         QVERIFY2(after.x < before.x - 1.0, qPrintable(QString("x %1 -> %2").arg(before.x).arg(after.x)));
         QVERIFY(std::abs(after.z - before.z) < 1.0); // stays in the slice
         QVERIFY(app.flight().clearanceMm() >= 2.0 - 1e-6);
+    }
+
+    void longStatusMessageIsElidedWithTheWholeAsTooltip() {
+        // The autopilot's stop message on the abdomen CT ran on under the permanent fields, cut
+        // mid-letter, and its hint (N continues) came last, unseen.
+        Shown shown;
+        QVERIFY(QTest::qWaitForWindowExposed(&shown.w));
+        MainWindow& w = shown.w;
+        const QString why = MainWindow::autopilotStopText(
+            "stopped at (3.5, -257.2, 272.4) mm, 1.2 mm along the centerline: the lumen ahead at (2.0, "
+            "-257.0, 274.2) mm is too narrow for the 6.0 mm clearance; the next segment can be continued",
+            true);
+        QVERIFY2(why.startsWith("Autopilot stopped, N continues in the next segment: stopped at"), qPrintable(why));
+        QVERIFY(MainWindow::autopilotStopText("x", false) == "Autopilot stopped: x");
+        QVERIFY(MainWindow::autopilotStopText("", true) == "Autopilot: end of the centerline");
+        QString text = why;
+        for (int i = 0; i < 4; ++i) text += " " + why; // longer than any screen
+        w.showStatus(text, 0);
+        QStatusBar* bar = w.statusBar();
+        const QString shownText = bar->currentMessage();
+        QVERIFY2(shownText.endsWith(QChar(0x2026)) && shownText.startsWith("Autopilot stopped, N continues"),
+                 qPrintable(shownText));
+        // It fits left of the first permanent field, and the tooltip holds all of it.
+        int right = bar->width();
+        for (QLabel* l : bar->findChildren<QLabel*>())
+            if (l->isVisible() && l->x() > 0) right = std::min(right, l->x());
+        QVERIFY2(bar->fontMetrics().horizontalAdvance(shownText) <= right - 8,
+                 qPrintable(QString("%1 px, room %2").arg(bar->fontMetrics().horizontalAdvance(shownText)).arg(right - 8)));
+        QCOMPARE(bar->toolTip(), text);
+        // A short one is shown whole; the tooltip goes with the message.
+        w.showStatus("Saved x.png", 0);
+        QCOMPARE(bar->currentMessage(), QString("Saved x.png"));
+        bar->clearMessage();
+        QVERIFY(bar->toolTip().isEmpty());
     }
 
     void overviewFramesTheLumen() {

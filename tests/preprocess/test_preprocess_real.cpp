@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdio>
 
@@ -46,7 +48,12 @@ TEST(PreprocessReal, AbdomenBowelGasFound) {
         std::printf("  %s %.1f ml mean %.0f HU\n", c.reason.c_str(), c.volumeMl, c.meanAirHu);
     ASSERT_GE(r.lumenComponents, 1);
     // Bowel gas found: most of what is kept lies in the colon, and the agreement is modest.
-    EXPECT_GT(static_cast<double>(inColon) / static_cast<double>(lumenN), 0.6);
+    // 95% at 2026-12-24 (89% before the air pockets under the back were left out: six of the
+    // 15 components, 23 ml, SegmentationOptions::besideBodyMm; the rest is small-bowel gas).
+    EXPECT_GT(static_cast<double>(inColon) / static_cast<double>(lumenN), 0.92);
+    EXPECT_TRUE(std::any_of(r.notes.begin(), r.notes.end(), [](const std::string& n) {
+        return n.find("6 air pocket(s) beside the body left out") != std::string::npos;
+    }));
     EXPECT_GT(d, 0.2);
     EXPECT_FALSE(r.centerline.frames.empty());
 }

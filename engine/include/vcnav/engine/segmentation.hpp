@@ -28,6 +28,17 @@ struct SegmentationOptions {
     // pockets of bowel gas have a high mean too (mostly edge) and are kept.
     double lungMeanHu = -885.0;
     double lungMinMl = 50.0;
+    // Air beside the body: the automatic rule leaves out a component with more than
+    // besideBodyMaxFraction of its voxels within besideBodyMm, in their axial slice, of the air
+    // outside the body. Air between the patient's back and the table, or in a skin fold, is
+    // closed off in every slice (so it counts as inside the body) but lies along the outside;
+    // bowel gas lies behind the abdominal wall, and where the colon runs close under it only a
+    // small part of the component does. Measured on the abdomen CT in ../shared/data (3 mm
+    // voxels): six pockets under the back (1.1 to 13.1 ml, 90-100% of their voxels within 10 mm
+    // of the outside) against no voxel of any bowel component (1.2 to 221 ml); 0 on the chest
+    // CT's trachea and the colon phantom (tests/preprocess). Seeds keep any component.
+    double besideBodyMm = 10.0;
+    double besideBodyMaxFraction = 0.5;
     // Airway rule (used when no bowel-like air exists, e.g. a chest CT, or when a seed falls in
     // the lungs): the airways are air below this HU, darker than the parenchyma around them.
     double airwayHu = -950.0;
