@@ -46,7 +46,14 @@ if [ -z "${VCNAV_SKIP_FUZZ:-}" ]; then
   ctest --preset fuzz -j "$JOBS"
 fi
 
-if [ -z "${VCNAV_SKIP_TSAN:-}" ]; then
+# LLVM 14's ThreadSanitizer cannot map its shadow memory when the kernel randomises mmap with
+# more than 28 bits (newer host kernels default to 32; Debian 12's own kernel uses 28): it
+# aborts with "unexpected memory mapping". The stage then says so and is skipped.
+RND_BITS=$(cat /proc/sys/vm/mmap_rnd_bits 2>/dev/null || echo 28)
+if [ -z "${VCNAV_SKIP_TSAN:-}" ] && [ "$RND_BITS" -gt 28 ]; then
+  echo "== stage 4 skipped: ThreadSanitizer (LLVM 14) cannot run with vm.mmap_rnd_bits=$RND_BITS;" \
+       "'sysctl vm.mmap_rnd_bits=28' (as root) enables it"
+elif [ -z "${VCNAV_SKIP_TSAN:-}" ]; then
   echo "== stage 4: the engine's tests and io's threaded tests under ThreadSanitizer"
   cmake --preset tsan >/dev/null
   cmake --build --preset tsan -j "$JOBS"

@@ -185,7 +185,7 @@ in the same frame, which a drift of the machine's speed during the run moves les
 
 VOLUME    a volume file or DICOM folder, or a built-in phantom with its own flight path:
           phantom:pipe[:seed=N,scale=S,noise=0|1]   phantom:floating[:seed=N]
-          phantom:colon[:seed=N,scale=S,anisotropic=0|1,tagged=0|1,noise=0|1]
+          phantom:colon[:seed=N,scale=S,anisotropic=0|1,tagged=0|1,prone=0|1,noise=0|1]
 --path    path file (DESIGN.md sec. 5); required unless VOLUME is a phantom
 --size    image size (default 256x256)
 --modes   comma list (default prc,dfb,leap,oracle; add vtk for VTK's vtkFixedPointVolumeRayCast-

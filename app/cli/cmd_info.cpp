@@ -2,6 +2,7 @@
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
 #include "cli/volume_source.hpp"
+#include "vcnav/engine/patient_position.hpp"
 #include "vcnav/io/volume_io.hpp"
 
 #include <nlohmann/json.hpp>
@@ -69,6 +70,7 @@ int cmdInfo(const ArgList& argv) {
         for (int r = 0; r < 3; ++r) dir.push_back({g.direction()[0][r], g.direction()[1][r], g.direction()[2][r]});
         j["direction"] = dir;
         j["hu_range"] = {*lo, *hi};
+        j["patient_position"] = l.patientPosition.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(l.patientPosition);
         j["series"] = l.series ? seriesJson(*l.series) : nlohmann::ordered_json(nullptr);
         j["other_series"] = nlohmann::ordered_json::array();
         for (const auto& s : l.otherSeries) j["other_series"].push_back(seriesJson(s));
@@ -100,6 +102,10 @@ int cmdInfo(const ArgList& argv) {
         std::cout << "           " << num(g.direction()[0][r]) << " " << num(g.direction()[1][r]) << " "
                   << num(g.direction()[2][r]) << "\n";
     std::cout << "HU range:  " << *lo << " .. " << *hi << "\n";
+    if (!l.patientPosition.empty()) {
+        const std::string words = describePatientPosition(l.patientPosition);
+        std::cout << "position:  " << l.patientPosition << (words.empty() ? " (not one vcnav knows: cleansing takes it as supine)" : " (" + words + ")") << "\n";
+    }
     for (const auto& n : l.notes) std::cout << "note:      " << n << "\n";
     return 0;
 }

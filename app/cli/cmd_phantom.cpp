@@ -49,7 +49,10 @@ const char* kUsage =
     "  --no-noise         no CT noise (pipe, colon)\n"
     "  --scale S          spacing divided by S, same anatomy (pipe 0.2..2, colon 0.3..2)\n"
     "  --anisotropic      colon: 0.7 x 0.7 x 1.0 mm voxels instead of 1 mm\n"
-    "  --fluid            colon: pools of tagged fluid (+550 HU) at the posterior side (supine)\n";
+    "  --fluid            colon: pools of tagged fluid (+550 HU) at the posterior side (supine)\n"
+    "  --prone            colon: the patient lies prone, the pools at the anterior side; a DICOM\n"
+    "                     series says so (Patient Position HFP), a .mha cannot: preprocess it with\n"
+    "                     --position prone\n";
 
 std::uint64_t parseSeed(const std::string& text) {
     if (text.empty() || text.size() > 20 ||
@@ -74,7 +77,7 @@ std::string lower(std::string s) {
 int cmdPhantom(const ArgList& argv) {
     OptionSpec spec;
     spec.valued = {"-o", "--format", "--seed", "--path-out", "--lumen-out", "--scale"};
-    spec.flags = {"--no-path", "--no-noise", "--anisotropic", "--fluid"};
+    spec.flags = {"--no-path", "--no-noise", "--anisotropic", "--fluid", "--prone"};
     const Args args(argv, spec);
     if (args.help()) {
         std::fputs(kUsage, stdout);
@@ -125,6 +128,7 @@ int cmdPhantom(const ArgList& argv) {
     };
     only("--anisotropic", kind == "colon", "colon phantom");
     only("--fluid", kind == "colon", "colon phantom");
+    only("--prone", kind == "colon", "colon phantom");
     only("--scale", kind != "floating", "pipe and colon phantoms");
     only("--no-noise", kind != "floating", "pipe and colon phantoms");
     if (args.has("--path-out") && args.flag("--no-path"))
@@ -164,6 +168,7 @@ int cmdPhantom(const ArgList& argv) {
         o.noise = !args.flag("--no-noise");
         o.anisotropic = args.flag("--anisotropic");
         o.taggedFluid = args.flag("--fluid");
+        o.prone = args.flag("--prone");
         ph = makeColonPhantom(o);
     } else {
         ph = makeFloatingObjectsPhantom(seed);
@@ -174,7 +179,8 @@ int cmdPhantom(const ArgList& argv) {
         if (format == "mha")
             io::writeMha(volumeOut, ph.volume);
         else
-            io::writeDicomSeries(volumeOut, ph.volume, "vcnav " + kind + " phantom, seed " + std::to_string(seed));
+            io::writeDicomSeries(volumeOut, ph.volume, "vcnav " + kind + " phantom, seed " + std::to_string(seed),
+                                 ph.patientPosition);
         if (lumenOut) io::writeMha(*lumenOut, ph.lumen);
         if (pathOut) io::writePath(*pathOut, ph.path);
     });

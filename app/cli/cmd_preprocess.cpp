@@ -22,6 +22,7 @@ namespace {
 
 const char* kUsage =
     "usage: vcnav-cli preprocess VOLUME -o DIR [--seed x,y,z]... [--tf TF.json] [--no-cleansing]\n"
+    "                            [--position P]\n"
     "  Segments the air-filled lumen (with electronic cleansing of tagged fluid unless\n"
     "  --no-cleansing), computes the exact distance fields and the centerline, and writes\n"
     "  DIR/lumen.mha (uint8, 1 = lumen), DIR/empty.mha (uint8, 1 = voxel the renderer may skip),\n"
@@ -33,7 +34,11 @@ const char* kUsage =
     "                 that order (default: automatic, the colon's air components)\n"
     "  --tf TF.json   transfer function that defines the empty voxels (default: colon preset)\n"
     "  --no-cleansing no electronic cleansing: tagged fluid stays as it is (tissue to the\n"
-    "                 segmentation), for studies without oral contrast\n";
+    "                 segmentation), for studies without oral contrast\n"
+    "  --position P   how the patient lay, for the cleansing (tagged fluid lies below the air):\n"
+    "                 supine, prone, decubitus-right, decubitus-left or a DICOM code (HFS, FFS,\n"
+    "                 HFP, FFP, HFDR, FFDR, HFDL, FFDL); default: the DICOM series' Patient\n"
+    "                 Position, else supine (NIfTI, MetaImage, NRRD and raw files have none)\n";
 
 std::string num(double v) {
     if (!std::isfinite(v)) return "null";
@@ -53,7 +58,7 @@ std::size_t peakRss() {
 } // namespace
 
 int cmdPreprocess(const ArgList& argv) {
-    const Args args(argv, OptionSpec{{"-o", "--seed", "--tf"}, {"--no-cleansing"}});
+    const Args args(argv, OptionSpec{{"-o", "--seed", "--tf", "--position"}, {"--no-cleansing"}});
     if (args.help()) {
         std::fputs(kUsage, stdout);
         return 0;
@@ -66,6 +71,8 @@ int cmdPreprocess(const ArgList& argv) {
         opts.seedsWorld.emplace_back(v[0], v[1], v[2]);
     }
     opts.cleansing = !args.flag("--no-cleansing");
+    // Checked before anything is read or staged (a misspelt position is a usage error).
+    if (const auto p = args.value("--position")) (void)choosePatientPosition(p, "");
     // Keep only what is written: empty.mha is read back from the render field below (exact), and
     // the navigation field is not written (the report gives its box). Together with the render
     // field built without a mask buffer, this keeps the peak under 4x the int16 volume.
@@ -91,6 +98,8 @@ int cmdPreprocess(const ArgList& argv) {
     const double loadS = std::chrono::duration<double>(Clock::now() - t0).count();
     const Grid grid = loaded.volume.grid();
     const std::size_t int16Bytes = loaded.volume.size() * sizeof(std::int16_t);
+    const PositionChoice position = choosePatientPosition(args.value("--position"), loaded.patientPosition);
+    opts.segmentation.upWorld = position.up;
 
     PreprocessResult r = preprocess(std::move(loaded.volume), opts);
     // Without a lumen there is no centerline, and a path file without frames is one that fly,
@@ -119,6 +128,8 @@ int cmdPreprocess(const ArgList& argv) {
         j << "  \"dims\": [" << grid.dim(0) << ", " << grid.dim(1) << ", " << grid.dim(2) << "],\n";
         j << "  \"spacing_mm\": " << vec(grid.spacingVec()) << ",\n  \"grid_kind\": " << jsonQuoted(toString(grid.kind())) << ",\n";
         j << "  \"cleansing\": " << (opts.cleansing ? "true" : "false") << ",\n";
+        j << "  \"patient_position\": " << jsonQuoted(position.code) << ",\n  \"patient_position_from\": "
+          << jsonQuoted(position.from) << ",\n  \"up_world\": " << vec(position.up) << ",\n";
         j << "  \"seeds\": [";
         for (std::size_t i = 0; i < opts.seedsWorld.size(); ++i) j << (i ? ", " : "") << vec(opts.seedsWorld[i]);
         j << "],\n  \"timings_s\": {\n    \"load\": " << num(loadS);

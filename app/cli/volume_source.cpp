@@ -1,6 +1,7 @@
 #include "cli/volume_source.hpp"
 
 #include "cli/args.hpp"
+#include "vcnav/engine/patient_position.hpp"
 #include "vcnav/engine/phantom.hpp"
 #include "vcnav/io/volume_io.hpp"
 
@@ -63,6 +64,7 @@ VolumeSource loadVolumeSource(const std::string& spec) {
         out.volume = std::move(loaded.volume);
         out.description = loaded.source + " (" + loaded.format + ")";
         out.notes = loaded.notes;
+        out.patientPosition = loaded.patientPosition;
         return out;
     }
     const PhantomSpec ps = parseSpec(spec);
@@ -90,10 +92,11 @@ VolumeSource loadVolumeSource(const std::string& spec) {
             else if (k == "scale") o.scale = parseScale(v, "phantom:colon scale");
             else if (k == "anisotropic") o.anisotropic = parseBool(v, "phantom:colon anisotropic");
             else if (k == "tagged") o.taggedFluid = parseBool(v, "phantom:colon tagged");
+            else if (k == "prone") o.prone = parseBool(v, "phantom:colon prone");
             else if (k == "noise") o.noise = parseBool(v, "phantom:colon noise");
             else
                 throw UsageError("phantom:colon has no option '" + k +
-                                 "' (seed, scale, anisotropic, tagged, noise)");
+                                 "' (seed, scale, anisotropic, tagged, prone, noise)");
         }
         ph = makeColonPhantom(o);
     } else {
@@ -102,8 +105,21 @@ VolumeSource loadVolumeSource(const std::string& spec) {
     out.volume = std::move(ph.volume);
     out.path = std::move(ph.path);
     out.description = spec;
+    out.patientPosition = ph.patientPosition;
     if (!ph.description.empty()) out.notes.push_back(ph.description);
     return out;
+}
+
+PositionChoice choosePatientPosition(const std::optional<std::string>& option, const std::string& own) {
+    constexpr const char* kKnown = "HFS, FFS, HFP, FFP, HFDR, FFDR, HFDL, FFDL, supine, prone, decubitus-right, decubitus-left";
+    if (option) {
+        const auto up = upFromPatientPosition(*option);
+        if (!up) throw UsageError("--position: '" + *option + "' is not a patient position (" + kKnown + ")");
+        return {patientPositionCode(*option), "--position", *up};
+    }
+    if (const auto up = upFromPatientPosition(own)) return {patientPositionCode(own), "the volume", *up};
+    return {"supine", own.empty() ? "default: none in the volume" : "default: the volume's " + own + " is not known here",
+            *upFromPatientPosition("supine")};
 }
 
 void refuseSeriesOfPhantom(const std::string& spec, bool seriesGiven) {
@@ -120,6 +136,7 @@ io::LoadedVolume loadVolumeOrPhantom(const std::string& spec, const io::LoadOpti
     l.source = spec;
     l.format = "phantom";
     l.notes = std::move(src.notes);
+    l.patientPosition = std::move(src.patientPosition);
     return l;
 }
 

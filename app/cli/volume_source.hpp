@@ -2,11 +2,13 @@
 // The VOLUME argument of the rendering subcommands: a volume file or DICOM folder
 // (io::loadVolume), or one of the built-in phantoms, which bring their own flight path:
 //   phantom:pipe[:seed=N,scale=S,noise=0|1]
-//   phantom:colon[:seed=N,scale=S,anisotropic=0|1,tagged=0|1,noise=0|1]
+//   phantom:colon[:seed=N,scale=S,anisotropic=0|1,tagged=0|1,prone=0|1,noise=0|1]
 //   phantom:floating[:seed=N]
 #include "vcnav/engine/path.hpp"
 #include "vcnav/engine/volume.hpp"
 #include "vcnav/io/volume_io.hpp"
+
+#include <glm/glm.hpp>
 
 #include <optional>
 #include <string>
@@ -19,6 +21,7 @@ struct VolumeSource {
     std::optional<Path> path; // the phantom's own flight, if it is a phantom
     std::string description;  // what was loaded, for reports
     std::vector<std::string> notes;
+    std::string patientPosition; // as io::LoadedVolume's (a phantom's own: HFS, or HFP when prone)
 };
 
 [[nodiscard]] bool isPhantomSpec(const std::string& spec);
@@ -28,6 +31,15 @@ struct VolumeSource {
 // LoadedVolume (source the spec, format "phantom", its description as a note). A series UID
 // with a phantom is a UsageError.
 [[nodiscard]] io::LoadedVolume loadVolumeOrPhantom(const std::string& spec, const io::LoadOptions& options = {});
+// The patient position that preprocessing assumes (SegmentationOptions::upWorld): --position
+// when given (a UsageError naming the known ones for any other), else the volume's own (a DICOM
+// series, a phantom), else supine. `from` says which, for reports.
+struct PositionChoice {
+    std::string code; // HFP, supine, ...
+    std::string from; // "--position", "the volume", "default: ..."
+    glm::dvec3 up{0.0, -1.0, 0.0};
+};
+[[nodiscard]] PositionChoice choosePatientPosition(const std::optional<std::string>& option, const std::string& own);
 // UsageError when a series UID is given with a phantom spec (it has no series).
 void refuseSeriesOfPhantom(const std::string& spec, bool seriesGiven);
 

@@ -13,6 +13,7 @@
 #include <QComboBox>
 #include <QDockWidget>
 #include <QDragEnterEvent>
+#include <QEvent>
 #include <QFileDialog>
 #include <QFileInfo>
 #include <QHBoxLayout>
@@ -387,10 +388,19 @@ void MainWindow::buildStatusBar() {
         statusBar()->addPermanentWidget(l);
         return l;
     };
-    // The whole of a message cut by showStatus is the tooltip while it shows.
+    // The whole of a message cut by showStatus is the tooltip while it shows. Another message
+    // (a menu item's status tip) or none ends it.
     connect(statusBar(), &QStatusBar::messageChanged, statusBar(), [this](const QString& shown) {
-        if (shown.isEmpty()) statusBar()->setToolTip({});
+        if (shown.isEmpty() || shown != statusShown_) {
+            statusFull_.clear();
+            statusShown_.clear();
+            statusTimer_.stop();
+            statusBar()->setToolTip({});
+        }
     });
+    statusTimer_.setSingleShot(true);
+    connect(&statusTimer_, &QTimer::timeout, statusBar(), &QStatusBar::clearMessage);
+    statusBar()->installEventFilter(this);
     flightLabel_ = label(160);
     modeLabel_ = label(90);
     fpsLabel_ = label(150);
@@ -408,16 +418,36 @@ void MainWindow::buildStatusBar() {
 }
 
 void MainWindow::showStatus(const QString& text, int ms) {
+    statusFull_ = text;
+    statusShown_.clear();
+    statusTimer_.stop();
+    fitStatus();
+    if (ms > 0) statusTimer_.start(ms);
+}
+
+void MainWindow::fitStatus() {
+    if (statusFull_.isEmpty()) return;
     QStatusBar* bar = statusBar();
     // QStatusBar draws a message from x = 6 to 2 pixels short of the first permanent field
-    // shown (QStatusBarPrivate::messageRect); before the window is laid out, the bar's width.
+    // shown (QStatusBarPrivate::messageRect). Fitted again whenever the bar is resized or laid
+    // out (eventFilter): before the window is shown the bar is narrow.
     int right = bar->width() - 12;
     for (QLabel* l : {flightLabel_, modeLabel_, fpsLabel_, clearLabel_})
-        if (l && l->isVisible()) right = std::min(right, l->x() - 2);
+        if (l && l->isVisible() && l->x() > 0) right = std::min(right, l->x() - 2);
     const int room = right - 6;
-    const QString shown = room > 0 ? bar->fontMetrics().elidedText(text, Qt::ElideRight, room) : text;
-    bar->showMessage(shown, ms);
-    bar->setToolTip(text);
+    const QString shown = room > 0 ? bar->fontMetrics().elidedText(statusFull_, Qt::ElideRight, room) : statusFull_;
+    if (shown == statusShown_ && bar->currentMessage() == shown) return;
+    statusShown_ = shown;
+    bar->showMessage(shown); // cleared by statusTimer_, so that fitting it again keeps its time
+    bar->setToolTip(statusFull_);
+}
+
+bool MainWindow::eventFilter(QObject* watched, QEvent* event) {
+    if (watched == statusBar() && (event->type() == QEvent::Resize || event->type() == QEvent::LayoutRequest) &&
+        !statusFull_.isEmpty())
+        // After the bar has handled it: the permanent fields are then where they will be drawn.
+        QTimer::singleShot(0, this, [this] { fitStatus(); });
+    return QMainWindow::eventFilter(watched, event);
 }
 
 QString MainWindow::autopilotStopText(const std::string& why, bool canContinue) {

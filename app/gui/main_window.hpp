@@ -7,6 +7,7 @@
 
 #include <QMainWindow>
 #include <QPointer>
+#include <QTimer>
 
 #include <array>
 
@@ -67,6 +68,7 @@ public:
     [[nodiscard]] static QString autopilotStopText(const std::string& why, bool canContinue);
 
 protected:
+    bool eventFilter(QObject* watched, QEvent* event) override;
     void closeEvent(QCloseEvent* e) override;
     void dragEnterEvent(QDragEnterEvent* e) override;
     void dropEvent(QDropEvent* e) override;
@@ -75,6 +77,7 @@ private:
     void buildActions();
     void buildDocks();
     void buildStatusBar();
+    void fitStatus();
     void refreshRecent();
     void refreshStatus();
     void refreshPlayback();
@@ -98,6 +101,8 @@ private:
     QActionGroup *modeGroup_ = nullptr, *tfGroup_ = nullptr, *scaleGroup_ = nullptr;
     QLabel *fpsLabel_ = nullptr, *modeLabel_ = nullptr, *clearLabel_ = nullptr, *flightLabel_ = nullptr;
     QProgressBar* progress_ = nullptr;
+    QString statusFull_, statusShown_; // the message showStatus was given, and what of it fits
+    QTimer statusTimer_;
     QPushButton* cancel_ = nullptr;
     QSlider* timeline_ = nullptr;
     QLabel* timeLabel_ = nullptr;

@@ -1,6 +1,7 @@
 #include "study_loader.hpp"
 
 #include "vcnav/engine/errors.hpp"
+#include "vcnav/engine/patient_position.hpp"
 
 #include <QElapsedTimer>
 #include <QFileInfo>
@@ -92,6 +93,9 @@ std::shared_ptr<Study> StudyLoader::buildStudy(const OpenRequest& request, io::L
     PreprocessOptions options;
     options.cleansing = request.cleansing;
     options.tf = request.tf;
+    // The cache key is made before the volume is read and leaves this out: it follows from the
+    // files, which the key covers.
+    if (const auto up = upFromPatientPosition(loaded.patientPosition)) options.segmentation.upWorld = *up;
     auto study = std::make_shared<Study>();
     study->source = request.path;
     study->title = request.path.isEmpty() ? QStringLiteral("built-in colon phantom")

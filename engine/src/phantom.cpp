@@ -42,7 +42,8 @@
 //   muscle (+50 HU), a fat-filled cavity (-100 HU) holding the colon, a vertebral column (+250 HU
 //   with a +700 HU cortex), psoas muscles and four soft-tissue organs; air (-1000 HU) outside the
 //   body. Noise: Gaussian, sigma 20 HU. Tagged fluid (option): the patient lies supine, so gravity
-//   points posterior = +y in LPS; at each local posterior-most stretch of the colon a pool of
+//   points posterior = +y in LPS (prone, option: anterior, -y, and "posterior" below reads
+//   "anterior"); at each local posterior-most stretch of the colon a pool of
 //   +550 HU fills the lumen below a horizontal level (world y > level), the level chosen so that
 //   the centre line stays >= 8 mm above it. The lumen mask then holds air and fluid.
 //   The flight goes along the centre line (758 mm) from the rectum to the caecum in 2.5 mm steps
@@ -527,7 +528,7 @@ struct Fold {
 };
 struct Pool {
     std::size_t i0, i1; // sample range of the pool
-    double level;       // world y of the fluid surface; fluid where y > level
+    double level;       // the fluid surface along gravity: fluid where down * y > level
 };
 struct Polyp {
     Shape shape;
@@ -539,6 +540,7 @@ struct ColonGeometry {
     std::vector<Fold> folds; // sorted by s
     std::vector<Polyp> polyps;
     std::vector<Pool> pools;
+    double down = 1.0; // world y's sign along gravity: +1 supine, -1 prone
 };
 
 // Height of the fold ring at (s, phi) and its derivatives along s and phi.
@@ -614,12 +616,16 @@ ColonGeometry colonGeometry(const ColonPhantomOptions& o) {
         }
     }
 
-    // Tagged-fluid pools at the posterior-most stretches (supine patient: gravity = +y).
+    // Tagged-fluid pools at the lowest stretches: posterior-most for a supine patient (gravity
+    // +y), anterior-most for a prone one (gravity -y). Depths below are along gravity: y' =
+    // down * y, fluid where y' > level.
     if (o.taggedFluid) {
+        const double down = o.prone ? -1.0 : 1.0;
+        g.down = down;
         const std::size_t n = g.line.size();
         std::vector<double> bottom(n);
         for (std::size_t i = 0; i < n; ++i)
-            bottom[i] = g.line[i].c.y + g.line[i].r;
+            bottom[i] = down * g.line[i].c.y + g.line[i].r;
         const auto window = static_cast<std::size_t>(40.0 / kSampleStep);
         for (std::size_t i = 10; i + 10 < n; ++i) {
             bool isMax = true;
@@ -642,7 +648,7 @@ ColonGeometry colonGeometry(const ColonPhantomOptions& o) {
                     ++b;
                 bool ok = a > 0 && b + 1 < n;
                 for (std::size_t j = a; j <= b && ok; ++j)
-                    if (level - g.line[j].c.y < kMinClearance) ok = false;
+                    if (level - down * g.line[j].c.y < kMinClearance) ok = false;
                 if (ok) {
                     g.pools.push_back({a, b, level});
                     break;
@@ -814,7 +820,7 @@ Phantom makeColonPhantom(const ColonPhantomOptions& o) {
                         for (const auto& pool : geo.pools)
                             if (static_cast<std::size_t>(a) >= pool.i0 &&
                                 static_cast<std::size_t>(a) <= pool.i1)
-                                content = paint(kAirHu, kFluidHu, occupancy(pool.level - p.y, w));
+                                content = paint(kAirHu, kFluidHu, occupancy(pool.level - geo.down * p.y, w));
                         hu = paint(hu, content, aLumen);
                     }
                     lumen = sdLumen < 0.0;
@@ -853,11 +859,13 @@ Phantom makeColonPhantom(const ColonPhantomOptions& o) {
        << " mm, wall 2.5 mm (+40 HU), " << geo.folds.size() << " haustral folds, "
        << geo.polyps.size() << " polyps (3-10 mm); body of fat and soft tissue, air outside; "
        << (o.taggedFluid
-               ? std::to_string(geo.pools.size()) + " tagged-fluid pools (+550 HU, posterior = +y)"
+               ? std::to_string(geo.pools.size()) + " tagged-fluid pools (+550 HU; " +
+                     (o.prone ? "prone: anterior, gravity -y)" : "supine: posterior, gravity +y)")
                : std::string("no tagged fluid"))
        << "; noise " << (o.noise ? "sigma 20 HU" : "off") << "; seed " << o.seed << "; flight of "
        << ph.path.frames.size() << " frames along the centre line, 2.5 mm apart";
     ph.description = ds.str();
+    ph.patientPosition = o.prone ? "HFP" : "HFS";
     return ph;
 }
 

@@ -231,33 +231,67 @@ std::string worldText(glm::dvec3 p) {
     return s.str();
 }
 
-// Per component of rs, the fraction of its voxels that lie within radiusMm, in their own axial
-// slice (a square of side 2 radiusMm: the in-plane box), of air outside the body (kOutside).
-// Uses bit kNearAir of work, which nothing reads after the candidates are made (step 3).
+// Per component of rs that `wanted` names, the fraction of its voxels that have air outside the
+// body (kOutside) within radiusMm in their own axial slice; 0 for the others. "Within" is an
+// octagon close to the disc of that radius: the union of three boxes, radiusMm x 0.414 radiusMm
+// along either in-plane axis and 0.707 radiusMm square (every point of it lies within 1.09
+// radiusMm, and every point within 0.92 radiusMm lies in it; a square would reach 1.41 radiusMm on
+// its diagonals and take a narrow loop under a thin abdominal wall for a pocket). On rectilinear
+// axes the voxel radii use the smallest gap, so at least that far. Uses bit kNearAir of work,
+// which nothing reads after the candidates are made (step 3); the dilations cover the wanted
+// components' boxes only.
 std::vector<double> fractionBesideTheBody(Mask& work, const RunSet& rs, const std::vector<CompStats>& stats,
-                                          const Grid& g, int axial, double radiusMm) {
+                                          const std::vector<char>& wanted, const Grid& g, int axial, double radiusMm) {
     std::vector<double> out(static_cast<std::size_t>(rs.components), 0.0);
-    if (rs.components == 0 || !(radiusMm > 0.0)) return out;
+    if (rs.components == 0 || !(radiusMm > 0.0) || !std::isfinite(radiusMm)) return out;
     const auto& d = g.dims();
-    Box radius{}, lo{1 << 30, 1 << 30, 1 << 30}, hi{-1, -1, -1};
-    for (std::size_t a = 0; a < 3; ++a)
-        radius[a] = static_cast<int>(a) == axial ? 0 : static_cast<int>(std::ceil(radiusMm / g.minGap(static_cast<int>(a)) - 1e-9));
-    for (const CompStats& c : stats)
-        for (std::size_t a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], std::max(0, c.lo[a] - radius[a]));
-            hi[a] = std::max(hi[a], std::min(d[a] - 1, c.hi[a] + radius[a]));
+    const int u = axial == 0 ? 1 : 0, v = axial == 2 ? 1 : 2; // the in-plane axes
+    auto voxels = [&](int axis, double mm) {
+        return static_cast<int>(std::min<double>(d[static_cast<std::size_t>(axis)], std::ceil(mm / g.minGap(axis) - 1e-9)));
+    };
+    const double kTan = 0.41421356237, kCos = 0.70710678119; // tan 22.5, cos 45 degrees
+    std::array<Box, 3> boxes{};
+    const double extents[3][2] = {{radiusMm, kTan * radiusMm}, {kTan * radiusMm, radiusMm}, {kCos * radiusMm, kCos * radiusMm}};
+    for (std::size_t b = 0; b < 3; ++b) {
+        boxes[b][static_cast<std::size_t>(u)] = voxels(u, extents[b][0]);
+        boxes[b][static_cast<std::size_t>(v)] = voxels(v, extents[b][1]);
+    }
+    Box lo{1 << 30, 1 << 30, 1 << 30}, hi{-1, -1, -1};
+    const Box reach{voxels(0, radiusMm), voxels(1, radiusMm), voxels(2, radiusMm)};
+    for (std::size_t c = 0; c < stats.size(); ++c)
+        if (wanted[c])
+            for (std::size_t a = 0; a < 3; ++a) {
+                const int r = static_cast<int>(a) == axial ? 0 : reach[a];
+                lo[a] = std::min(lo[a], std::max(0, stats[c].lo[a] - r));
+                hi[a] = std::max(hi[a], std::min(d[a] - 1, stats[c].hi[a] + r));
+            }
+    if (hi[0] < 0) return out;
+    // The wanted components' voxels in run order, each marked once any box reaches outside air.
+    std::vector<char> near;
+    for (const Box& box : boxes) {
+        dilateBit(work, kOutside, kNearAir, box, lo, hi);
+        std::size_t at = 0;
+        const int ny = rs.dims[1];
+        for (long r = 0; r + 1 < static_cast<long>(rs.rowStart.size()); ++r) {
+            const int j = static_cast<int>(r % ny), k = static_cast<int>(r / ny);
+            const std::uint8_t* row = &work.at(0, j, k);
+            for (std::size_t q = rs.rowStart[static_cast<std::size_t>(r)]; q < rs.rowStart[static_cast<std::size_t>(r) + 1]; ++q) {
+                if (!wanted[static_cast<std::size_t>(rs.label[q])]) continue;
+                for (int i = rs.x0[q]; i <= rs.x1[q]; ++i, ++at) {
+                    if (at == near.size()) near.push_back(0);
+                    near[at] = static_cast<char>(near[at] | ((row[i] & kNearAir) != 0));
+                }
+            }
         }
-    dilateBit(work, kOutside, kNearAir, radius, lo, hi);
-    std::vector<std::size_t> near(out.size(), 0);
-    const int ny = rs.dims[1];
-    for (long r = 0; r + 1 < static_cast<long>(rs.rowStart.size()); ++r) {
-        const int j = static_cast<int>(r % ny), k = static_cast<int>(r / ny);
-        const std::uint8_t* row = &work.at(0, j, k);
-        for (std::size_t q = rs.rowStart[static_cast<std::size_t>(r)]; q < rs.rowStart[static_cast<std::size_t>(r) + 1]; ++q)
-            for (int i = rs.x0[q]; i <= rs.x1[q]; ++i) near[static_cast<std::size_t>(rs.label[q])] += (row[i] & kNearAir) != 0;
+    }
+    std::vector<std::size_t> count(out.size(), 0);
+    std::size_t at = 0;
+    for (std::size_t q = 0; q < rs.label.size(); ++q) {
+        if (!wanted[static_cast<std::size_t>(rs.label[q])]) continue;
+        for (int i = rs.x0[q]; i <= rs.x1[q]; ++i, ++at) count[static_cast<std::size_t>(rs.label[q])] += near[at] != 0;
     }
     for (std::size_t c = 0; c < out.size(); ++c)
-        out[c] = stats[c].voxels ? static_cast<double>(near[c]) / static_cast<double>(stats[c].voxels) : 0.0;
+        out[c] = stats[c].voxels ? static_cast<double>(count[c]) / static_cast<double>(stats[c].voxels) : 0.0;
     return out;
 }
 
@@ -340,13 +374,14 @@ Segmentation segmentLumen(const Volume& ct, const SegmentationOptions& o, Volume
         if (fluid.runs() > 0) {
             labelRuns(fluid, false);
             // A pool lies below the air (gravity): keep a fluid component when interior air is
-            // within kTouch + 1 voxels straight above one of its voxels (anterior, world -y, for
-            // the supine patient of a CT colonography). Bone next to the lungs or the bowel
+            // within kTouch + 1 voxels straight above one of its voxels, "above" being the image
+            // axis closest to o.upWorld (anterior, world -y, for a supine patient; posterior for
+            // a prone one; a side for a decubitus scan). Bone next to the lungs or the bowel
             // has no air above it in that sense and is not taken for fluid.
-            int ay = 1;
-            for (int a = 0; a < 3; ++a)
-                if (std::abs(g.direction()[a][1]) > std::abs(g.direction()[ay][1])) ay = a;
-            const int up = g.direction()[ay][1] > 0 ? -1 : 1; // index step toward world -y
+            int ay = 0;
+            for (int a = 1; a < 3; ++a)
+                if (std::abs(glm::dot(g.direction()[a], o.upWorld)) > std::abs(glm::dot(g.direction()[ay], o.upWorld))) ay = a;
+            const int up = glm::dot(g.direction()[ay], o.upWorld) > 0 ? 1 : -1; // index step toward upWorld
             const long strideUp = (ay == 0 ? 1L : ay == 1 ? static_cast<long>(d[0]) : static_cast<long>(d[0]) * d[1]) * up;
             std::vector<char> keep(static_cast<std::size_t>(fluid.components), 0);
             const int ny = d[1];
@@ -482,27 +517,45 @@ Segmentation segmentLumen(const Volume& ct, const SegmentationOptions& o, Volume
             if (!dup) picks.push_back({&cand, comp, describe(stats[static_cast<std::size_t>(comp)], meanAir(comp), why)});
         }
     } else {
-        const std::vector<double> besideBody = fractionBesideTheBody(work, cand, stats, g, axial, o.besideBodyMm);
-        int droppedBeside = 0;
-        double droppedBesideMl = 0.0;
+        std::vector<char> eligible(static_cast<std::size_t>(cand.components), 0);
         for (int c = 0; c < cand.components; ++c) {
             const CompStats& s = stats[static_cast<std::size_t>(c)];
             const double ml = static_cast<double>(s.voxels) * voxMm3 / 1000.0;
-            if (ml < o.minComponentMl) continue;  // bubbles, noise
-            if (lungLike(c)) continue;
-            if (s.airVoxels == 0) continue; // fluid without air: not a lumen we can tell
+            // Not bubbles or noise, not lungs, and air (fluid without air is not a lumen we can tell).
+            eligible[static_cast<std::size_t>(c)] = ml >= o.minComponentMl && !lungLike(c) && s.airVoxels > 0;
+        }
+        const std::vector<double> besideBody = fractionBesideTheBody(work, cand, stats, eligible, g, axial, o.besideBodyMm);
+        std::vector<char> dropped(eligible.size(), 0);
+        int droppedBeside = 0;
+        double droppedBesideMl = 0.0;
+        for (int c = 0; c < cand.components; ++c) {
+            if (!eligible[static_cast<std::size_t>(c)]) continue;
+            const CompStats& s = stats[static_cast<std::size_t>(c)];
             if (besideBody[static_cast<std::size_t>(c)] > o.besideBodyMaxFraction) {
+                dropped[static_cast<std::size_t>(c)] = 1;
                 ++droppedBeside;
-                droppedBesideMl += ml;
+                droppedBesideMl += static_cast<double>(s.voxels) * voxMm3 / 1000.0;
                 continue;
             }
             picks.push_back({&cand, c, describe(s, meanAir(c), "air")});
         }
         if (droppedBeside > 0) {
+            // No longer interior air: the airway rule below, which takes the largest region of
+            // dark interior air, would otherwise take such a pocket back.
+            const int ny = d[1];
+            for (long r = 0; r + 1 < static_cast<long>(cand.rowStart.size()); ++r) {
+                const int j = static_cast<int>(r % ny), k = static_cast<int>(r / ny);
+                std::uint8_t* row = &work.at(0, j, k);
+                for (std::size_t q = cand.rowStart[static_cast<std::size_t>(r)]; q < cand.rowStart[static_cast<std::size_t>(r) + 1]; ++q)
+                    if (dropped[static_cast<std::size_t>(cand.label[q])])
+                        for (int i = cand.x0[q]; i <= cand.x1[q]; ++i) row[i] &= static_cast<std::uint8_t>(~kInterior);
+            }
             std::ostringstream note;
-            note.precision(3);
-            note << droppedBeside << " air pocket(s) beside the body left out (" << droppedBesideMl
-                 << " ml: most of each within " << o.besideBodyMm << " mm of the air outside)";
+            note.setf(std::ios::fixed);
+            note.precision(1);
+            note << droppedBeside << " air pocket(s) beside the body left out (" << droppedBesideMl << " ml; over "
+                 << std::lround(100.0 * o.besideBodyMaxFraction) << "% of each within " << o.besideBodyMm
+                 << " mm of the air outside in its slice)";
             out.notes.push_back(note.str());
         }
         if (picks.empty()) {

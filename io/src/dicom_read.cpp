@@ -144,6 +144,7 @@ private:
         case 0x00200037: text = &h.imageOrientation; break;
         case 0x00280030: text = &h.pixelSpacing; break;
         case 0x00180050: text = &h.sliceThickness; break;
+        case 0x00185100: text = &h.patientPosition; break;
         case 0x00280008: text = &h.numberOfFrames; break;
         case 0x00281052: text = &h.rescaleIntercept; break;
         case 0x00281053: text = &h.rescaleSlope; break;
@@ -335,6 +336,7 @@ std::optional<SliceHeader> readHeaderUnguarded(const fs::path& file) {
     h.imageOrientation = str(0x0020, 0x0037);
     h.pixelSpacing = str(0x0028, 0x0030);
     h.sliceThickness = str(0x0018, 0x0050);
+    h.patientPosition = str(0x0018, 0x5100);
     h.samplesPerPixel = str(0x0028, 0x0002);
     h.numberOfFrames = str(0x0028, 0x0008);
     h.bitsAllocated = str(0x0028, 0x0100);
@@ -634,6 +636,7 @@ LoadedVolume loadDicomFolder(const fs::path& dir, const LoadOptions& options) {
         s.uid = sl.front().seriesUid;
         s.description = sl.front().seriesDescription;
         s.modality = sl.front().modality;
+        s.patientPosition = sl.front().patientPosition;
         s.slices = static_cast<int>(sl.size());
         infos.emplace_back(key, s);
     }
@@ -681,7 +684,7 @@ LoadedVolume loadDicomFolder(const fs::path& dir, const LoadOptions& options) {
     } catch (const InputError& e) {
         throw DicomError(dir.string() + ": " + e.what());
     }
-    LoadedVolume out{Volume(grid), dir.string(), "dicom", chosen->second, {}, a.notes};
+    LoadedVolume out{Volume(grid), dir.string(), "dicom", chosen->second, {}, a.notes, chosen->second.patientPosition};
     for (const auto& e : infos)
         if (&e != chosen) out.otherSeries.push_back(e.second);
     const std::size_t sliceVoxels = static_cast<std::size_t>(a.rows) * static_cast<std::size_t>(a.columns);

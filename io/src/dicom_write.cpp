@@ -78,6 +78,7 @@ void writeDicomSlice(const fs::path& file, const DicomSliceSpec& s) {
     putString(d, 0x0010, 0x0010, gdcm::VR::PN, "VCNAV^PHANTOM");
     putString(d, 0x0010, 0x0020, gdcm::VR::LO, "VCNAV0001");
     if (s.sliceThickness) putString(d, 0x0018, 0x0050, gdcm::VR::DS, ds(*s.sliceThickness));
+    if (s.patientPosition) putString(d, 0x0018, 0x5100, gdcm::VR::CS, *s.patientPosition);
     putString(d, 0x0020, 0x000D, gdcm::VR::UI, s.studyUid);
     if (s.seriesUid) putString(d, 0x0020, 0x000E, gdcm::VR::UI, *s.seriesUid);
     putString(d, 0x0020, 0x0011, gdcm::VR::IS, std::to_string(s.seriesNumber));
@@ -116,7 +117,8 @@ void writeDicomSlice(const fs::path& file, const DicomSliceSpec& s) {
     writeFileAtomic(file, bytes.view());
 }
 
-void writeDicomSeries(const fs::path& dir, const Volume& volume, const std::string& seriesDescription) {
+void writeDicomSeries(const fs::path& dir, const Volume& volume, const std::string& seriesDescription,
+                      const std::string& patientPosition) {
     const Grid& g = volume.grid();
     if (volume.empty()) throw FileError("cannot write a DICOM series to " + dir.string() + ": the volume is empty");
     if (!g.axisUniform(0) || !g.axisUniform(1))
@@ -132,6 +134,7 @@ void writeDicomSeries(const fs::path& dir, const Volume& volume, const std::stri
     s.seriesUid = newDicomUid();
     s.frameOfReferenceUid = newDicomUid();
     s.seriesDescription = seriesDescription;
+    if (!patientPosition.empty()) s.patientPosition = patientPosition;
     s.rows = g.dim(1);
     s.columns = g.dim(0);
     s.pixelSpacing = std::array<double, 2>{g.spacing(1), g.spacing(0)};

@@ -248,7 +248,7 @@ LoadedVolume loadRawVolume(const fs::path& data, const fs::path& sidecar) {
     } catch (const InputError& e) {
         throw FormatError(where + e.what());
     }
-    LoadedVolume out{Volume(grid), data.string(), "raw", std::nullopt, {}, {}};
+    LoadedVolume out{Volume(grid), data.string(), "raw", std::nullopt, {}, {}, {}};
     std::ifstream in(data, std::ios::binary);
     if (!in) throw FileError("cannot read " + data.string());
     in.seekg(static_cast<std::streamoff>(headerBytes));

@@ -478,7 +478,7 @@ LoadedVolume loadItkVolume(const fs::path& path, const std::string& format) {
         throw FormatError(path.string() + ": " + e.what());
     }
 
-    LoadedVolume out{Volume(grid), path.string(), format, std::nullopt, {}, {}};
+    LoadedVolume out{Volume(grid), path.string(), format, std::nullopt, {}, {}, {}};
     std::int16_t* dst = out.volume.data();
     using C = itk::IOComponentEnum;
     try {

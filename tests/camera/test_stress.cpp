@@ -91,7 +91,7 @@ SessionResult runSession(const StressScene& s, const ClearanceField& field, std:
             c.lookYaw = u(rng) < 0.7 ? 0.0 : in();
             c.lookPitch = u(rng) < 0.7 ? 0.0 : in();
             c.returnLook = u(rng) < 0.8;
-            c.push = u(rng) < 0.5 ? glm::dvec3(0.0) : glm::dvec3(in(), in(), in()) * 2000.0;
+            c.push = u(rng) < 0.5 ? glm::dvec3(0.0) : glm::dvec3{in(), in(), in()} * 2000.0;
             if (u(rng) < 0.02) c.thrust = NAN;
             const double m = u(rng);
             if (m < 0.3) {

@@ -136,6 +136,33 @@ open(sys.argv[1], "wb").write(out)
 json.dump({"dims": [nx, ny, nz], "spacing": [1, 1, 1], "type": "int16", "byte_order": "little"},
           open(sys.argv[1] + ".json", "w"))
 PY
+# The patient's position (cleansing: tagged fluid lies below the air). A prone phantom as a DICOM
+# series says so (Patient Position HFP): its pools, anterior, are cleansed; taken as supine they
+# are not. The report says which position was used and why; a misspelt one is a usage error.
+run 0 "$CLI" phantom colon -o "$T/prone-dcm" --scale 0.4 --fluid --prone --no-path
+run 0 "$CLI" info "$T/prone-dcm"
+grep -q "^position:  HFP (head first, prone)" "$T/out" || fail "info shows no prone position: $(cat "$T/out")"
+run 0 "$CLI" preprocess "$T/prone-dcm" -o "$T/prone-pre"
+report="$T/prone-pre/report.json"
+[ "$(jq -r .patient_position "$report")" = HFP ] && [ "$(jq -r .patient_position_from "$report")" = "the volume" ] ||
+    fail "prone report: $(jq -c '{patient_position, patient_position_from, up_world}' "$report")"
+[ "$(jq -c .up_world "$report")" = "[0,1,0]" ] || fail "prone up_world: $(jq -c .up_world "$report")"
+prone_fluid=$(jq .fluid_voxels "$report")
+[ "$prone_fluid" -gt 300 ] || fail "the prone pools were not cleansed: $prone_fluid fluid voxels"
+run 0 "$CLI" preprocess "$T/prone-dcm" -o "$T/prone-as-supine" --position supine
+[ "$(jq .fluid_voxels "$T/prone-as-supine/report.json")" -lt $((prone_fluid / 10)) ] ||
+    fail "taken as supine, the prone pools were cleansed anyway"
+[ "$(jq -r .patient_position_from "$T/prone-as-supine/report.json")" = "--position" ] || fail "--position not reported"
+# The phantom spec carries its position too; a MetaImage does not (supine unless told).
+run 0 "$CLI" preprocess "phantom:colon:scale=0.4,tagged=1,prone=1" -o "$T/prone-spec"
+[ "$(jq .fluid_voxels "$T/prone-spec/report.json")" -gt 300 ] || fail "prone phantom spec not cleansed"
+[ "$(jq -r .patient_position_from "$T/pre/report.json")" = "default: none in the volume" ] ||
+    fail "a .mha's position: $(jq -r .patient_position_from "$T/pre/report.json")"
+run 2 "$CLI" preprocess "$T/prone-dcm" -o "$T/bad-position" --position sideways
+one_line
+grep -q -- "--position: 'sideways' is not a patient position (HFS," "$T/err" || fail "bad --position: $(cat "$T/err")"
+[ ! -e "$T/bad-position" ] || fail "a refused --position wrote its output"
+
 run 2 "$CLI" preprocess "$T/narrow.raw" -o "$T/narrow-pre"
 one_line
 grep -q "narrower than the clearance" "$T/err" || fail "narrow lumen, preprocess: $(cat "$T/err")"

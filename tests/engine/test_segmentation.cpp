@@ -4,6 +4,7 @@
 #include "vcnav/engine/centerline.hpp"
 #include "vcnav/engine/distance_transform.hpp"
 #include "vcnav/engine/errors.hpp"
+#include "vcnav/engine/patient_position.hpp"
 #include "vcnav/engine/preprocess.hpp"
 #include "vcnav/engine/renderer.hpp"
 #include "vcnav/engine/segmentation.hpp"
@@ -28,7 +29,8 @@ struct SynthScene {
 // Tube axis: a half-turn arc in the z-x plane (world); tube radius 7 mm.
 glm::dvec3 axisPoint(double t, glm::dvec3 c) { return c + glm::dvec3(22.0 * std::cos(M_PI * t), 0.0, -24.0 + 30.0 * t); }
 
-SynthScene makeScene(const Grid& g, bool fluid, std::uint32_t seed = 1, bool secondTube = false) {
+// fluidSide: +1 the pool in the posterior (+y) half of the tube (supine), -1 anterior (prone).
+SynthScene makeScene(const Grid& g, bool fluid, std::uint32_t seed = 1, bool secondTube = false, double fluidSide = 1.0) {
     SynthScene s;
     s.ct = Volume(g, -1000);
     s.tube = Mask(g, 0);
@@ -65,7 +67,7 @@ SynthScene makeScene(const Grid& g, bool fluid, std::uint32_t seed = 1, bool sec
                 if (inTube) {
                     hu = -1000.0;
                     s.tube.at(i, j, k) = 1;
-                    if (fluid && r.y > 2.0) { // posterior (+y) half of the tube: a pool
+                    if (fluid && fluidSide * r.y > 2.0) { // the lower half of the tube: a pool
                         hu = 500.0;
                         s.fluid.at(i, j, k) = 1;
                     }
@@ -118,12 +120,16 @@ TEST(Segmentation, KeepsTheTubeAndDiscardsLungsBubblesAndOutside) {
 
 // Air between the patient's back and the table: closed off in every axial slice (the body lies
 // on the table on both sides of it), so inside the body by the slice rule, but along the outside.
-// The automatic rule leaves it out; a bowel loop 6 mm under the front skin (its near edge within
-// 10 mm of the outside, a fifth of it) stays, and a seed keeps the pocket.
-TEST(Segmentation, LeavesOutAirBetweenTheBackAndTheTable) {
+struct BackScene {
+    Volume ct;
+    Mask loop, pocket;
+};
+// A body (semi-axes 38 x 30 mm, front skin at y = -30) flat on a table top at y = 24..28, a 3 mm
+// gap under the back (|x| < 14), and, when loopRadius > 0, a bowel loop along z of that radius
+// centred at y = loopY.
+BackScene backScene(double loopRadius, double loopY) {
     const Grid g = Grid::uniform({90, 70, 40}, glm::dvec3(1.0), glm::dvec3(-45, -35, -20));
-    Volume ct(g, -1000);
-    Mask loop(g, 0), pocket(g, 0);
+    BackScene s{Volume(g, -1000), Mask(g, 0), Mask(g, 0)};
     std::mt19937 rng(5);
     std::normal_distribution<double> noise(0.0, 20.0);
     for (int k = 0; k < g.dim(2); ++k)
@@ -135,33 +141,58 @@ TEST(Segmentation, LeavesOutAirBetweenTheBackAndTheTable) {
                 const bool body = ex * ex + ey * ey < 1.0 && p.y < 24.0; // flat back on the table
                 if (body) hu = 40.0;
                 if (p.y >= 24.0 && p.y < 28.0 && std::abs(p.x) < 40.0) hu = 100.0; // the table top
-                if (body && p.y >= 21.0 && std::abs(p.x) < 14.0) { // a 3 mm gap under the back
+                if (body && p.y >= 21.0 && std::abs(p.x) < 14.0) {
                     hu = -1000.0;
-                    pocket.at(i, j, k) = 1;
+                    s.pocket.at(i, j, k) = 1;
                 }
-                // A bowel loop along z, radius 7 mm, its edge 6 mm under the front skin (y = -30).
-                if (glm::length(glm::dvec2(p.x, p.y + 17.0)) < 7.0 && std::abs(p.z) < 17.0) {
+                if (loopRadius > 0.0 && glm::length(glm::dvec2(p.x, p.y - loopY)) < loopRadius && std::abs(p.z) < 17.0) {
                     hu = -1000.0;
-                    loop.at(i, j, k) = 1;
+                    s.loop.at(i, j, k) = 1;
                 }
-                ct.at(i, j, k) = static_cast<std::int16_t>(std::lround(hu + noise(rng)));
+                s.ct.at(i, j, k) = static_cast<std::int16_t>(std::lround(hu + noise(rng)));
             }
-    const Segmentation seg = segmentLumen(ct, {});
+    return s;
+}
+
+// The automatic rule leaves the pocket out; a bowel loop 6 mm under the front skin (its near
+// edge within 10 mm of the outside, about a fifth of it) stays, and a seed keeps the pocket.
+TEST(Segmentation, LeavesOutAirBetweenTheBackAndTheTable) {
+    const BackScene s = backScene(7.0, -17.0);
+    const Segmentation seg = segmentLumen(s.ct, {});
     ASSERT_EQ(seg.components.size(), 1u);
-    EXPECT_GT(dice(seg.lumen, loop), 0.9);
-    EXPECT_EQ(overlap(seg.lumen, pocket), 0u);
+    EXPECT_GT(dice(seg.lumen, s.loop), 0.9);
+    EXPECT_EQ(overlap(seg.lumen, s.pocket), 0u);
     ASSERT_EQ(seg.notes.size(), 1u);
     EXPECT_NE(seg.notes[0].find("1 air pocket(s) beside the body left out"), std::string::npos) << seg.notes[0];
     // Without the rule the pocket is kept as a second component (so the rule, not another test,
     // left it out); a seed in it keeps it too.
     SegmentationOptions off;
     off.besideBodyMaxFraction = 1.0;
-    EXPECT_EQ(segmentLumen(ct, off).components.size(), 2u);
+    EXPECT_EQ(segmentLumen(s.ct, off).components.size(), 2u);
     SegmentationOptions seeded;
     seeded.seedsWorld = {glm::dvec3(0.0, 22.5, 0.0)};
-    const Segmentation kept = segmentLumen(ct, seeded);
+    const Segmentation kept = segmentLumen(s.ct, seeded);
     ASSERT_EQ(kept.components.size(), 1u);
-    EXPECT_GT(dice(kept.lumen, pocket), 0.8) << kept.components[0].volumeMl << " ml kept";
+    EXPECT_GT(dice(kept.lumen, s.pocket), 0.8) << kept.components[0].volumeMl << " ml kept";
+}
+
+// With nothing else in the body the pocket is still left out: the airway rule (the largest
+// region of dark interior air, for a chest CT) does not take it back.
+TEST(Segmentation, APocketAloneIsNotTakenForAnAirway) {
+    const BackScene s = backScene(0.0, 0.0);
+    const Segmentation seg = segmentLumen(s.ct, {});
+    EXPECT_EQ(seg.components.size(), 0u);
+    EXPECT_EQ(overlap(seg.lumen, s.pocket), 0u);
+}
+
+// A narrow loop (10 mm across) 4 mm under the skin of a thin abdominal wall: 60-70% of its
+// voxels lie within 10 mm of the outside (measured: dropped at a bound of 0.6, kept at 0.7),
+// under the 0.75 that marks a pocket; kept.
+TEST(Segmentation, KeepsANarrowLoopUnderAThinAbdominalWall) {
+    const BackScene s = backScene(5.0, -21.0);
+    const Segmentation seg = segmentLumen(s.ct, {});
+    ASSERT_EQ(seg.components.size(), 1u);
+    EXPECT_GT(dice(seg.lumen, s.loop), 0.85);
 }
 
 TEST(Segmentation, SeedsSelectComponents) {
@@ -213,6 +244,46 @@ TEST(Segmentation, CleansingAddsFluidAndRevealsTheWall) {
     off.cleansing = false;
     const Segmentation air = segmentLumen(s.ct, off);
     EXPECT_EQ(overlap(air.lumen, s.fluid), 0u);
+}
+
+// A prone patient: the pool lies anterior (-y), the air above it posterior. With up = +y (DICOM
+// HFP) it is cleansed as the supine pool is; taken as supine, no air lies "above" it and it stays
+// tissue (the lumen then ends at the fluid level).
+TEST(Segmentation, CleansingOfAProneScanFollowsGravity) {
+    const SynthScene s = makeScene(kGrid, true, 3, false, -1.0);
+    SegmentationOptions prone;
+    prone.upWorld = *upFromPatientPosition("HFP");
+    Volume cleansed = s.ct;
+    const Segmentation seg = segmentLumen(s.ct, prone, &cleansed);
+    ASSERT_GE(seg.components.size(), 1u);
+    EXPECT_GT(seg.fluidVoxels, 1000u);
+    EXPECT_GT(dice(seg.lumen, s.tube), 0.93);
+    std::size_t fluidLeft = 0, fluidTotal = 0;
+    for (std::size_t i = 0; i < cleansed.size(); ++i)
+        if (s.fluid.values()[i]) {
+            ++fluidTotal;
+            fluidLeft += cleansed.values()[i] > -500;
+        }
+    ASSERT_GT(fluidTotal, 1000u);
+    EXPECT_LT(static_cast<double>(fluidLeft) / static_cast<double>(fluidTotal), 0.2); // the pool's rim: partial volume
+    const Segmentation supine = segmentLumen(s.ct, {});
+    EXPECT_EQ(supine.fluidVoxels, 0u);
+    EXPECT_LT(overlap(supine.lumen, s.fluid), fluidTotal / 10);
+}
+
+TEST(PatientPosition, CodesWordsAndUnknowns) {
+    EXPECT_EQ(*upFromPatientPosition("HFS"), glm::dvec3(0, -1, 0));
+    EXPECT_EQ(*upFromPatientPosition(" ffs "), glm::dvec3(0, -1, 0));
+    EXPECT_EQ(*upFromPatientPosition("HFP"), glm::dvec3(0, 1, 0));
+    EXPECT_EQ(*upFromPatientPosition("Prone"), glm::dvec3(0, 1, 0));
+    EXPECT_EQ(*upFromPatientPosition("HFDR"), glm::dvec3(1, 0, 0)); // lying on the right: the left is up
+    EXPECT_EQ(*upFromPatientPosition("decubitus-left"), glm::dvec3(-1, 0, 0));
+    EXPECT_FALSE(upFromPatientPosition(""));
+    EXPECT_FALSE(upFromPatientPosition("LFP"));
+    EXPECT_FALSE(upFromPatientPosition("HFSX"));
+    EXPECT_EQ(patientPositionCode("hfp"), "HFP");
+    EXPECT_EQ(patientPositionCode("nonsense"), "");
+    EXPECT_EQ(describePatientPosition("FFDL"), "feet first, lying on the left side");
 }
 
 TEST(Preprocess, NavFieldInBoxEqualsFullGridField) {

@@ -101,7 +101,7 @@ private slots:
         s.title = "tube";
         s.tfName = "colon-wall";
         s.tf = TransferFunction::colonDefault();
-        s.series = io::SeriesInfo{"1.2.3", "colon", "CT", 80};
+        s.series = io::SeriesInfo{"1.2.3", "colon", "CT", 80, ""};
         StudyCache cache(path("cache"));
         const QString key = StudyCache::makeKey(tubeFile_, "", PreprocessOptions{});
         QVERIFY(cache.store(key, s));
@@ -285,8 +285,8 @@ private slots:
         const QString file = path("tube-series.mha");
         io::writeMha(file.toStdString(), test::tubeVolume());
         test::TestBackend b;
-        b.fakeSeries = io::SeriesInfo{"1.2.3", "A", "CT", 10};
-        b.fakeOtherSeries = {io::SeriesInfo{"1.2.4", "B", "CT", 10}};
+        b.fakeSeries = io::SeriesInfo{"1.2.3", "A", "CT", 10, ""};
+        b.fakeOtherSeries = {io::SeriesInfo{"1.2.4", "B", "CT", 10, ""}};
         auto app = std::make_unique<AppController>(b, AppSettings{});
         app->setViewSize(QSize(64, 48));
         QSignalSpy changed(app.get(), &AppController::studyChanged);

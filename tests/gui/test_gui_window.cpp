@@ -205,10 +205,23 @@ private slots:
         QVERIFY2(bar->fontMetrics().horizontalAdvance(shownText) <= right - 8,
                  qPrintable(QString("%1 px, room %2").arg(bar->fontMetrics().horizontalAdvance(shownText)).arg(right - 8)));
         QCOMPARE(bar->toolTip(), text);
-        // A short one is shown whole; the tooltip goes with the message.
+        // Fitted again when the window is narrowed or widened (it was cut once, when shown).
+        const auto widthOf = [&] { return bar->fontMetrics().horizontalAdvance(bar->currentMessage()); };
+        const int wide = widthOf();
+        w.resize(700, 700);
+        QVERIFY(waitFor([&] { return widthOf() < wide - 200; }, 3000));
+        QVERIFY(bar->currentMessage().endsWith(QChar(0x2026)));
+        w.resize(1000, 700);
+        QVERIFY(waitFor([&] { return widthOf() == wide; }, 3000));
+        // A short one is shown whole; the tooltip goes with the message, and its time is kept
+        // across fitting it again.
         w.showStatus("Saved x.png", 0);
         QCOMPARE(bar->currentMessage(), QString("Saved x.png"));
         bar->clearMessage();
+        QVERIFY(bar->toolTip().isEmpty());
+        w.showStatus(text, 300);
+        w.resize(900, 700);
+        QVERIFY(waitFor([&] { return bar->currentMessage().isEmpty(); }, 3000));
         QVERIFY(bar->toolTip().isEmpty());
     }
 

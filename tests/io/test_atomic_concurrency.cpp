@@ -109,29 +109,38 @@ TEST(AtomicFileThreads, SignalDuringConcurrentWritesRemovesEveryTemporary) {
     ASSERT_GE(child, 0);
     if (child == 0) {
         // The child: the signal thread first (before any other thread, as main() does), then
-        // the writers; the main thread sends SIGTERM once each writer has written a few files.
-        removeTemporariesOnSignals();
-        std::atomic<int> written{0};
-        std::vector<std::thread> threads;
-        for (int w = 0; w < kWriters; ++w)
-            threads.emplace_back([&, w] {
-                try {
-                    for (int v = 1;; ++v) {
-                        writeFileAtomic(dir / ("f" + std::to_string(w) + ".bin"), version(w, v, kSize));
-                        ++written;
+        // the writers; the main thread sends SIGTERM once nine files are written in all. It never
+        // returns into the test runner: a failure exits with a status the parent reports, and a
+        // SIGTERM that does not end it (inherited as ignored, which removeTemporariesOnSignals
+        // respects: hence SIG_DFL first) is cut short by the alarm.
+        try {
+            std::signal(SIGTERM, SIG_DFL);
+            ::alarm(60);
+            removeTemporariesOnSignals();
+            std::atomic<int> written{0};
+            std::vector<std::thread> threads;
+            for (int w = 0; w < kWriters; ++w)
+                threads.emplace_back([&, w] {
+                    try {
+                        for (int v = 1;; ++v) {
+                            writeFileAtomic(dir / ("f" + std::to_string(w) + ".bin"), version(w, v, kSize));
+                            ++written;
+                        }
+                    } catch (...) {
+                        ::_exit(3);
                     }
-                } catch (...) {
-                    ::_exit(3);
-                }
-            });
-        while (written.load() < 3 * kWriters) ::usleep(1000);
-        ::kill(::getpid(), SIGTERM);
-        for (;;) ::pause(); // the signal thread ends the process
+                });
+            while (written.load() < 3 * kWriters) ::usleep(1000);
+            ::kill(::getpid(), SIGTERM);
+            for (;;) ::pause(); // the signal thread ends the process
+        } catch (...) {
+            ::_exit(4);
+        }
     }
     int status = 0;
     ASSERT_EQ(::waitpid(child, &status, 0), child);
     ASSERT_TRUE(WIFSIGNALED(status)) << "the child exited with " << (WIFEXITED(status) ? WEXITSTATUS(status) : -1);
-    EXPECT_EQ(WTERMSIG(status), SIGTERM);
+    EXPECT_EQ(WTERMSIG(status), SIGTERM) << "SIGALRM (14): the SIGTERM did not end it within 60 s";
     const std::vector<std::string> names = entries(dir.path());
     EXPECT_EQ(names.size(), static_cast<std::size_t>(kWriters)) << "a temporary was left";
     for (int w = 0; w < kWriters; ++w)

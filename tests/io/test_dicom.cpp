@@ -191,6 +191,27 @@ TEST(Dicom, SortsByPositionNotInstanceOrName) {
     EXPECT_EQ(l.volume.at(0, 1, 0), 4);
 }
 
+// Patient Position (0018,5100), which says where gravity pulls (the cleansing's up): read from
+// the series by vcnav's own header walk, absent when the files have none; writeDicomSeries
+// writes it.
+TEST(Dicom, PatientPositionIsReadAndWritten) {
+    TempDir dir;
+    std::mt19937 rng(4);
+    fs::create_directory(dir / "prone");
+    fs::create_directory(dir / "none");
+    writeSeries(dir / "prone", "1.7", {0, 2, 4}, rng, [](DicomSliceSpec& s, std::size_t) { s.patientPosition = "HFP"; });
+    writeSeries(dir / "none", "1.8", {0, 2, 4}, rng);
+    const LoadedVolume prone = loadVolume(dir / "prone");
+    EXPECT_EQ(prone.patientPosition, "HFP");
+    ASSERT_TRUE(prone.series);
+    EXPECT_EQ(prone.series->patientPosition, "HFP");
+    EXPECT_EQ(loadVolume(dir / "none").patientPosition, "");
+    writeDicomSeries(dir / "written", prone.volume, "round trip", "FFDL");
+    EXPECT_EQ(loadVolume(dir / "written").patientPosition, "FFDL");
+    writeMha(dir / "p.mha", prone.volume); // MetaImage has no such field
+    EXPECT_EQ(loadVolume(dir / "p.mha").patientPosition, "");
+}
+
 TEST(Dicom, NormalPointingDownAndFeetFirst) {
     // Column direction (0,-1,0): the normal is -z; slices are ordered along it, and the voxel at
     // (0,0,k) sits at the IPP of the file that holds its values.
@@ -482,6 +503,7 @@ TEST(DicomRealData, ChestLungFcp) {
     EXPECT_NE(g.kind(), GridKind::Rectilinear);
     ASSERT_TRUE(l.series);
     EXPECT_EQ(l.series->slices, 98);
+    EXPECT_EQ(l.patientPosition, "HFS");
     // Air outside the body is about -1000 HU: the mean of the first row of slice 0.
     double air = 0.0;
     for (int i = 0; i < 512; ++i) air += l.volume.at(i, 0, 0);
@@ -503,6 +525,7 @@ TEST(DicomRealData, Jpeg2000EmptySeriesUid) {
     const LoadedVolume l = loadVolume(*p);
     const Grid& g = l.volume.grid();
     EXPECT_EQ(g.dims(), (std::array<int, 3>{512, 512, 20}));
+    EXPECT_EQ(l.patientPosition, "HFS");
     ASSERT_TRUE(l.series);
     EXPECT_EQ(l.series->uid, "");
     EXPECT_EQ(l.series->slices, 20);

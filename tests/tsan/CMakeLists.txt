@@ -7,8 +7,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The Archer of the compiler's own LLVM (clang 14 on Debian 12) first.
+string(REGEX MATCH "^[0-9]+" _llvm_major "${CMAKE_CXX_COMPILER_VERSION}")
 find_library(VCNAV_ARCHER_LIBRARY NAMES archer libarcher.so
-             HINTS /usr/lib/llvm-${CMAKE_CXX_COMPILER_VERSION_MAJOR}/lib
+             HINTS /usr/lib/llvm-${_llvm_major}/lib
              PATHS /usr/lib/llvm-14/lib /usr/lib/llvm-15/lib /usr/lib/llvm-16/lib)
 if(NOT VCNAV_ARCHER_LIBRARY)
   message(FATAL_ERROR "VCNAV_TSAN: libarcher.so (libomp-dev) not found; without it every OpenMP "
@@ -32,9 +34,9 @@ foreach(_t engine io)
   # ompt_start_tool at start-up without OMP_TOOL_LIBRARIES.
   target_link_libraries(test_${_t}_tsan PRIVATE vcnav_tsan_support GTest::gtest_main
                         -Wl,--no-as-needed ${VCNAV_ARCHER_LIBRARY} -Wl,--as-needed)
-  gtest_discover_tests(test_${_t}_tsan TEST_PREFIX tsan.
-    PROPERTIES LABELS tsan TIMEOUT 900 DISCOVERY_TIMEOUT 120
-    # (Archer checks the variable itself and warns without it; the built-in defaults apply anyway.)
-    ENVIRONMENT TSAN_OPTIONS=ignore_noninstrumented_modules=1)
+  # DISCOVERY_TIMEOUT is gtest_discover_tests' own keyword: before PROPERTIES, or it ends their
+  # list. The environment the tests need they set themselves (tsan_defaults.cpp).
+  gtest_discover_tests(test_${_t}_tsan TEST_PREFIX tsan. DISCOVERY_TIMEOUT 120
+    PROPERTIES LABELS tsan TIMEOUT 900)
 endforeach()
 target_link_libraries(test_io_tsan PRIVATE vcnav_io_formats)

@@ -30,6 +30,7 @@ struct Phantom {
     Path path;     // a flight along the lumen, eye always >= 2 voxel widths from the wall
     std::vector<PhantomObject> objects;
     std::string description; // one paragraph: the geometry, for the CLI and the logs
+    std::string patientPosition = "HFS"; // as DICOM's Patient Position: where gravity pulls (tagged fluid)
 };
 
 // The paper's phantom (sec. 6): a plastic pipe of 20 mm radius in a 512x512x107 cubic volume,
@@ -47,6 +48,7 @@ struct ColonPhantomOptions {
     std::uint64_t seed = 1;
     bool anisotropic = false; // 0.7 x 0.7 x 1.0 mm instead of cubic
     bool taggedFluid = false; // pools of tagged fluid (+550 HU) at the bottom of the lumen
+    bool prone = false;       // the patient lies prone (HFP): the pools lie anterior, gravity -y
     bool noise = true;        // CT noise
     double scale = 1.0;       // < 1 gives a smaller, coarser volume for fast tests (0.3 .. 2)
 };

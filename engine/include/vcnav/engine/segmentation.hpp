@@ -14,6 +14,12 @@ namespace vcnav {
 struct SegmentationOptions {
     std::vector<glm::dvec3> seedsWorld; // if non-empty: keep the components at these points
     bool cleansing = true;              // add tagged fluid to the lumen, cleanse the volume
+    // Up (against gravity) in world (LPS) coordinates, for the cleansing: tagged fluid pools
+    // below the air. (0,-1,0), anterior, for a supine patient (DICOM Patient Position HFS,
+    // FFS); (0,1,0) prone (HFP, FFP), the second scan of every CT colonography; (1,0,0), the
+    // patient's left, lying on the right side (HFDR, FFDR); (-1,0,0) lying on the left (HFDL,
+    // FFDL). upFromPatientPosition (patient_position.hpp) maps the codes.
+    glm::dvec3 upWorld{0.0, -1.0, 0.0};
     // Air: below this HU (half way between air, -1000, and soft tissue, about +40, where the
     // partial-volume edge of the wall lies).
     double airHu = -500.0;
@@ -29,16 +35,19 @@ struct SegmentationOptions {
     double lungMeanHu = -885.0;
     double lungMinMl = 50.0;
     // Air beside the body: the automatic rule leaves out a component with more than
-    // besideBodyMaxFraction of its voxels within besideBodyMm, in their axial slice, of the air
-    // outside the body. Air between the patient's back and the table, or in a skin fold, is
+    // besideBodyMaxFraction of its voxels within besideBodyMm of the air outside the body in
+    // their axial slice (an octagon close to that disc: segmentation.cpp, fractionBesideTheBody). Air between the patient's back and the table, or in a skin fold, is
     // closed off in every slice (so it counts as inside the body) but lies along the outside;
     // bowel gas lies behind the abdominal wall, and where the colon runs close under it only a
     // small part of the component does. Measured on the abdomen CT in ../shared/data (3 mm
-    // voxels): six pockets under the back (1.1 to 13.1 ml, 90-100% of their voxels within 10 mm
-    // of the outside) against no voxel of any bowel component (1.2 to 221 ml); 0 on the chest
-    // CT's trachea and the colon phantom (tests/preprocess). Seeds keep any component.
+    // voxels): six pockets under the back (1.1 to 13.1 ml, 87-100% of their voxels that near)
+    // against no voxel of any bowel component (1.2 to 221 ml); none on the chest CT's trachea, the
+    // 20-slice JPEG 2000 series and the colon phantoms (tests/preprocess). 0.75, not a half: a
+    // narrow loop right under a thin abdominal wall (10 mm across, 4 mm under the skin) has 60-70%
+    // of its voxels that near and is kept (tests/engine/test_segmentation.cpp). Seeds keep any
+    // component.
     double besideBodyMm = 10.0;
-    double besideBodyMaxFraction = 0.5;
+    double besideBodyMaxFraction = 0.75;
     // Airway rule (used when no bowel-like air exists, e.g. a chest CT, or when a seed falls in
     // the lungs): the airways are air below this HU, darker than the parenchyma around them.
     double airwayHu = -950.0;

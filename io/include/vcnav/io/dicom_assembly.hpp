@@ -19,6 +19,7 @@ struct SliceHeader {
     std::string bitsAllocated, bitsStored, highBit, pixelRepresentation;
     std::string rescaleIntercept, rescaleSlope;
     std::string pixelPadding; // Pixel Padding Value (0028,0120), a stored value (US or SS)
+    std::string patientPosition; // Patient Position (0018,5100): HFS, FFS, HFP, FFP, HFDR, ...
     // Where the Pixel Data value lies in the file (-1: not found or encapsulated), checked
     // against the file size because GDCM pads a value that a truncated file cut short.
     std::int64_t pixelValueOffset = -1, pixelValueLength = -1, fileSize = -1;

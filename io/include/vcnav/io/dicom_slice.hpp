@@ -27,6 +27,7 @@ struct DicomSliceSpec {
     int rows = 0, columns = 0;
     std::optional<std::array<double, 2>> pixelSpacing;     // (0028,0030): between rows, between columns
     std::optional<double> sliceThickness;
+    std::optional<std::string> patientPosition;            // (0018,5100): HFS, HFP, ...
     int bitsAllocated = 16, bitsStored = 16, highBit = 15, pixelRepresentation = 1; // 1 = signed
     std::optional<double> rescaleSlope, rescaleIntercept;
     std::optional<int> pixelPaddingValue; // (0028,0120), its 16 bits written as US

@@ -15,6 +15,7 @@ struct SeriesInfo {
     std::string description; // Series Description
     std::string modality;    // CT, MR, ...
     int slices = 0;
+    std::string patientPosition; // Patient Position (0018,5100) of its first slice: HFS, HFP, ... ("" absent)
 };
 
 struct LoadOptions {
@@ -28,6 +29,9 @@ struct LoadedVolume {
     std::optional<SeriesInfo> series;      // the DICOM series chosen
     std::vector<SeriesInfo> otherSeries;   // the other series found in the folder
     std::vector<std::string> notes;        // e.g. "gantry tilt of 12 deg resampled"
+    // DICOM Patient Position (0018,5100) of the series, e.g. "HFS" or "HFP"; "" when the file
+    // has none (NIfTI, MetaImage, NRRD, raw). Gives SegmentationOptions::upWorld.
+    std::string patientPosition;
 };
 
 // A DICOM folder, .mha/.mhd, .nrrd/.nhdr, .nii/.nii.gz, or raw data with a JSON sidecar
@@ -47,7 +51,8 @@ void writeMha2D(const std::filesystem::path& path, const std::vector<float>& pix
 // rescale intercept 0 / slope 1) into folder `dir`, which must not exist or be empty: the slices
 // go to a fresh folder beside it that is renamed to `dir` at the end, so that a failure (a full
 // disk) leaves no partial series.
-void writeDicomSeries(const std::filesystem::path& dir, const Volume& volume, const std::string& seriesDescription);
+void writeDicomSeries(const std::filesystem::path& dir, const Volume& volume, const std::string& seriesDescription,
+                      const std::string& patientPosition = "HFS");
 
 // 8-bit RGBA PNG, row-major, top row first. Atomic.
 void writePng(const std::filesystem::path& path, const std::vector<std::uint8_t>& rgba, int width, int height);

@@ -1,0 +1,27 @@
+#pragma once
+// The patient's position on the table (DICOM Patient Position, 0018,5100) and the direction
+// against gravity it implies, in world (LPS) coordinates: where air rises and tagged fluid
+// sinks from (SegmentationOptions::upWorld). A CT colonography scans the patient supine and
+// prone, sometimes lying on a side (decubitus); a volume without the attribute (NIfTI,
+// MetaImage, NRRD, raw) is taken as supine unless told otherwise.
+#include <glm/glm.hpp>
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace vcnav {
+
+// HFS/FFS (head or feet first, supine): (0,-1,0), anterior up. HFP/FFP (prone): (0,1,0),
+// posterior up. HFDR/FFDR (decubitus right: lying on the right side): (1,0,0), the patient's
+// left up. HFDL/FFDL: (-1,0,0). Also "supine", "prone", "decubitus-right", "decubitus-left".
+// Case and surrounding blanks are ignored; anything else (empty, the rarer codes such as the
+// upright ones) gives nullopt.
+[[nodiscard]] std::optional<glm::dvec3> upFromPatientPosition(std::string_view position);
+
+// The canonical code for a position upFromPatientPosition accepts ("prone" -> "prone", "hfp" ->
+// "HFP"), and words for it ("head first, prone"); "" when it does not accept it.
+[[nodiscard]] std::string patientPositionCode(std::string_view position);
+[[nodiscard]] std::string describePatientPosition(std::string_view position);
+
+} // namespace vcnav
