@@ -36,6 +36,10 @@ int cmdConvert(const ArgList& argv) {
     outputs.write([&] { io::writeMha(staged, l.volume); });
     std::printf("wrote %s (%d x %d x %d, %s grid)\n", out.c_str(), l.volume.dims()[0], l.volume.dims()[1],
                 l.volume.dims()[2], toString(l.volume.grid().kind()));
+    // MetaImage has no field for it, and preprocess takes a file without one as supine.
+    if (!l.patientPosition.empty() && !(l.format == "phantom" && l.patientPosition == "HFS"))
+        std::printf("note: the .mha keeps no patient position (the series' is %s): give --position %s to preprocess or vcnav\n",
+                    l.patientPosition.c_str(), l.patientPosition.c_str());
     return 0;
 }
 

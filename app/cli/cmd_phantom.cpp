@@ -185,6 +185,8 @@ int cmdPhantom(const ArgList& argv) {
         if (pathOut) io::writePath(*pathOut, ph.path);
     });
     std::printf("volume: %s (%s)\n", out.string().c_str(), format == "mha" ? "MetaImage" : "DICOM series");
+    if (format == "mha" && ph.patientPosition != "HFS")
+        std::printf("note: a .mha keeps no patient position: preprocess it with --position %s\n", ph.patientPosition.c_str());
     if (lumenOut) std::printf("lumen: %s\n", args.value("--lumen-out")->c_str());
     if (pathOut) std::printf("path: %s (%zu frames)\n", pathTarget->string().c_str(), ph.path.frames.size());
     return 0;

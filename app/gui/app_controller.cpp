@@ -165,10 +165,11 @@ QString AppController::recoveryFile() const {
            QStringLiteral("/recovery/last-recording.json");
 }
 
-void AppController::open(const QString& path, std::optional<std::string> seriesUid) {
+void AppController::open(const QString& path, std::optional<std::string> seriesUid, std::string position) {
     OpenRequest r;
     r.path = path;
     r.seriesUid = std::move(seriesUid);
+    r.position = std::move(position);
     r.tf = tf_;
     r.tfName = tfName_.toStdString();
     r.useCache = useCache_;

@@ -61,7 +61,8 @@ public:
     [[nodiscard]] const std::vector<TfPreset>& tfPresets() const { return presets_; }
 
     // Opening. path "" = the built-in phantom. Errors arrive as errorOccurred().
-    void open(const QString& path, std::optional<std::string> seriesUid = std::nullopt);
+    // position: how the patient lay (vcnav --position), overriding the volume's own; "" keeps it.
+    void open(const QString& path, std::optional<std::string> seriesUid = std::nullopt, std::string position = {});
     void openPhantom() { open(QString()); }
     void cancelOpen() { loader_.cancel(); }
     void setAskSeries(bool ask) { askSeries_ = ask; }

@@ -1,6 +1,7 @@
 #include "command_line.hpp"
 
 #include "vcnav/engine/errors.hpp"
+#include "vcnav/engine/patient_position.hpp"
 
 namespace vcnav::gui {
 
@@ -10,6 +11,9 @@ QString usage() {
         "  VOLUME                 a DICOM folder or a volume file (.mha .mhd .nrrd .nhdr .nii .nii.gz,\n"
         "                         raw + JSON sidecar); without it the built-in colon phantom opens\n"
         "  --series UID           the DICOM series to open when the folder holds several\n"
+        "  --position P           how the patient lay, for the cleansing of tagged fluid: supine,\n"
+        "                         prone, decubitus-right, decubitus-left or a DICOM code (HFP, ...);\n"
+        "                         default: the DICOM series' own, else supine\n"
         "  --play PATH.json       play this path file back once the study is open\n"
         "  --autopilot DIR        fly on autopilot: antegrade or retrograde\n"
         "  --frames N             stop after N displayed frames (one 1/30 s flight step per frame)\n"
@@ -39,6 +43,11 @@ CommandLine parseCommandLine(const QStringList& args, bool* help) {
             if (help) *help = true;
         } else if (a == "--series") {
             c.seriesUid = value(i, a).toStdString();
+        } else if (a == "--position") {
+            c.position = value(i, a).toStdString();
+            if (!upFromPatientPosition(c.position))
+                throw InputError("--position: '" + c.position +
+                                 "' is not a patient position (supine, prone, decubitus-right, decubitus-left, HFS, HFP, ...)");
         } else if (a == "--play") {
             c.playPath = value(i, a);
         } else if (a == "--autopilot") {

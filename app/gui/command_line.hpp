@@ -1,5 +1,5 @@
 #pragma once
-// vcnav [VOLUME] [--series UID] [--play PATH.json] [--autopilot antegrade|retrograde]
+// vcnav [VOLUME] [--series UID] [--position P] [--play PATH.json] [--autopilot antegrade|retrograde]
 //       [--frames N] [--screenshot OUT.png] [--window-screenshot OUT.png] [--size WxH]
 //       [--endo-only] [--overwrite] [--quit] [--no-cache]
 // Enough to run the application unattended (tests, demos) and check what it shows.
@@ -17,6 +17,7 @@ namespace vcnav::gui {
 struct CommandLine {
     QString volume; // "" = the built-in phantom
     std::optional<std::string> seriesUid;
+    std::string position; // --position: how the patient lay ("" = the volume's own, else supine)
     QString playPath;
     Autopilot autopilot = Autopilot::Off;
     int frames = 0; // 0: not scripted (or: until the flight ends when --quit)

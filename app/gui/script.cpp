@@ -34,7 +34,7 @@ void ScriptRunner::start() {
         --pendingShots_;
         maybeQuit();
     });
-    app_.open(cl_.volume, cl_.seriesUid);
+    app_.open(cl_.volume, cl_.seriesUid, cl_.position);
 }
 
 void ScriptRunner::fail(const QString& message) {

@@ -241,6 +241,8 @@ QString StudyCache::makeKey(const QString& inputPath, const std::string& seriesU
     h.addData(QByteArray::fromStdString("series=" + seriesUid));
     h.addData(options.cleansing ? "cleansing=1" : "cleansing=0");
     for (const auto& s : options.seedsWorld) h.addData(reinterpret_cast<const char*>(&s), sizeof s);
+    // The up a --position asked for (the default otherwise: a volume's own follows from its files).
+    h.addData(reinterpret_cast<const char*>(&options.segmentation.upWorld), sizeof options.segmentation.upWorld);
     addTf(h, options.tf);
     return QString::fromLatin1(h.result().toHex());
 }

@@ -88,14 +88,26 @@ void StudyLoader::runGuarded(std::uint64_t gen, const std::function<void()>& job
     }
 }
 
-std::shared_ptr<Study> StudyLoader::buildStudy(const OpenRequest& request, io::LoadedVolume& loaded,
-                                               ProgressBridge& progress) {
+PreprocessOptions StudyLoader::requestOptions(const OpenRequest& request) {
     PreprocessOptions options;
     options.cleansing = request.cleansing;
     options.tf = request.tf;
-    // The cache key is made before the volume is read and leaves this out: it follows from the
-    // files, which the key covers.
-    if (const auto up = upFromPatientPosition(loaded.patientPosition)) options.segmentation.upWorld = *up;
+    if (!request.position.empty()) {
+        const auto up = upFromPatientPosition(request.position);
+        if (!up) throw InputError("'" + request.position + "' is not a patient position");
+        options.segmentation.upWorld = *up;
+    }
+    return options;
+}
+
+std::shared_ptr<Study> StudyLoader::buildStudy(const OpenRequest& request, io::LoadedVolume& loaded,
+                                               ProgressBridge& progress) {
+    const PreprocessOptions options = requestOptions(request);
+    // The volume's own position when none was asked for. The cache key (made before the volume
+    // is read) leaves it out: it follows from the files, which the key covers.
+    PreprocessOptions run = options;
+    if (request.position.empty())
+        if (const auto up = upFromPatientPosition(loaded.patientPosition)) run.segmentation.upWorld = *up;
     auto study = std::make_shared<Study>();
     study->source = request.path;
     study->title = request.path.isEmpty() ? QStringLiteral("built-in colon phantom")
@@ -107,7 +119,7 @@ std::shared_ptr<Study> StudyLoader::buildStudy(const OpenRequest& request, io::L
     study->notes = loaded.notes;
     study->tf = request.tf;
     study->tfName = request.tfName;
-    study->pre = backend_.preprocess(loaded.volume, options, &progress);
+    study->pre = backend_.preprocess(loaded.volume, run, &progress);
     study->ct = std::move(loaded.volume);
     if (cache_) {
         progress.report("writing the cache", 1.0);
@@ -127,9 +139,7 @@ void StudyLoader::start(const OpenRequest& request) {
         runGuarded(gen, [&] {
             QElapsedTimer clock;
             clock.start();
-            PreprocessOptions options;
-            options.cleansing = request.cleansing;
-            options.tf = request.tf;
+            const PreprocessOptions options = requestOptions(request);
             if (request.useCache && cache_) {
                 progress->report("reading the cache", 0.0);
                 const QString key = StudyCache::makeKey(request.path, request.seriesUid.value_or(""), options);

@@ -33,6 +33,9 @@ struct OpenRequest {
     bool cleansing = true;
     bool useCache = true;
     bool askSeries = true; // false: take io's default series without asking (scripted runs)
+    // --position: how the patient lay, overriding the volume's own Patient Position ("": the
+    // volume's, else supine). Part of the cache key; the volume's own follows from its files.
+    std::string position;
 };
 
 // Progress that the worker threads write and the GUI thread polls (thread-safe).
@@ -85,6 +88,8 @@ private:
     void finishJob(std::uint64_t generation, std::function<void()> deliver);
     void runGuarded(std::uint64_t generation, const std::function<void()>& job);
     std::shared_ptr<Study> buildStudy(const OpenRequest& request, io::LoadedVolume& loaded, ProgressBridge& progress);
+    // The options a request asks for (what the cache key covers).
+    [[nodiscard]] static PreprocessOptions requestOptions(const OpenRequest& request);
 
     Backend& backend_;
     std::optional<StudyCache> cache_ = StudyCache();

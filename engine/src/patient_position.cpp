@@ -10,23 +10,35 @@ struct Position {
     const char* code;
     const char* words;
     glm::dvec3 up;
+    const char* dicom; // the DICOM code written for it
 };
 // World LPS: +x the patient's left, +y posterior. Up is against gravity: supine, the back lies
 // on the table (up = anterior, -y); prone, the front (up = +y); decubitus right, the right side
 // (up = the left, +x); decubitus left (up = -x).
-constexpr std::array<Position, 12> kPositions{{
-    {"HFS", "head first, supine", {0.0, -1.0, 0.0}},
-    {"FFS", "feet first, supine", {0.0, -1.0, 0.0}},
-    {"HFP", "head first, prone", {0.0, 1.0, 0.0}},
-    {"FFP", "feet first, prone", {0.0, 1.0, 0.0}},
-    {"HFDR", "head first, lying on the right side", {1.0, 0.0, 0.0}},
-    {"FFDR", "feet first, lying on the right side", {1.0, 0.0, 0.0}},
-    {"HFDL", "head first, lying on the left side", {-1.0, 0.0, 0.0}},
-    {"FFDL", "feet first, lying on the left side", {-1.0, 0.0, 0.0}},
-    {"supine", "supine", {0.0, -1.0, 0.0}},
-    {"prone", "prone", {0.0, 1.0, 0.0}},
-    {"decubitus-right", "lying on the right side", {1.0, 0.0, 0.0}},
-    {"decubitus-left", "lying on the left side", {-1.0, 0.0, 0.0}},
+// The codes of DICOM PS3.3 C.7.3.1.1.2 (head, feet, left, right, anterior or posterior first;
+// the lateral- and anterior/posterior-first ones are rare, but say as clearly where gravity
+// pulls) and the words the command line takes.
+constexpr std::array<Position, 20> kPositions{{
+    {"HFS", "head first, supine", {0.0, -1.0, 0.0}, "HFS"},
+    {"FFS", "feet first, supine", {0.0, -1.0, 0.0}, "FFS"},
+    {"LFS", "left side first, supine", {0.0, -1.0, 0.0}, "LFS"},
+    {"RFS", "right side first, supine", {0.0, -1.0, 0.0}, "RFS"},
+    {"HFP", "head first, prone", {0.0, 1.0, 0.0}, "HFP"},
+    {"FFP", "feet first, prone", {0.0, 1.0, 0.0}, "FFP"},
+    {"LFP", "left side first, prone", {0.0, 1.0, 0.0}, "LFP"},
+    {"RFP", "right side first, prone", {0.0, 1.0, 0.0}, "RFP"},
+    {"HFDR", "head first, lying on the right side", {1.0, 0.0, 0.0}, "HFDR"},
+    {"FFDR", "feet first, lying on the right side", {1.0, 0.0, 0.0}, "FFDR"},
+    {"AFDR", "anterior first, lying on the right side", {1.0, 0.0, 0.0}, "AFDR"},
+    {"PFDR", "posterior first, lying on the right side", {1.0, 0.0, 0.0}, "PFDR"},
+    {"HFDL", "head first, lying on the left side", {-1.0, 0.0, 0.0}, "HFDL"},
+    {"FFDL", "feet first, lying on the left side", {-1.0, 0.0, 0.0}, "FFDL"},
+    {"AFDL", "anterior first, lying on the left side", {-1.0, 0.0, 0.0}, "AFDL"},
+    {"PFDL", "posterior first, lying on the left side", {-1.0, 0.0, 0.0}, "PFDL"},
+    {"supine", "supine", {0.0, -1.0, 0.0}, "HFS"},
+    {"prone", "prone", {0.0, 1.0, 0.0}, "HFP"},
+    {"decubitus-right", "lying on the right side", {1.0, 0.0, 0.0}, "HFDR"},
+    {"decubitus-left", "lying on the left side", {-1.0, 0.0, 0.0}, "HFDL"},
 }};
 
 const Position* find(std::string_view text) {
@@ -54,6 +66,11 @@ std::optional<glm::dvec3> upFromPatientPosition(std::string_view position) {
 std::string patientPositionCode(std::string_view position) {
     const Position* p = find(position);
     return p ? p->code : "";
+}
+
+std::string dicomPatientPosition(std::string_view position) {
+    const Position* p = find(position);
+    return p ? p->dicom : "";
 }
 
 std::string describePatientPosition(std::string_view position) {

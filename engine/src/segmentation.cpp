@@ -232,11 +232,13 @@ std::string worldText(glm::dvec3 p) {
 }
 
 // Per component of rs that `wanted` names, the fraction of its voxels that have air outside the
-// body (kOutside) within radiusMm in their own axial slice; 0 for the others. "Within" is an
-// octagon close to the disc of that radius: the union of three boxes, radiusMm x 0.414 radiusMm
-// along either in-plane axis and 0.707 radiusMm square (every point of it lies within 1.09
-// radiusMm, and every point within 0.92 radiusMm lies in it; a square would reach 1.41 radiusMm on
-// its diagonals and take a narrow loop under a thin abdominal wall for a pocket). On rectilinear
+// body (kOutside) within radiusMm in their own axial slice; 0 for the others. "Within" is a shape
+// closer to the disc of that radius than a square: the union of three boxes, radiusMm x 0.414
+// radiusMm along either in-plane axis and 0.707 radiusMm square. Every point of it lies within
+// 1.09 radiusMm; along the axes and diagonals it reaches radiusMm, between them (near 30
+// degrees) only 0.82 radiusMm. A square would reach 1.41 radiusMm on its diagonals and took a
+// narrow loop under a thin abdominal wall for a pocket; the bound of 0.75 was measured with this
+// shape. On rectilinear
 // axes the voxel radii use the smallest gap, so at least that far. Uses bit kNearAir of work,
 // which nothing reads after the candidates are made (step 3); the dilations cover the wanted
 // components' boxes only.
@@ -306,6 +308,9 @@ Segmentation segmentLumen(const Volume& ct, const SegmentationOptions& o, Volume
     if (ct.empty()) return out;
     const Box full{d[0] - 1, d[1] - 1, d[2] - 1};
     const double voxMm3 = voxelVolumeMm3(g);
+    if (!std::isfinite(o.upWorld.x) || !std::isfinite(o.upWorld.y) || !std::isfinite(o.upWorld.z) ||
+        glm::dot(o.upWorld, o.upWorld) == 0.0)
+        throw InputError("segmentation: the up direction (against gravity) must be a finite, non-zero vector");
 
     // 1. Air and fluid candidates.
     Mask work(g, 0);
@@ -378,8 +383,9 @@ Segmentation segmentLumen(const Volume& ct, const SegmentationOptions& o, Volume
             // axis closest to o.upWorld (anterior, world -y, for a supine patient; posterior for
             // a prone one; a side for a decubitus scan). Bone next to the lungs or the bowel
             // has no air above it in that sense and is not taken for fluid.
-            int ay = 0;
-            for (int a = 1; a < 3; ++a)
+            // (Axis 1 first, then 0 and 2: a tie goes where it went when up was always -y.)
+            int ay = 1;
+            for (int a : {0, 2})
                 if (std::abs(glm::dot(g.direction()[a], o.upWorld)) > std::abs(glm::dot(g.direction()[ay], o.upWorld))) ay = a;
             const int up = glm::dot(g.direction()[ay], o.upWorld) > 0 ? 1 : -1; // index step toward upWorld
             const long strideUp = (ay == 0 ? 1L : ay == 1 ? static_cast<long>(d[0]) : static_cast<long>(d[0]) * d[1]) * up;

@@ -684,7 +684,17 @@ LoadedVolume loadDicomFolder(const fs::path& dir, const LoadOptions& options) {
     } catch (const InputError& e) {
         throw DicomError(dir.string() + ": " + e.what());
     }
-    LoadedVolume out{Volume(grid), dir.string(), "dicom", chosen->second, {}, a.notes, chosen->second.patientPosition};
+    // The patient's position from the first slice along the normal; slices that disagree (no
+    // scanner writes that, an edited series might) are named in a note.
+    std::string position = slices[a.order.front()].patientPosition;
+    for (const std::size_t q : a.order)
+        if (slices[q].patientPosition != position) {
+            a.notes.push_back("the slices disagree on Patient Position (" + position + ", " + slices[q].patientPosition +
+                              "): the first slice's, " + (position.empty() ? "none" : position) + ", is used");
+            break;
+        }
+    LoadedVolume out{Volume(grid), dir.string(), "dicom", chosen->second, {}, a.notes, position};
+    out.series->patientPosition = position;
     for (const auto& e : infos)
         if (&e != chosen) out.otherSeries.push_back(e.second);
     const std::size_t sliceVoxels = static_cast<std::size_t>(a.rows) * static_cast<std::size_t>(a.columns);

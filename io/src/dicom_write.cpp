@@ -1,6 +1,7 @@
 // DICOM output: one slice from an explicit header description (dicom_slice.hpp) and a whole
 // volume as a CT series (writeDicomSeries).
 #include "internal.hpp"
+#include "vcnav/engine/patient_position.hpp"
 #include "vcnav/io/atomic_file.hpp"
 #include "vcnav/io/dicom_slice.hpp"
 #include "vcnav/io/errors.hpp"
@@ -121,6 +122,10 @@ void writeDicomSeries(const fs::path& dir, const Volume& volume, const std::stri
                       const std::string& patientPosition) {
     const Grid& g = volume.grid();
     if (volume.empty()) throw FileError("cannot write a DICOM series to " + dir.string() + ": the volume is empty");
+    const std::string positionCode = dicomPatientPosition(patientPosition);
+    if (!patientPosition.empty() && positionCode.empty())
+        throw FileError("cannot write a DICOM series to " + dir.string() + ": '" + patientPosition +
+                        "' is not a patient position");
     if (!g.axisUniform(0) || !g.axisUniform(1))
         throw FileError("cannot write a DICOM series to " + dir.string() +
                         ": DICOM slices need uniform in-plane spacing (this volume is rectilinear in x or y)");
@@ -134,7 +139,7 @@ void writeDicomSeries(const fs::path& dir, const Volume& volume, const std::stri
     s.seriesUid = newDicomUid();
     s.frameOfReferenceUid = newDicomUid();
     s.seriesDescription = seriesDescription;
-    if (!patientPosition.empty()) s.patientPosition = patientPosition;
+    if (!positionCode.empty()) s.patientPosition = positionCode;
     s.rows = g.dim(1);
     s.columns = g.dim(0);
     s.pixelSpacing = std::array<double, 2>{g.spacing(1), g.spacing(0)};

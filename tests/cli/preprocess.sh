@@ -158,6 +158,10 @@ run 0 "$CLI" preprocess "phantom:colon:scale=0.4,tagged=1,prone=1" -o "$T/prone-
 [ "$(jq .fluid_voxels "$T/prone-spec/report.json")" -gt 300 ] || fail "prone phantom spec not cleansed"
 [ "$(jq -r .patient_position_from "$T/pre/report.json")" = "default: none in the volume" ] ||
     fail "a .mha's position: $(jq -r .patient_position_from "$T/pre/report.json")"
+# Converting the prone series to MetaImage loses the position, and says so.
+run 0 "$CLI" convert "$T/prone-dcm" -o "$T/prone.mha"
+grep -q "note: the .mha keeps no patient position (the series' is HFP): give --position HFP to preprocess or vcnav" "$T/out" ||
+    fail "convert of a prone series: $(cat "$T/out")"
 run 2 "$CLI" preprocess "$T/prone-dcm" -o "$T/bad-position" --position sideways
 one_line
 grep -q -- "--position: 'sideways' is not a patient position (HFS," "$T/err" || fail "bad --position: $(cat "$T/err")"

@@ -279,11 +279,16 @@ TEST(PatientPosition, CodesWordsAndUnknowns) {
     EXPECT_EQ(*upFromPatientPosition("HFDR"), glm::dvec3(1, 0, 0)); // lying on the right: the left is up
     EXPECT_EQ(*upFromPatientPosition("decubitus-left"), glm::dvec3(-1, 0, 0));
     EXPECT_FALSE(upFromPatientPosition(""));
-    EXPECT_FALSE(upFromPatientPosition("LFP"));
+    EXPECT_EQ(*upFromPatientPosition("LFP"), glm::dvec3(0, 1, 0)); // left side first, prone
+    EXPECT_EQ(*upFromPatientPosition("PFDL"), glm::dvec3(-1, 0, 0));
+    EXPECT_FALSE(upFromPatientPosition("upright"));
     EXPECT_FALSE(upFromPatientPosition("HFSX"));
     EXPECT_EQ(patientPositionCode("hfp"), "HFP");
     EXPECT_EQ(patientPositionCode("nonsense"), "");
     EXPECT_EQ(describePatientPosition("FFDL"), "feet first, lying on the left side");
+    EXPECT_EQ(dicomPatientPosition("prone"), "HFP");
+    EXPECT_EQ(dicomPatientPosition("ffp"), "FFP");
+    EXPECT_EQ(dicomPatientPosition("sideways"), "");
 }
 
 TEST(Preprocess, NavFieldInBoxEqualsFullGridField) {

@@ -81,12 +81,15 @@ private slots:
         QVERIFY(!c.endoOnly);
         QVERIFY(parseCommandLine({"vcnav", "--endo-only"}).endoOnly);
         QVERIFY(!parseCommandLine({"vcnav"}).scripted());
+        QCOMPARE(QString::fromStdString(parseCommandLine({"vcnav", "ct.nii", "--position", "prone"}).position), QString("prone"));
+        QVERIFY(parseCommandLine({"vcnav", "ct.nii"}).position.empty());
         for (const QStringList& bad : {QStringList{"vcnav", "--frames", "0"}, QStringList{"vcnav", "--frames"},
                                        QStringList{"vcnav", "--autopilot", "sideways"}, QStringList{"vcnav", "--bogus"},
                                        QStringList{"vcnav", "a.mha", "b.mha"}, QStringList{"vcnav", "--screenshot", "x.jpg"},
                                        QStringList{"vcnav", "--size", "10x10"}, QStringList{"vcnav", ""},
                                        QStringList{"vcnav", "--screenshot", ""}, QStringList{"vcnav", "--play", ""},
-                                       QStringList{"vcnav", "--window-screenshot", ""}, QStringList{"vcnav", "--series", ""}})
+                                       QStringList{"vcnav", "--window-screenshot", ""}, QStringList{"vcnav", "--series", ""},
+                                       QStringList{"vcnav", "--position", "sideways"}, QStringList{"vcnav", "--position"}})
             QVERIFY_EXCEPTION_THROWN((void)parseCommandLine(bad), InputError);
         bool help = false;
         (void)parseCommandLine({"vcnav", "--help"}, &help);
@@ -120,6 +123,9 @@ private slots:
         other.tf.opacity[1].first = -700;
         QVERIFY(StudyCache::makeKey(tubeFile_, "", other) != key);
         QVERIFY(StudyCache::makeKey(tubeFile_, "9.9", PreprocessOptions{}) != key);
+        PreprocessOptions prone; // vcnav --position prone: another study than the file's own position
+        prone.segmentation.upWorld = glm::dvec3(0.0, 1.0, 0.0);
+        QVERIFY(StudyCache::makeKey(tubeFile_, "", prone) != key);
         // A damaged entry is a miss, and it is removed.
         {
             QFile f(cache.fileFor(key));

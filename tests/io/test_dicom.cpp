@@ -210,6 +210,19 @@ TEST(Dicom, PatientPositionIsReadAndWritten) {
     EXPECT_EQ(loadVolume(dir / "written").patientPosition, "FFDL");
     writeMha(dir / "p.mha", prone.volume); // MetaImage has no such field
     EXPECT_EQ(loadVolume(dir / "p.mha").patientPosition, "");
+    // Words are written as their DICOM codes; anything else is refused before a file is written.
+    writeDicomSeries(dir / "word", prone.volume, "word", "prone");
+    EXPECT_EQ(loadVolume(dir / "word").patientPosition, "HFP");
+    EXPECT_THROW(writeDicomSeries(dir / "bad", prone.volume, "bad", "sideways"), FileError);
+    EXPECT_FALSE(fs::exists(dir / "bad"));
+    // Slices that disagree: the first along the normal counts, and a note says so.
+    fs::create_directory(dir / "mixed");
+    writeSeries(dir / "mixed", "1.9", {0, 2, 4}, rng,
+                [](DicomSliceSpec& s, std::size_t k) { s.patientPosition = k == 0 ? "FFS" : "HFS"; });
+    const LoadedVolume mixed = loadVolume(dir / "mixed");
+    EXPECT_EQ(mixed.patientPosition, "FFS");
+    ASSERT_FALSE(mixed.notes.empty());
+    EXPECT_CONTAINS(mixed.notes.back(), "the slices disagree on Patient Position (FFS, HFS)");
 }
 
 TEST(Dicom, NormalPointingDownAndFeetFirst) {

@@ -12,16 +12,18 @@
 
 namespace vcnav {
 
-// HFS/FFS (head or feet first, supine): (0,-1,0), anterior up. HFP/FFP (prone): (0,1,0),
-// posterior up. HFDR/FFDR (decubitus right: lying on the right side): (1,0,0), the patient's
-// left up. HFDL/FFDL: (-1,0,0). Also "supine", "prone", "decubitus-right", "decubitus-left".
-// Case and surrounding blanks are ignored; anything else (empty, the rarer codes such as the
-// upright ones) gives nullopt.
+// HFS/FFS/LFS/RFS (head, feet, left or right side first, supine): (0,-1,0), anterior up.
+// HFP/FFP/LFP/RFP (prone): (0,1,0), posterior up. HFDR/FFDR/AFDR/PFDR (decubitus right: lying on
+// the right side): (1,0,0), the patient's left up. HFDL/FFDL/AFDL/PFDL: (-1,0,0). Also
+// "supine", "prone", "decubitus-right", "decubitus-left". Case and surrounding blanks are
+// ignored; anything else (empty, a misspelling) gives nullopt.
 [[nodiscard]] std::optional<glm::dvec3> upFromPatientPosition(std::string_view position);
 
 // The canonical code for a position upFromPatientPosition accepts ("prone" -> "prone", "hfp" ->
 // "HFP"), and words for it ("head first, prone"); "" when it does not accept it.
 [[nodiscard]] std::string patientPositionCode(std::string_view position);
 [[nodiscard]] std::string describePatientPosition(std::string_view position);
+// The DICOM code to write for it (the words give their head-first codes: "prone" -> "HFP"); "".
+[[nodiscard]] std::string dicomPatientPosition(std::string_view position);
 
 } // namespace vcnav

@@ -36,7 +36,7 @@ struct SegmentationOptions {
     double lungMinMl = 50.0;
     // Air beside the body: the automatic rule leaves out a component with more than
     // besideBodyMaxFraction of its voxels within besideBodyMm of the air outside the body in
-    // their axial slice (an octagon close to that disc: segmentation.cpp, fractionBesideTheBody). Air between the patient's back and the table, or in a skin fold, is
+    // their axial slice (a shape close to that disc: segmentation.cpp, fractionBesideTheBody). Air between the patient's back and the table, or in a skin fold, is
     // closed off in every slice (so it counts as inside the body) but lies along the outside;
     // bowel gas lies behind the abdominal wall, and where the colon runs close under it only a
     // small part of the component does. Measured on the abdomen CT in ../shared/data (3 mm

@@ -15,7 +15,7 @@ struct SeriesInfo {
     std::string description; // Series Description
     std::string modality;    // CT, MR, ...
     int slices = 0;
-    std::string patientPosition; // Patient Position (0018,5100) of its first slice: HFS, HFP, ... ("" absent)
+    std::string patientPosition; // Patient Position (0018,5100): HFS, HFP, ... ("" absent)
 };
 
 struct LoadOptions {
@@ -51,8 +51,10 @@ void writeMha2D(const std::filesystem::path& path, const std::vector<float>& pix
 // rescale intercept 0 / slope 1) into folder `dir`, which must not exist or be empty: the slices
 // go to a fresh folder beside it that is renamed to `dir` at the end, so that a failure (a full
 // disk) leaves no partial series.
+// patientPosition: a code or word upFromPatientPosition takes, written as its DICOM code; ""
+// writes none; anything else is a FileError before anything is written.
 void writeDicomSeries(const std::filesystem::path& dir, const Volume& volume, const std::string& seriesDescription,
-                      const std::string& patientPosition = "HFS");
+                      const std::string& patientPosition = "");
 
 // 8-bit RGBA PNG, row-major, top row first. Atomic.
 void writePng(const std::filesystem::path& path, const std::vector<std::uint8_t>& rgba, int width, int height);
