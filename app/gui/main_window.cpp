@@ -236,6 +236,10 @@ void MainWindow::buildActions() {
     });
     view->addSeparator();
     for (QDockWidget* d : {slicesDock_, overviewDock_, playDock_, helpDock_}) view->addAction(d->toggleViewAction());
+    addAction(view, "studyInfo", tr("Study &information..."), QKeySequence(tr("Ctrl+I")), [this] {
+        const QString text = studyInfoText();
+        showInfo(this, tr("Study information"), text.isEmpty() ? tr("No study open.") : text);
+    });
     addAction(view, "resetLayout", tr("Reset &layout"), {}, [this] {
         for (QDockWidget* d : {slicesDock_, overviewDock_, playDock_}) {
             d->setFloating(false);
@@ -385,6 +389,7 @@ void MainWindow::buildStatusBar() {
     auto label = [this](int minWidth) {
         auto* l = new QLabel;
         l->setMinimumWidth(minWidth);
+        l->setContentsMargins(6, 0, 6, 0); // a field that outgrows its width does not run into the next
         statusBar()->addPermanentWidget(l);
         return l;
     };
@@ -515,12 +520,42 @@ void MainWindow::onStudyChanged() {
     for (MprView* m : mpr_) m->setStudy(study, image);
     overview_->setStudy(study, lumenSurface(study->pre.lumen));
     endo_->setPlaceholder(QString());
-    showStatus(study->fromCache ? tr("Opened %1 from the cache in %2 s").arg(study->title).arg(study->preprocessSeconds, 0, 'f', 1)
-                                              : tr("Opened %1, preprocessed in %2 s").arg(study->title).arg(study->preprocessSeconds, 0, 'f', 1),
-                             8000);
+    const std::size_t notes = study->notes.size() + study->pre.notes.size();
+    const QString more = notes ? tr(" (%n note(s): Ctrl+I)", "", static_cast<int>(notes)) : QString();
+    showStatus((study->fromCache ? tr("Opened %1 from the cache in %2 s").arg(study->title).arg(study->preprocessSeconds, 0, 'f', 1)
+                                 : tr("Opened %1, preprocessed in %2 s").arg(study->title).arg(study->preprocessSeconds, 0, 'f', 1)) +
+                   more,
+               8000);
     refreshRecent();
     onPose();
     endo_->setFocus();
+}
+
+QString MainWindow::studyInfoText() const {
+    const auto study = app_.study();
+    if (!study) return {};
+    const Grid& g = study->ct.grid();
+    QStringList lines;
+    lines << tr("%1").arg(study->title);
+    lines << tr("Source: %1").arg(study->source.isEmpty() ? tr("the built-in colon phantom") : study->source);
+    if (study->series)
+        lines << tr("Series: %1, %2 slices").arg(QString::fromStdString(study->series->uid.empty() ? "(no UID)" : study->series->uid))
+                     .arg(study->series->slices);
+    lines << tr("Grid: %1 x %2 x %3 voxels of %4 x %5 x %6 mm (%7)")
+                 .arg(g.dim(0)).arg(g.dim(1)).arg(g.dim(2))
+                 .arg(g.spacing(0), 0, 'g', 4).arg(g.spacing(1), 0, 'g', 4).arg(g.spacing(2), 0, 'g', 4)
+                 .arg(QString::fromUtf8(toString(g.kind())));
+    lines << tr("Lumen: %1 ml in %2 component(s); centerline %3 mm; transfer function %4")
+                 .arg(study->pre.lumenVolumeMl, 0, 'f', 1).arg(study->pre.lumenComponents)
+                 .arg(study->pre.centerlineLengthMm, 0, 'f', 0).arg(QString::fromStdString(study->tfName));
+    lines << (study->fromCache ? tr("Read from the cache in %1 s").arg(study->preprocessSeconds, 0, 'f', 1)
+                               : tr("Loaded and preprocessed in %1 s").arg(study->preprocessSeconds, 0, 'f', 1));
+    if (!study->notes.empty() || !study->pre.notes.empty()) {
+        lines << QString() << tr("Notes:");
+        for (const auto& n : study->notes) lines << QStringLiteral("- ") + QString::fromStdString(n);
+        for (const auto& n : study->pre.notes) lines << QStringLiteral("- ") + QString::fromStdString(n);
+    }
+    return lines.join(QLatin1Char('\n'));
 }
 
 void MainWindow::onPose() {

@@ -59,6 +59,10 @@ public:
     void openPathDialog();
     void openPathFile(const QString& file);
 
+    // What View > Study information shows: the study, its grid, what preprocessing found and
+    // every note of loading and preprocessing (the patient's position, components left out,
+    // narrow parts); "" without a study.
+    [[nodiscard]] QString studyInfoText() const;
     // A message in the status bar for ms milliseconds (0: until the next), cut with an ellipsis
     // where the permanent fields begin (QStatusBar clips it mid-letter); the whole text is the
     // status bar's tooltip while it shows.

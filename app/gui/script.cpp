@@ -47,6 +47,12 @@ void ScriptRunner::fail(const QString& message) {
 void ScriptRunner::onStudy() {
     if (flying_) return;
     flying_ = true;
+    // What loading and preprocessing noted (the window shows them under View > Study information).
+    if (const auto study = app_.study()) {
+        for (const auto& n : study->notes) std::printf("vcnav: note: %s\n", n.c_str());
+        for (const auto& n : study->pre.notes) std::printf("vcnav: note: %s\n", n.c_str());
+        std::fflush(stdout);
+    }
     clock_.start();
     if (!cl_.playPath.isEmpty()) {
         // Read in the background; the flight (and the frames counted) start when it is loaded.

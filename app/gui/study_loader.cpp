@@ -106,8 +106,17 @@ std::shared_ptr<Study> StudyLoader::buildStudy(const OpenRequest& request, io::L
     // The volume's own position when none was asked for. The cache key (made before the volume
     // is read) leaves it out: it follows from the files, which the key covers.
     PreprocessOptions run = options;
-    if (request.position.empty())
-        if (const auto up = upFromPatientPosition(loaded.patientPosition)) run.segmentation.upWorld = *up;
+    std::string position;
+    if (!request.position.empty())
+        position = "the patient taken as " + describePatientPosition(request.position) + " (--position " + request.position + ")";
+    else if (const auto up = upFromPatientPosition(loaded.patientPosition)) {
+        run.segmentation.upWorld = *up;
+        position = "the patient lay " + describePatientPosition(loaded.patientPosition) + " (" + loaded.patientPosition +
+                   ", from the series)";
+    } else
+        position = loaded.patientPosition.empty()
+                       ? std::string("no patient position in the file: taken as supine (vcnav --position to change)")
+                       : "the series' patient position " + loaded.patientPosition + " is not known: taken as supine";
     auto study = std::make_shared<Study>();
     study->source = request.path;
     study->title = request.path.isEmpty() ? QStringLiteral("built-in colon phantom")
@@ -117,6 +126,7 @@ std::shared_ptr<Study> StudyLoader::buildStudy(const OpenRequest& request, io::L
     study->series = loaded.series;
     study->otherSeries = loaded.otherSeries;
     study->notes = loaded.notes;
+    if (request.cleansing) study->notes.push_back("cleansing: " + position);
     study->tf = request.tf;
     study->tfName = request.tfName;
     study->pre = backend_.preprocess(loaded.volume, run, &progress);

@@ -225,6 +225,24 @@ private slots:
         QVERIFY(bar->toolTip().isEmpty());
     }
 
+    void studyInformationShowsTheNotes() {
+        // View > Study information (Ctrl+I): the study, its grid and lumen, and every note of
+        // loading and preprocessing, which the window showed nowhere before (the cleansing's
+        // assumption about the patient's position among them: a .mha has none).
+        REQUIRE_GL();
+        Shown shown;
+        QVERIFY(showTube(shown));
+        auto& [backend, app, w] = shown;
+        const QString text = w.studyInfoText();
+        QVERIFY2(text.contains("Grid: 40 x 40 x 80 voxels") && text.contains("Lumen: ") && text.contains("Notes:"),
+                 qPrintable(text));
+        QVERIFY2(text.contains("cleansing: no patient position in the file: taken as supine"), qPrintable(text));
+        messages_.clear();
+        w.action("studyInfo")->trigger();
+        QVERIFY(waitFor([&] { return messages_.size() == 1; }));
+        QCOMPARE(messages_.first(), text);
+    }
+
     void overviewFramesTheLumen() {
         // The overview's camera is centred on the lumen's surface: the tube's axis lies at local
         // x = y = 19.5 mm (voxel centres 0..39), its lumen from z = 3 to 76. Framing every actor
