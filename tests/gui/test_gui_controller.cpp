@@ -232,6 +232,20 @@ private slots:
         QVERIFY2(r.fps() > 29.0 && r.fps() < 32.0, qPrintable(QString::number(r.fps())));
         for (int i = 1; i <= 10; ++i) r.frameAt(t + 30'000 + i * 50'000'000);
         QVERIFY2(std::abs(r.fps() - 11.0 / 0.50003) < 0.01, qPrintable(QString::number(r.fps())));
+        // A still spell shorter than the window: 10 frames at 30 fps, 1.9 s of rest, a frame.
+        // The rest is not counted (it read 4.5 fps); the next frames make a new window.
+        FrameRate s;
+        t = 0;
+        for (int i = 0; i < 10; ++i, t += 33'333'333) s.frameAt(t);
+        t += 1'900'000'000;
+        s.frameAt(t);
+        QVERIFY2(s.fps() > 29.0 && s.fps() < 31.0, qPrintable(QString::number(s.fps())));
+        for (int i = 1; i <= 9; ++i) s.frameAt(t + i * 40'000'000);
+        QVERIFY2(std::abs(s.fps() - 25.0) < 0.01, qPrintable(QString::number(s.fps())));
+        // Slow frames, 600 ms apart, are a rate (1.67 fps), not pauses.
+        FrameRate slow;
+        for (int i = 0; i < 8; ++i) slow.frameAt(static_cast<std::int64_t>(i) * 600'000'000);
+        QVERIFY2(std::abs(slow.fps() - 1.0 / 0.6) < 0.01, qPrintable(QString::number(slow.fps())));
     }
 
     void openGood() {
