@@ -112,7 +112,7 @@ std::shared_ptr<Study> StudyLoader::buildStudy(const OpenRequest& request, io::L
     else if (const auto up = upFromPatientPosition(loaded.patientPosition)) {
         run.segmentation.upWorld = *up;
         position = "the patient lay " + describePatientPosition(loaded.patientPosition) + " (" + loaded.patientPosition +
-                   ", from the series)";
+                   (loaded.format == "dicom" ? ", from the series)" : ")");
     } else
         position = loaded.patientPosition.empty()
                        ? std::string("no patient position in the file: taken as supine (vcnav --position to change)")
@@ -166,6 +166,7 @@ void StudyLoader::start(const OpenRequest& request) {
             if (request.path.isEmpty()) {
                 loaded->volume = backend_.builtInPhantom();
                 loaded->format = "phantom";
+                loaded->patientPosition = "HFS"; // the built-in colon phantom lies supine
             } else {
                 io::LoadOptions lo;
                 lo.seriesUid = request.seriesUid;
