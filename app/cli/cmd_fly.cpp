@@ -79,7 +79,7 @@ Inputs loadInputs(const std::filesystem::path& in) {
     // The cleansing's up from the volume's own patient position (a DICOM series, a phantom),
     // else supine; preprocess --position, and flying its folder, covers files without one.
     PreprocessOptions options;
-    options.segmentation.upWorld = choosePatientPosition(std::nullopt, src.patientPosition).up;
+    options.segmentation.upWorld = positionForPreprocess(std::nullopt, src.patientPosition).up;
     PreprocessResult pre = preprocess(src.volume, options);
     if (pre.centerline.frames.empty()) {
         // fly has no --seed: the seed goes to preprocess, whose folder fly then reads.

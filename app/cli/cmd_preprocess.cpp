@@ -72,7 +72,7 @@ int cmdPreprocess(const ArgList& argv) {
     }
     opts.cleansing = !args.flag("--no-cleansing");
     // Checked before anything is read or staged (a misspelt position is a usage error).
-    if (const auto p = args.value("--position")) (void)choosePatientPosition(p, "");
+    if (const auto p = args.value("--position")) (void)positionForPreprocess(p, "");
     // Keep only what is written: empty.mha is read back from the render field below (exact), and
     // the navigation field is not written (the report gives its box). Together with the render
     // field built without a mask buffer, this keeps the peak under 4x the int16 volume.
@@ -98,7 +98,7 @@ int cmdPreprocess(const ArgList& argv) {
     const double loadS = std::chrono::duration<double>(Clock::now() - t0).count();
     const Grid grid = loaded.volume.grid();
     const std::size_t int16Bytes = loaded.volume.size() * sizeof(std::int16_t);
-    const PositionChoice position = choosePatientPosition(args.value("--position"), loaded.patientPosition);
+    const PositionChoice position = positionForPreprocess(args.value("--position"), loaded.patientPosition);
     opts.segmentation.upWorld = position.up;
 
     PreprocessResult r = preprocess(std::move(loaded.volume), opts);
@@ -129,7 +129,7 @@ int cmdPreprocess(const ArgList& argv) {
         j << "  \"spacing_mm\": " << vec(grid.spacingVec()) << ",\n  \"grid_kind\": " << jsonQuoted(toString(grid.kind())) << ",\n";
         j << "  \"cleansing\": " << (opts.cleansing ? "true" : "false") << ",\n";
         j << "  \"patient_position\": " << jsonQuoted(position.code) << ",\n  \"patient_position_from\": "
-          << jsonQuoted(position.from) << ",\n  \"up_world\": " << vec(position.up) << ",\n";
+          << jsonQuoted(positionSourceText(position, loaded.patientPosition)) << ",\n  \"up_world\": " << vec(position.up) << ",\n";
         j << "  \"seeds\": [";
         for (std::size_t i = 0; i < opts.seedsWorld.size(); ++i) j << (i ? ", " : "") << vec(opts.seedsWorld[i]);
         j << "],\n  \"timings_s\": {\n    \"load\": " << num(loadS);

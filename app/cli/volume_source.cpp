@@ -110,16 +110,21 @@ VolumeSource loadVolumeSource(const std::string& spec) {
     return out;
 }
 
-PositionChoice choosePatientPosition(const std::optional<std::string>& option, const std::string& own) {
+PositionChoice positionForPreprocess(const std::optional<std::string>& option, const std::string& own) {
     constexpr const char* kKnown = "HFS, FFS, HFP, FFP, HFDR, FFDR, HFDL, FFDL, supine, prone, decubitus-right, decubitus-left";
-    if (option) {
-        const auto up = upFromPatientPosition(*option);
-        if (!up) throw UsageError("--position: '" + *option + "' is not a patient position (" + kKnown + ")");
-        return {patientPositionCode(*option), "--position", *up};
+    const auto choice =
+        choosePatientPosition(option ? std::optional<std::string_view>(*option) : std::nullopt, own);
+    if (!choice) throw UsageError("--position: '" + *option + "' is not a patient position (" + kKnown + ")");
+    return *choice;
+}
+
+std::string positionSourceText(const PositionChoice& choice, const std::string& own) {
+    switch (choice.source) {
+    case PositionSource::Given: return "--position";
+    case PositionSource::FromVolume: return "the volume";
+    case PositionSource::Default: break;
     }
-    if (const auto up = upFromPatientPosition(own)) return {patientPositionCode(own), "the volume", *up};
-    return {"supine", own.empty() ? "default: none in the volume" : "default: the volume's " + own + " is not known here",
-            *upFromPatientPosition("supine")};
+    return own.empty() ? "default: none in the volume" : "default: the volume's " + own + " is not known here";
 }
 
 void refuseSeriesOfPhantom(const std::string& spec, bool seriesGiven) {

@@ -5,6 +5,7 @@
 //   phantom:colon[:seed=N,scale=S,anisotropic=0|1,tagged=0|1,prone=0|1,noise=0|1]
 //   phantom:floating[:seed=N]
 #include "vcnav/engine/path.hpp"
+#include "vcnav/engine/patient_position.hpp"
 #include "vcnav/engine/volume.hpp"
 #include "vcnav/io/volume_io.hpp"
 
@@ -31,15 +32,12 @@ struct VolumeSource {
 // LoadedVolume (source the spec, format "phantom", its description as a note). A series UID
 // with a phantom is a UsageError.
 [[nodiscard]] io::LoadedVolume loadVolumeOrPhantom(const std::string& spec, const io::LoadOptions& options = {});
-// The patient position that preprocessing assumes (SegmentationOptions::upWorld): --position
-// when given (a UsageError naming the known ones for any other), else the volume's own (a DICOM
-// series, a phantom), else supine. `from` says which, for reports.
-struct PositionChoice {
-    std::string code; // HFP, supine, ...
-    std::string from; // "--position", "the volume", "default: ..."
-    glm::dvec3 up{0.0, -1.0, 0.0};
-};
-[[nodiscard]] PositionChoice choosePatientPosition(const std::optional<std::string>& option, const std::string& own);
+// The patient position that preprocessing assumes (SegmentationOptions::upWorld):
+// choosePatientPosition (engine/patient_position.hpp), a UsageError naming the known ones for a
+// --position that is none; and where it came from, for reports ("--position", "the volume",
+// "default: ...").
+[[nodiscard]] PositionChoice positionForPreprocess(const std::optional<std::string>& option, const std::string& own);
+[[nodiscard]] std::string positionSourceText(const PositionChoice& choice, const std::string& own);
 // UsageError when a series UID is given with a phantom spec (it has no series).
 void refuseSeriesOfPhantom(const std::string& spec, bool seriesGiven);
 

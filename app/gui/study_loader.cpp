@@ -106,17 +106,26 @@ std::shared_ptr<Study> StudyLoader::buildStudy(const OpenRequest& request, io::L
     // The volume's own position when none was asked for. The cache key (made before the volume
     // is read) leaves it out: it follows from the files, which the key covers.
     PreprocessOptions run = options;
+    // (requestOptions has refused a request.position that is none.)
+    const PositionChoice choice =
+        *choosePatientPosition(request.position.empty() ? std::nullopt : std::optional<std::string_view>(request.position),
+                               loaded.patientPosition);
+    run.segmentation.upWorld = choice.up;
     std::string position;
-    if (!request.position.empty())
+    switch (choice.source) {
+    case PositionSource::Given:
         position = "the patient taken as " + describePatientPosition(request.position) + " (--position " + request.position + ")";
-    else if (const auto up = upFromPatientPosition(loaded.patientPosition)) {
-        run.segmentation.upWorld = *up;
+        break;
+    case PositionSource::FromVolume:
         position = "the patient lay " + describePatientPosition(loaded.patientPosition) + " (" + loaded.patientPosition +
                    (loaded.format == "dicom" ? ", from the series)" : ")");
-    } else
+        break;
+    case PositionSource::Default:
         position = loaded.patientPosition.empty()
                        ? std::string("no patient position in the file: taken as supine (vcnav --position to change)")
                        : "the series' patient position " + loaded.patientPosition + " is not known: taken as supine";
+        break;
+    }
     auto study = std::make_shared<Study>();
     study->source = request.path;
     study->title = request.path.isEmpty() ? QStringLiteral("built-in colon phantom")

@@ -73,6 +73,16 @@ std::string dicomPatientPosition(std::string_view position) {
     return p ? p->dicom : "";
 }
 
+std::optional<PositionChoice> choosePatientPosition(std::optional<std::string_view> given, std::string_view own) {
+    if (given) {
+        const Position* p = find(*given);
+        if (!p) return std::nullopt;
+        return PositionChoice{p->code, PositionSource::Given, p->up};
+    }
+    if (const Position* p = find(own)) return PositionChoice{p->code, PositionSource::FromVolume, p->up};
+    return PositionChoice{"supine", PositionSource::Default, find("supine")->up};
+}
+
 std::string describePatientPosition(std::string_view position) {
     const Position* p = find(position);
     return p ? p->words : "";

@@ -26,4 +26,16 @@ namespace vcnav {
 // The DICOM code to write for it (the words give their head-first codes: "prone" -> "HFP"); "".
 [[nodiscard]] std::string dicomPatientPosition(std::string_view position);
 
+// The position the cleansing assumes: `given` (the user's --position) when set, else the
+// volume's own (a DICOM series', a phantom's), else supine; nullopt when `given` is set and is
+// not a position. One rule for the CLI and the GUI, which word the source each their own way.
+enum class PositionSource { Given, FromVolume, Default };
+struct PositionChoice {
+    std::string code; // patientPositionCode of the one taken; "supine" by default
+    PositionSource source = PositionSource::Default;
+    glm::dvec3 up{0.0, -1.0, 0.0};
+};
+[[nodiscard]] std::optional<PositionChoice> choosePatientPosition(std::optional<std::string_view> given,
+                                                                  std::string_view own);
+
 } // namespace vcnav
