@@ -111,10 +111,9 @@ VolumeSource loadVolumeSource(const std::string& spec) {
 }
 
 PositionChoice positionForPreprocess(const std::optional<std::string>& option, const std::string& own) {
-    constexpr const char* kKnown = "HFS, FFS, HFP, FFP, HFDR, FFDR, HFDL, FFDL, supine, prone, decubitus-right, decubitus-left";
     const auto choice =
         choosePatientPosition(option ? std::optional<std::string_view>(*option) : std::nullopt, own);
-    if (!choice) throw UsageError("--position: '" + *option + "' is not a patient position (" + kKnown + ")");
+    if (!choice) throw UsageError("--position: '" + *option + "' is not a patient position (" + patientPositionNames() + ")");
     return *choice;
 }
 

@@ -68,6 +68,12 @@ std::string patientPositionCode(std::string_view position) {
     return p ? p->code : "";
 }
 
+std::string patientPositionNames() {
+    std::string names;
+    for (const Position& p : kPositions) names += (names.empty() ? "" : ", ") + std::string(p.code);
+    return names;
+}
+
 std::string dicomPatientPosition(std::string_view position) {
     const Position* p = find(position);
     return p ? p->dicom : "";

@@ -269,7 +269,9 @@ std::vector<double> fractionBesideTheBody(Mask& work, const RunSet& rs, const st
             }
     if (hi[0] < 0) return out;
     // The wanted components' voxels in run order, each marked once any box reaches outside air.
-    std::vector<char> near;
+    std::size_t wantedVoxels = 0;
+    for (std::size_t c = 0; c < stats.size(); ++c) wantedVoxels += wanted[c] ? stats[c].voxels : 0;
+    std::vector<char> near(wantedVoxels, 0);
     for (const Box& box : boxes) {
         dilateBit(work, kOutside, kNearAir, box, lo, hi);
         std::size_t at = 0;
@@ -279,10 +281,8 @@ std::vector<double> fractionBesideTheBody(Mask& work, const RunSet& rs, const st
             const std::uint8_t* row = &work.at(0, j, k);
             for (std::size_t q = rs.rowStart[static_cast<std::size_t>(r)]; q < rs.rowStart[static_cast<std::size_t>(r) + 1]; ++q) {
                 if (!wanted[static_cast<std::size_t>(rs.label[q])]) continue;
-                for (int i = rs.x0[q]; i <= rs.x1[q]; ++i, ++at) {
-                    if (at == near.size()) near.push_back(0);
+                for (int i = rs.x0[q]; i <= rs.x1[q]; ++i, ++at)
                     near[at] = static_cast<char>(near[at] | ((row[i] & kNearAir) != 0));
-                }
             }
         }
     }

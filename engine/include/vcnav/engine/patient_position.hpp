@@ -23,6 +23,8 @@ namespace vcnav {
 // "HFP"), and words for it ("head first, prone"); "" when it does not accept it.
 [[nodiscard]] std::string patientPositionCode(std::string_view position);
 [[nodiscard]] std::string describePatientPosition(std::string_view position);
+// Every code and word upFromPatientPosition takes, comma-separated, for messages.
+[[nodiscard]] std::string patientPositionNames();
 // The DICOM code to write for it (the words give their head-first codes: "prone" -> "HFP"); "".
 [[nodiscard]] std::string dicomPatientPosition(std::string_view position);
 
