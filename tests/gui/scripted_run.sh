@@ -156,9 +156,33 @@ printf '{"format":"vcnav-path","version":1,"frames":[{"t":0,"eye":[1,2]}]}' >"$t
 run_app 60 "$tmp/tube.mha" --play "$tmp/bad-path.json" --size 32x32 --endo-only --quit
 [ $rc -eq 2 ] || fail "a broken path file gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
 [ "$(wc -l <"$tmp/err")" -eq 1 ] && grep -q "bad-path.json" "$tmp/err" || fail "broken path file: $(cat "$tmp/err")"
+# vcnav takes SIGINT, SIGTERM and SIGHUP on a thread of its own (io/atomic_file.hpp:
+# temporaries removed first): they are blocked in every other thread, the main one included,
+# so a death by the signal (below) is that thread's re-raise and not the default action. A
+# signal that was ignored when vcnav started (nohup; SIGINT for a background job of a shell
+# without job control, as here) stays ignored. SigBlk and SigIgn in /proc/PID/status are the
+# main thread's masks: bits 0, 1 and 14 (HUP, INT, TERM) must each be in one of them.
+"$exe" "$tmp/tube.mha" --size 64x48 --endo-only >"$tmp/out" 2>"$tmp/err" &
+pid=$!
+blk="" ign=""
+masks() { # blocked or ignored, as hex digits (empty while the process is unreadable)
+  blk=$(sed -n 's/^SigBlk:[[:space:]]*//p' "/proc/$pid/status" 2>/dev/null)
+  ign=$(sed -n 's/^SigIgn:[[:space:]]*//p' "/proc/$pid/status" 2>/dev/null)
+}
+taken() { [ -n "$blk" ] && [ -n "$ign" ] && [ $(( (0x$blk | 0x$ign) & 0x4003 )) -eq $(( 0x4003 )) ]; }
+for _ in $(seq 1 100); do # the mask is set early in main(); before it (exec, start-up) it is not
+  masks
+  taken && break
+  sleep 0.1
+done
+[ $(( 0x${blk:-0} & 0x4000 )) -ne 0 ] && sigterm_blocked=1 || sigterm_blocked=0
+kill -TERM $pid 2>/dev/null; wait $pid; rc=$?
+[ -n "$blk" ] || fail "could not read the application's signal mask (exit $rc): $(cat "$tmp/err")"
+taken || fail "SIGHUP, SIGINT and SIGTERM not all taken from the main thread after 10 s (SigBlk $blk, SigIgn $ign): no signal thread"
+[ $sigterm_blocked -eq 1 ] || fail "SIGTERM not blocked in the main thread (SigBlk $blk)"
+[ $rc -eq 143 ] || fail "SIGTERM after the mask check gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
 # A SIGTERM (timeout, kill) or a Ctrl+C ends the open application by that signal (exit 143,
-# 130), within the time the kill allows: since vcnav takes the signals on a thread of its own
-# (io/atomic_file.hpp: temporaries removed first), that thread must re-raise them.
+# 130), within the time the kill allows: the signal thread re-raises them.
 for sig in TERM INT; do
   TIMEOUT_SIG=$sig run_app 3 "$tmp/tube.mha" --size 64x48 --endo-only
   want=$(( 128 + $(kill -l $sig) ))
