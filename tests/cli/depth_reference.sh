@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# vcnav's depth maps against an independent renderer (tests/cli/lib/depth_reference.py: pure
+# Python after DESIGN.md sec. 2 and 3, its own MetaImage reader, camera, box entry and trilinear
+# sampling, no code shared with vcnav) on a grid that no other test uses: 46 x 40 x 30 voxels of
+# 0.9 x 1.2 x 1.6 mm turned 27 degrees about an oblique axis (a non-identity TransformMatrix),
+# an air-filled box with balls and a bar inside. Every pixel's first hit must agree (one step
+# apart only where the disputed sample's HU is within 1e-3 of the transfer function's zero
+# edge): PRC from outside the grid (rays that enter the box late or miss it), DFB, and LEAP
+# with reprojection (frames flown from 0, about 1 mm a frame: frames 3 and 5 come after turns of
+# 17 degrees, frame 8 after 1; holes and new-object pixels among them).
+set -euo pipefail
+CLI=${VCNAV_CLI:?VCNAV_CLI must point to vcnav-cli}
+command -v python3 >/dev/null || { echo "depth_reference.sh: python3 is required (scripts/install-deps.sh installs it)"; exit 1; }
+REF=$(dirname "$0")/lib/depth_reference.py
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+python3 "$REF" scene "$T"
+check() { # PATH FRAME MODE [want-reprojected]
+    local path=$1 frame=$2 mode=$3
+    "$CLI" render "$T/vol.mha" --path "$T/$path" --frame "$frame" --mode "$mode" --size 96x72 \
+        --tf "$T/tf.json" --step 0.4 -o "$T/img.png" --depth-out "$T/depth.mha" >"$T/out.txt" ||
+        fail "render $path frame $frame $mode: $(cat "$T/out.txt")"
+    if [ "${4:-}" = reprojected ]; then
+        grep -q "fell back no" "$T/out.txt" || fail "LEAP fell back on frame $frame (the test wants it reprojected): $(cat "$T/out.txt")"
+    fi
+    echo -n "$mode: "
+    python3 "$REF" compare "$T/vol.mha" "$T/tf.json" "$T/$path" "$frame" 0.4 "$T/depth.mha" ||
+        fail "$mode frame $frame of $path disagrees with the independent renderer"
+}
+check outside.json 0 prc
+check path.json 4 dfb
+check path.json 3 leap reprojected   # when written: 660 hole pixels, 60 new-object pixels
+check path.json 5 leap reprojected   # 920 hole pixels, 23 new-object pixels
+check path.json 8 leap reprojected
+echo "OK"
