@@ -125,16 +125,23 @@ vtkSmartPointer<vtkPolyData> lumenSurface(const Mask& lumen, int maxSide) {
     return result;
 }
 
-vtkSmartPointer<vtkPolyData> pathPolyline(const Path& path, const Grid& grid) {
+vtkSmartPointer<vtkPolyData> pathPolyline(const Path& path, const Grid& grid, double breakAboveMm) {
     auto pts = vtkSmartPointer<vtkPoints>::New();
     auto lines = vtkSmartPointer<vtkCellArray>::New();
-    const auto n = static_cast<vtkIdType>(path.frames.size());
-    if (n >= 2) {
-        lines->InsertNextCell(n);
-        for (vtkIdType i = 0; i < n; ++i) {
-            const glm::dvec3 l = grid.worldToLocal(path.frames[static_cast<std::size_t>(i)].pose.eye);
-            lines->InsertCellPoint(pts->InsertNextPoint(l.x, l.y, l.z));
+    const std::size_t n = path.frames.size();
+    for (std::size_t first = 0; first < n;) {
+        std::size_t last = first; // the piece [first, last]
+        while (last + 1 < n &&
+               glm::length(path.frames[last + 1].pose.eye - path.frames[last].pose.eye) <= breakAboveMm)
+            ++last;
+        if (last > first) {
+            lines->InsertNextCell(static_cast<vtkIdType>(last - first + 1));
+            for (std::size_t i = first; i <= last; ++i) {
+                const glm::dvec3 l = grid.worldToLocal(path.frames[i].pose.eye);
+                lines->InsertCellPoint(pts->InsertNextPoint(l.x, l.y, l.z));
+            }
         }
+        first = last + 1;
     }
     auto poly = vtkSmartPointer<vtkPolyData>::New();
     poly->SetPoints(pts);

@@ -15,6 +15,8 @@
 
 #include <vtkSmartPointer.h>
 
+#include <limits>
+
 class vtkImageData;
 class vtkPolyData;
 
@@ -27,7 +29,10 @@ namespace vcnav::gui {
 // through the grid's own coordinates (exact for rectilinear axes), normals recomputed.
 [[nodiscard]] vtkSmartPointer<vtkPolyData> lumenSurface(const Mask& lumen, int maxSide = 160);
 
-// A path as a polyline in local mm.
-[[nodiscard]] vtkSmartPointer<vtkPolyData> pathPolyline(const Path& path, const Grid& grid);
+// A path as polylines in local mm: a new line begins wherever two consecutive frames lie more
+// than breakAboveMm apart (the centerline's jumps between lumen components, which run through
+// tissue; a piece of one frame draws nothing). The default never breaks.
+[[nodiscard]] vtkSmartPointer<vtkPolyData> pathPolyline(const Path& path, const Grid& grid,
+                                                        double breakAboveMm = std::numeric_limits<double>::infinity());
 
 } // namespace vcnav::gui

@@ -3,6 +3,8 @@
 #include "study.hpp"
 #include "vtk_convert.hpp"
 
+#include "vcnav/engine/centerline.hpp"
+
 #include <QMouseEvent>
 #include <vtkActor.h>
 #include <vtkCamera.h>
@@ -261,7 +263,8 @@ void OverviewView::setStudy(std::shared_ptr<const Study> study, vtkSmartPointer<
     }
     vtkPolyDataMapper::SafeDownCast(surface_->GetMapper())->SetInputData(surface);
     vtkPolyDataMapper::SafeDownCast(centerline_->GetMapper())
-        ->SetInputData(pathPolyline(study_->pre.centerline, study_->ct.grid()));
+        ->SetInputData(pathPolyline(study_->pre.centerline, study_->ct.grid(),
+                                    kCenterlineJumpVoxels * study_->ct.grid().maxVoxelWidth()));
     for (auto* a : {surface_.Get(), centerline_.Get(), eye_.Get(), cone_.Get()}) renderer_->AddActor(a);
     // Seen from the front (patient space -y is anterior), head (+z) up, mapped into the grid.
     const Grid& grid = study_->ct.grid();

@@ -1,5 +1,6 @@
 #include "vcnav/camera/centerline_track.hpp"
 
+#include "vcnav/engine/centerline.hpp"
 #include "vcnav/engine/errors.hpp"
 
 #include <algorithm>
@@ -15,7 +16,7 @@ CenterlineTrack::CenterlineTrack(const Path& centerline, const ClearanceField& f
     double step = 0.25 * std::min({g.minGap(0), g.minGap(1), g.minGap(2)});
     // A jump longer than this between consecutive centerline points is a gap between lumen
     // components, not a piece of lumen to fly through.
-    const double gap = 3.0 * w;
+    const double gap = kCenterlineJumpVoxels * w;
     double total = 0.0;
     for (std::size_t i = 0; i + 1 < centerline.frames.size(); ++i) {
         const double l = glm::length(centerline.frames[i + 1].pose.eye - centerline.frames[i].pose.eye);

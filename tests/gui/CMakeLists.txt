@@ -27,7 +27,7 @@ vcnav_gui_test(test_gui_controller
   recordAndPlayBack pathFilesOffTheGuiThread viewScreenshot tfPresetBuildsOffTheGuiThread eventLoopRespondsWhileRendering)
 vcnav_gui_test(test_gui_window
   badFileShowsMessageBoxAndAppKeepsWorking endoOnlyHidesSideViews flyAndExport mprClickMovesCamera
-  overviewFramesTheLumen)
+  overviewFramesTheLumen centerlineBreaksAtComponentJumps)
 
 # The application itself, scripted, on a coarse colon phantom written by vcnav-cli.
 add_test(NAME gui.vcnav_scripted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripted_run.sh)

@@ -6,8 +6,10 @@
 #include "main_window.hpp"
 #include "messages.hpp"
 #include "test_backend.hpp"
+#include "vtk_convert.hpp"
 #include "vtk_views.hpp"
 
+#include "vcnav/engine/centerline.hpp"
 #include "vcnav/io/volume_io.hpp"
 
 #include <QAction>
@@ -21,6 +23,10 @@
 #include <QTemporaryDir>
 #include <QTest>
 #include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkIdList.h>
+#include <vtkNew.h>
+#include <vtkPolyData.h>
 #include <vtkRenderer.h>
 #include <QVTKOpenGLNativeWidget.h>
 #include <vtkRenderWindow.h>
@@ -241,6 +247,37 @@ private slots:
         w.action("studyInfo")->trigger();
         QVERIFY(waitFor([&] { return messages_.size() == 1; }));
         QCOMPARE(messages_.first(), text);
+    }
+
+    void centerlineBreaksAtComponentJumps() {
+        // The overview draws the centerline piece by piece: the jump from one lumen component to
+        // the next (more than kCenterlineJumpVoxels voxel widths between consecutive points) runs
+        // through tissue and was drawn as a straight line across the abdomen (seen on the
+        // abdomen CT). Pieces: 5 points 1 mm apart, a jump of 20 mm, 4 points, a jump, 1 point.
+        const Grid grid = Grid::uniform({10, 10, 10}, glm::dvec3(1.0, 1.0, 2.0), glm::dvec3(-5.0, 0.0, 0.0));
+        Path path;
+        auto add = [&](double x, double y) { path.frames.push_back({0.0, CameraPose{{x, y, 1.0}, {1, 0, 0}, {0, 0, 1}}}); };
+        for (int i = 0; i < 5; ++i) add(i, 0);
+        for (int i = 0; i < 4; ++i) add(4 + i, 20);
+        add(30, 30);
+        const double jump = kCenterlineJumpVoxels * grid.maxVoxelWidth(); // 6 mm
+        auto pieces = pathPolyline(path, grid, jump);
+        QCOMPARE(pieces->GetNumberOfLines(), vtkIdType{2}); // the lone last point draws nothing
+        QCOMPARE(pieces->GetNumberOfPoints(), vtkIdType{9});
+        vtkNew<vtkIdList> ids;
+        pieces->GetLines()->InitTraversal();
+        QVERIFY(pieces->GetLines()->GetNextCell(ids));
+        QCOMPARE(ids->GetNumberOfIds(), vtkIdType{5});
+        QVERIFY(pieces->GetLines()->GetNextCell(ids));
+        QCOMPARE(ids->GetNumberOfIds(), vtkIdType{4});
+        double p[3];
+        pieces->GetPoint(ids->GetId(0), p); // local mm: world less the origin
+        QCOMPARE(p[0], 9.0);
+        QCOMPARE(p[1], 20.0);
+        // Without a break, one line through every point (a recorded flight, say).
+        auto whole = pathPolyline(path, grid);
+        QCOMPARE(whole->GetNumberOfLines(), vtkIdType{1});
+        QCOMPARE(whole->GetNumberOfPoints(), vtkIdType{10});
     }
 
     void overviewFramesTheLumen() {

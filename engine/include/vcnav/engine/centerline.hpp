@@ -14,6 +14,13 @@
 
 namespace vcnav {
 
+// Consecutive points of a centerline farther apart than this many voxel widths
+// (Grid::maxVoxelWidth) are the jump from one lumen component to the next (computeCenterline
+// samples a component's path every sampleMm, 1 mm by default), not a stretch of lumen: the
+// autopilot's track ends a run there (camera/src/centerline_track.cpp) and the overview draws
+// no line across it (app/gui/vtk_convert.cpp).
+inline constexpr double kCenterlineJumpVoxels = 3.0;
+
 struct CenterlineOptions {
     double speedMmPerS = 10.0;     // nominal speed: frame times t = arc length / speed
     double sampleMm = 1.0;         // spacing of the frames along the path
