@@ -7,7 +7,8 @@
 # apart only where the disputed sample's HU is within 1e-3 of the transfer function's zero
 # edge): PRC from outside the grid (rays that enter the box late or miss it), DFB, and LEAP
 # with reprojection (frames flown from 0, about 1 mm a frame: frames 3 and 5 come after turns of
-# 17 degrees, frame 8 after 1; holes and new-object pixels among them).
+# 17 degrees, frame 8 after 1; holes and new-object pixels among them); then the same on a
+# DICOM series written by hand with a rectilinear z axis (below).
 set -euo pipefail
 CLI=${VCNAV_CLI:?VCNAV_CLI must point to vcnav-cli}
 command -v python3 >/dev/null || { echo "depth_reference.sh: python3 is required (scripts/install-deps.sh installs it)"; exit 1; }
@@ -34,4 +35,26 @@ check path.json 4 dfb
 check path.json 3 leap reprojected   # when written: 660 hole pixels, 60 new-object pixels
 check path.json 5 leap reprojected   # 920 hole pixels, 23 new-object pixels
 check path.json 8 leap reprojected
+
+# A DICOM series written by hand (depth_reference.py scene-dicom: no DICOM library): pixel
+# spacing 0.8 mm between rows and 1.1 between columns (a swap of PixelSpacing's two values would
+# show), uneven slice gaps (a rectilinear z axis), an oblique ImageOrientationPatient, files
+# shuffled. The reference samples its own copy of the grid, not the files read back.
+python3 "$REF" scene-dicom "$T/d"
+"$CLI" info "$T/d/dicom" >"$T/info.txt" || fail "info on the hand-written series: $(cat "$T/info.txt")"
+grep -q "^grid: *rectilinear" "$T/info.txt" || fail "the uneven series is not read as rectilinear: $(cat "$T/info.txt")"
+checkd() { # FRAME MODE [reprojected]
+    "$CLI" render "$T/d/dicom" --path "$T/d/path.json" --frame "$1" --mode "$2" --size 96x72 \
+        --tf "$T/d/tf.json" --step 0.4 -o "$T/img.png" --depth-out "$T/depth.mha" >"$T/out.txt" ||
+        fail "render the series, frame $1 $2: $(cat "$T/out.txt")"
+    if [ "${3:-}" = reprojected ]; then
+        grep -q "fell back no" "$T/out.txt" || fail "LEAP fell back on the series' frame $1: $(cat "$T/out.txt")"
+    fi
+    echo -n "series $2: "
+    python3 "$REF" compare "$T/d/truth.json" "$T/d/tf.json" "$T/d/path.json" "$1" 0.4 "$T/depth.mha" ||
+        fail "$2 frame $1 of the series disagrees with the independent renderer"
+}
+checkd 0 prc
+checkd 5 leap reprojected   # when written: 520 hole pixels, 2 new-object pixels
+checkd 7 leap reprojected   # 396 hole pixels, 238 new-object pixels
 echo "OK"
