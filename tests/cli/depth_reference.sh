@@ -18,23 +18,26 @@ trap 'rm -rf "$T"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 
 python3 "$REF" scene "$T"
-check() { # PATH FRAME MODE [want-reprojected]
-    local path=$1 frame=$2 mode=$3
-    "$CLI" render "$T/vol.mha" --path "$T/$path" --frame "$frame" --mode "$mode" --size 96x72 \
-        --tf "$T/tf.json" --step 0.4 -o "$T/img.png" --depth-out "$T/depth.mha" >"$T/out.txt" ||
-        fail "render $path frame $frame $mode: $(cat "$T/out.txt")"
-    if [ "${4:-}" = reprojected ]; then
-        grep -q "fell back no" "$T/out.txt" || fail "LEAP fell back on frame $frame (the test wants it reprojected): $(cat "$T/out.txt")"
+# check VOLUME REFVOL DIR PATH FRAME MODE [reprojected]: vcnav renders VOLUME, the reference
+# samples REFVOL (the .mha itself, or the series' truth.json); DIR holds tf.json and PATH.
+check() {
+    local vol=$1 ref=$2 dir=$3 path=$4 frame=$5 mode=$6
+    "$CLI" render "$vol" --path "$dir/$path" --frame "$frame" --mode "$mode" --size 96x72 \
+        --tf "$dir/tf.json" --step 0.4 -o "$T/img.png" --depth-out "$T/depth.mha" >"$T/out.txt" ||
+        fail "render $vol, $path frame $frame $mode: $(cat "$T/out.txt")"
+    if [ "${7:-}" = reprojected ]; then
+        grep -q "fell back no" "$T/out.txt" || fail "LEAP fell back on frame $frame of $vol (the test wants it reprojected): $(cat "$T/out.txt")"
     fi
-    echo -n "$mode: "
-    python3 "$REF" compare "$T/vol.mha" "$T/tf.json" "$T/$path" "$frame" 0.4 "$T/depth.mha" ||
-        fail "$mode frame $frame of $path disagrees with the independent renderer"
+    echo -n "$(basename "$vol") $mode: "
+    python3 "$REF" compare "$ref" "$dir/tf.json" "$dir/$path" "$frame" 0.4 "$T/depth.mha" ||
+        fail "$mode frame $frame of $path on $vol disagrees with the independent renderer"
 }
-check outside.json 0 prc
-check path.json 4 dfb
-check path.json 3 leap reprojected   # when written: 660 hole pixels, 60 new-object pixels
-check path.json 5 leap reprojected   # 920 hole pixels, 23 new-object pixels
-check path.json 8 leap reprojected
+M=("$T/vol.mha" "$T/vol.mha" "$T")
+check "${M[@]}" outside.json 0 prc
+check "${M[@]}" path.json 4 dfb
+check "${M[@]}" path.json 3 leap reprojected   # when written: 660 hole pixels, 60 new-object pixels
+check "${M[@]}" path.json 5 leap reprojected   # 920 hole pixels, 23 new-object pixels
+check "${M[@]}" path.json 8 leap reprojected
 
 # A DICOM series written by hand (depth_reference.py scene-dicom: no DICOM library): pixel
 # spacing 0.8 mm between rows and 1.1 between columns (a swap of PixelSpacing's two values would
@@ -43,18 +46,8 @@ check path.json 8 leap reprojected
 python3 "$REF" scene-dicom "$T/d"
 "$CLI" info "$T/d/dicom" >"$T/info.txt" || fail "info on the hand-written series: $(cat "$T/info.txt")"
 grep -q "^grid: *rectilinear" "$T/info.txt" || fail "the uneven series is not read as rectilinear: $(cat "$T/info.txt")"
-checkd() { # FRAME MODE [reprojected]
-    "$CLI" render "$T/d/dicom" --path "$T/d/path.json" --frame "$1" --mode "$2" --size 96x72 \
-        --tf "$T/d/tf.json" --step 0.4 -o "$T/img.png" --depth-out "$T/depth.mha" >"$T/out.txt" ||
-        fail "render the series, frame $1 $2: $(cat "$T/out.txt")"
-    if [ "${3:-}" = reprojected ]; then
-        grep -q "fell back no" "$T/out.txt" || fail "LEAP fell back on the series' frame $1: $(cat "$T/out.txt")"
-    fi
-    echo -n "series $2: "
-    python3 "$REF" compare "$T/d/truth.json" "$T/d/tf.json" "$T/d/path.json" "$1" 0.4 "$T/depth.mha" ||
-        fail "$2 frame $1 of the series disagrees with the independent renderer"
-}
-checkd 0 prc
-checkd 5 leap reprojected   # when written: 520 hole pixels, 2 new-object pixels
-checkd 7 leap reprojected   # 396 hole pixels, 238 new-object pixels
+D=("$T/d/dicom" "$T/d/truth.json" "$T/d")
+check "${D[@]}" path.json 0 prc
+check "${D[@]}" path.json 5 leap reprojected   # when written: 520 hole pixels, 2 new-object pixels
+check "${D[@]}" path.json 7 leap reprojected   # 396 hole pixels, 238 new-object pixels
 echo "OK"
