@@ -112,14 +112,21 @@ def mutants(name, data, n_each):
                 yield data[: RNG.randrange(len(data))]
 
 
-def run_info(cli, target):
-    """(problem or None, stderr lines) for `vcnav-cli info target`."""
+def run_info(cli, target, want_ok=False):
+    """(problem or None, stderr lines) for `vcnav-cli info target`; want_ok: only exit 0 passes.
+    Lines are split at newlines only (vcnav quotes damaged header values, which may hold other
+    control characters). Exit 125: the memory cap could not be set (a lower hard limit)."""
     try:
-        r = subprocess.run(["bash", "-c", 'ulimit -v 6000000; exec "$0" info "$1"', cli, target],
+        r = subprocess.run(["bash", "-c", 'ulimit -v 6000000 2>/dev/null || exit 125; exec "$0" info "$1"', cli, target],
                            capture_output=True, timeout=60)
-        rc, err = r.returncode, r.stderr.decode(errors="replace").strip().splitlines()
+        rc, err = r.returncode, r.stderr.decode(errors="replace").strip("\n").split("\n")
+        err = [] if err == [""] else err
     except subprocess.TimeoutExpired:
         return "hung (over 60 s)", []
+    if rc == 125:
+        sys.exit("cannot set the 6 GB address-space cap (ulimit -v): a lower hard limit?")
+    if want_ok and rc != 0:
+        return "exit %d for an undamaged input" % rc, err
     if rc < 0:
         return "killed by signal %d" % -rc, err
     if rc not in (0, 2):
@@ -180,7 +187,13 @@ def main():
             print("%s: %s: %s" % (label, problem, " | ".join(err)[:300]), flush=True)
     if a.dicom:
         series = os.path.join(work, "series")
-        shutil.copytree(a.dicom, series)
+        os.makedirs(series)
+        for f in os.listdir(a.dicom):  # the folder's files (a series' slices), not its subfolders
+            if os.path.isfile(os.path.join(a.dicom, f)):
+                shutil.copy2(os.path.join(a.dicom, f), series)
+        problem, err = run_info(cli, series, want_ok=True)
+        if problem:
+            sys.exit("the undamaged series %s fails: %s: %s" % (a.dicom, problem, " ".join(err)))
         for i, (name, data, orig) in enumerate(dicom_mutants(series, a.n)):
             open(os.path.join(series, name), "wb").write(data)
             judge("%s #%d (%s)" % (a.dicom, i, name), series, "%d-%s" % (i, name), data)
@@ -189,7 +202,7 @@ def main():
         for name, data in BASES.items():
             path = os.path.join(work, name)
             open(path, "wb").write(data)
-            problem, err = run_info(cli, path)
+            problem, err = run_info(cli, path, want_ok=True)
             if problem:
                 sys.exit("the undamaged %s fails: %s: %s" % (name, problem, " ".join(err)))
             for i, m in enumerate(mutants(name, data, a.n)):

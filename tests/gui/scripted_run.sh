@@ -162,24 +162,43 @@ run_app 60 "$tmp/tube.mha" --play "$tmp/bad-path.json" --size 32x32 --endo-only 
 # signal that was ignored when vcnav started (nohup; SIGINT for a background job of a shell
 # without job control, as here) stays ignored. SigBlk and SigIgn in /proc/PID/status are the
 # main thread's masks: bits 0, 1 and 14 (HUP, INT, TERM) must each be in one of them.
-"$exe" "$tmp/tube.mha" --size 64x48 --endo-only >"$tmp/out" 2>"$tmp/err" &
-pid=$!
+exe_real=$(readlink -f "$exe")
 blk="" ign=""
-masks() { # blocked or ignored, as hex digits (empty while the process is unreadable)
+masks() { # the masks of $pid once it runs vcnav (not the shell's child before exec), as hex
+  blk="" ign=""
+  [ "$(readlink "/proc/$pid/exe" 2>/dev/null)" = "$exe_real" ] || return 0
   blk=$(sed -n 's/^SigBlk:[[:space:]]*//p' "/proc/$pid/status" 2>/dev/null)
   ign=$(sed -n 's/^SigIgn:[[:space:]]*//p' "/proc/$pid/status" 2>/dev/null)
 }
 taken() { [ -n "$blk" ] && [ -n "$ign" ] && [ $(( (0x$blk | 0x$ign) & 0x4003 )) -eq $(( 0x4003 )) ]; }
-for _ in $(seq 1 100); do # the mask is set early in main(); before it (exec, start-up) it is not
-  masks
-  taken && break
-  sleep 0.1
-done
-[ $(( 0x${blk:-0} & 0x4000 )) -ne 0 ] && sigterm_blocked=1 || sigterm_blocked=0
-kill -TERM $pid 2>/dev/null; wait $pid; rc=$?
+mask_run() { # starts vcnav, reads its masks (10 s at most), sends SIGTERM, waits 20 s at most
+  "$exe" "$tmp/tube.mha" --size 64x48 --endo-only >"$tmp/out" 2>"$tmp/err" &
+  pid=$!
+  for _ in $(seq 1 100); do # the mask is set early in main(); before it (exec, start-up) it is not
+    masks
+    taken && break
+    kill -0 $pid 2>/dev/null || break
+    sleep 0.1
+  done
+  seen_blk=$blk seen_ign=$ign
+  kill -TERM $pid 2>/dev/null
+  for _ in $(seq 1 200); do kill -0 $pid 2>/dev/null || break; sleep 0.1; done
+  if kill -0 $pid 2>/dev/null; then
+    kill -KILL $pid 2>/dev/null; wait $pid
+    fail "vcnav still ran 20 s after SIGTERM (SigBlk $seen_blk, SigIgn $seen_ign): $(cat "$tmp/err")"
+  fi
+  wait $pid; rc=$?
+}
+mask_run
+if [ $rc -eq 134 ] && grep -q "could not connect to display" "$tmp/err"; then
+  echo "note: the X display refused the connection; retrying once in 2 s"
+  sleep 2
+  mask_run
+fi
+blk=$seen_blk ign=$seen_ign
 [ -n "$blk" ] || fail "could not read the application's signal mask (exit $rc): $(cat "$tmp/err")"
 taken || fail "SIGHUP, SIGINT and SIGTERM not all taken from the main thread after 10 s (SigBlk $blk, SigIgn $ign): no signal thread"
-[ $sigterm_blocked -eq 1 ] || fail "SIGTERM not blocked in the main thread (SigBlk $blk)"
+[ $(( 0x$blk & 0x4000 )) -ne 0 ] || fail "SIGTERM not blocked in the main thread (SigBlk $blk)"
 [ $rc -eq 143 ] || fail "SIGTERM after the mask check gave exit $rc: $(cat "$tmp/out" "$tmp/err")"
 # A SIGTERM (timeout, kill) or a Ctrl+C ends the open application by that signal (exit 143,
 # 130), within the time the kill allows: the signal thread re-raises them.

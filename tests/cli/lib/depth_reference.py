@@ -153,7 +153,8 @@ def write_dicom_slice(path, sop_uid, series_uid, number, ipp, iop, ps, rows, col
     meta = (dicom_element(0x0002, 0x0001, "OB", b"\0\1") +
             dicom_element(0x0002, 0x0002, "UI", "1.2.840.10008.5.1.4.1.1.2") +
             dicom_element(0x0002, 0x0003, "UI", sop_uid) +
-            dicom_element(0x0002, 0x0010, "UI", "1.2.840.10008.1.2.1"))
+            dicom_element(0x0002, 0x0010, "UI", "1.2.840.10008.1.2.1") +
+            dicom_element(0x0002, 0x0012, "UI", "1.2.826.0.1.3680043.9.7433.1"))
     body = b"".join([
         dicom_element(0x0008, 0x0016, "UI", "1.2.840.10008.5.1.4.1.1.2"),
         dicom_element(0x0008, 0x0018, "UI", sop_uid),
@@ -188,7 +189,8 @@ def scene_dicom(out):
     row spacing first), 24 slices with uneven gaps (1.2, 2.0, 1.5 mm in turn: a rectilinear
     axis), an oblique ImageOrientationPatient, files in shuffled order. The same kind of
     scene as `scene`; truth.json and truth.raw hold the grid as the reference reads it (its
-    own geometry, not parsed back from the files), and path.json a flight through it."""
+    own geometry, not parsed back from the files), and path.json a flight through it. Instance
+    numbers run against the slices' order in space."""
     os.makedirs(os.path.join(out, "dicom"), exist_ok=True)
     cols, rows, nz = 40, 34, 24
     ps_row, ps_col = 0.8, 1.1
@@ -218,7 +220,9 @@ def scene_dicom(out):
     rng.shuffle(order)
     for n, k in enumerate(order):
         ipp = [origin[q] + zc[k] * n_dir[q] for q in range(3)]
-        write_dicom_slice(os.path.join(out, "dicom", "IM%04d" % n), "%s.%d" % (series, k + 1), series, k + 1,
+        # Instance numbers run against the slices' order in space: a reader must sort by the
+        # position along the normal, not by InstanceNumber (nor by file name).
+        write_dicom_slice(os.path.join(out, "dicom", "IM%04d" % n), "%s.%d" % (series, k + 1), series, nz - k,
                           ipp, r_dir + c_dir, [ps_row, ps_col], rows, cols, vals[k * rows * cols:(k + 1) * rows * cols])
     json.dump({"dims": [cols, rows, nz], "coords": coords, "origin": origin, "axes": [r_dir, c_dir, n_dir]},
               open(os.path.join(out, "truth.json"), "w"))
@@ -344,11 +348,15 @@ def compare(vol_path, tf_path, path_path, frame_no, step, depth_path, fov=None):
     hits = sum(1 for d in ref if d >= 0)
     bad, ties = [], 0
     for p, (r, o) in enumerate(zip(ref, ours)):
-        if abs(r - o) <= 1e-3 * max(1.0, abs(r)):
+        # Agreement: the depth map is float32 (a relative ulp of 6e-8) and the two computations
+        # round differently in double, so 1e-4 mm plus 1e-6 relative; measured differences were
+        # 4e-6 mm at most, while a t0 or sample-grid error of a few hundredths of a mm (a box
+        # entry computed wrongly) shows.
+        if abs(r - o) <= 1e-4 + 1e-6 * abs(r):
             continue
         # A tie: one step apart and the disputed sample's HU at the zero-opacity edge.
-        if r >= 0 and o >= 0 and abs(abs(r - o) - step) <= 1e-3:
-            near = [h for t, h in trails[p] if abs(t - min(r, o)) <= 1e-3]
+        if r >= 0 and o >= 0 and abs(abs(r - o) - step) <= 1e-4 + 1e-6 * abs(r):
+            near = [h for t, h in trails[p] if abs(t - min(r, o)) <= 1e-4 + 1e-6 * abs(t)]
             if near and abs(near[0] - last_zero) <= TIE_HU:
                 ties += 1
                 continue
