@@ -2,6 +2,7 @@
 
 #include "vcnav/engine/errors.hpp"
 #include "vcnav/engine/patient_position.hpp"
+#include "vcnav/engine/preprocess.hpp"
 
 #include <QElapsedTimer>
 #include <QFileInfo>
@@ -139,6 +140,12 @@ std::shared_ptr<Study> StudyLoader::buildStudy(const OpenRequest& request, io::L
     study->tf = request.tf;
     study->tfName = request.tfName;
     study->pre = backend_.preprocess(loaded.volume, run, &progress);
+    // No lumen at all (a CT without insufflated bowel, a single slice, a volume of tissue only):
+    // nowhere to put the camera. Said as the segmentation says it, before the cache stores it;
+    // it used to surface as the camera's "navigation field must have at least 2 voxels on every
+    // axis". A lumen without a centerline (too narrow to fly) still opens for flying by hand.
+    if (study->pre.lumenComponents == 0)
+        throw InputError(std::string(kNoLumenFound) + ": vcnav flies through an air-filled colon (a CT colonography study)");
     study->ct = std::move(loaded.volume);
     if (cache_) {
         progress.report("writing the cache", 1.0);

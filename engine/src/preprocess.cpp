@@ -96,7 +96,7 @@ bool updateTransferFunction(PreprocessResult& result, const TransferFunction& ol
 }
 
 std::string whyNoCenterline(const PreprocessResult& r) {
-    if (r.lumenComponents == 0) return "no lumen found (no bowel-like air inside the body); give a --seed in the lumen";
+    if (r.lumenComponents == 0) return std::string(kNoLumenFound) + "; give a --seed in the lumen";
     for (const std::string& n : r.notes)
         if (n.find("too narrow for the clearance") != std::string::npos)
             return "the lumen found is everywhere narrower than the clearance the camera keeps (two voxel widths "

@@ -50,6 +50,13 @@ run_app 30 "$tmp/bad.mha" --quit
 [ $rc -eq 2 ] || fail "bad file gave exit $rc: $(cat "$tmp/err")"
 grep -q "^vcnav: " "$tmp/err" || fail "bad file: no message: $(cat "$tmp/err")"
 
+# A volume with no air (soft tissue only, 20^3 voxels): the segmentation finds no lumen, and
+# the one line says so (it said "navigation field must have at least 2 voxels on every axis").
+python3 -c 'import struct,sys; sys.stdout.buffer.write(b"ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nElementSpacing = 1 1 1\nDimSize = 20 20 20\nElementType = MET_SHORT\nElementDataFile = LOCAL\n" + struct.pack("<8000h", *([40] * 8000)))' >"$tmp/tissue.mha"
+run_app 60 "$tmp/tissue.mha" --quit
+[ $rc -eq 2 ] || fail "a volume without air gave exit $rc: $(cat "$tmp/err")"
+grep -q "^vcnav: .*no lumen found" "$tmp/err" || fail "a volume without air: $(cat "$tmp/err")"
+
 # The colon phantom at a coarse scale (small and quick), through the real pipeline.
 "$cli" phantom colon --scale 0.3 -o "$tmp/tube.mha" >/dev/null || fail "writing the test volume"
 run_app 50 "$tmp/tube.mha" --autopilot antegrade --frames 10 --size 160x120 \

@@ -12,6 +12,7 @@
 #include <QSurfaceFormat>
 #include <QThread>
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
@@ -72,7 +73,7 @@ PreprocessResult TestBackend::preprocess(const Volume& ct, const PreprocessOptio
     for (int k = 8; k <= 72; k += 2)
         r.centerline.frames.push_back(
             {0.0, CameraPose{ct.grid().indexToWorld({19.5, 19.5, k}), {0, 0, 1}, {0, -1, 0}}});
-    r.lumenComponents = 1;
+    r.lumenComponents = std::find(r.lumen.values().begin(), r.lumen.values().end(), 1) != r.lumen.values().end() ? 1 : 0;
     return r;
 }
 

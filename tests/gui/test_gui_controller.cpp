@@ -9,6 +9,7 @@
 #include "test_backend.hpp"
 
 #include "vcnav/engine/errors.hpp"
+#include "vcnav/engine/preprocess.hpp"
 #include "vcnav/io/json_files.hpp"
 #include "vcnav/io/volume_io.hpp"
 
@@ -374,6 +375,26 @@ private slots:
         QVERIFY(errors.at(1).at(1).toString().contains("does-not-exist"));
         QVERIFY(!app.study());
         // The application keeps working: a good file opens after the bad ones.
+        app.setViewSize(QSize(64, 48));
+        app.open(tubeFile_);
+        QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));
+    }
+
+    void openStudyWithoutLumen() {
+        // A volume of soft tissue only: the segmentation finds no lumen, and the message says so
+        // (it used to be the camera's "navigation field must have at least 2 voxels on every
+        // axis"); nothing is shown or cached, and a good study opens after it.
+        test::TestBackend b;
+        AppController app(b, AppSettings{});
+        QSignalSpy errors(&app, &AppController::errorOccurred);
+        const QString tissue = path("tissue.mha");
+        io::writeMha(tissue.toStdString(), Volume(Grid::uniform({20, 20, 20}, glm::dvec3(1.0)), 40));
+        app.open(tissue);
+        QVERIFY(waitFor([&] { return errors.count() == 1; }));
+        const QString msg = errors.at(0).at(1).toString();
+        QVERIFY2(msg.contains(QString::fromLatin1(kNoLumenFound)), qPrintable(msg));
+        QVERIFY(!msg.contains("navigation field"));
+        QVERIFY(!app.study());
         app.setViewSize(QSize(64, 48));
         app.open(tubeFile_);
         QVERIFY(waitFor([&] { return app.framesDisplayed() > 0; }));

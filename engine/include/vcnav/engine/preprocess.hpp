@@ -80,6 +80,10 @@ struct PreprocessResult {
 // of the volume (the CLI moves the loaded volume in).
 [[nodiscard]] PreprocessResult preprocess(Volume&& ct, const PreprocessOptions& options, Progress* progress = nullptr);
 
+// What the segmentation says when it finds no lumen component at all (whyNoCenterline's first
+// case; the GUI refuses such a study with it: there is nowhere to fly).
+inline constexpr const char* kNoLumenFound = "no lumen found (no bowel-like air inside the body)";
+
 // Why a result has no centerline (empty frames), as one line for the user: no lumen at all, a
 // lumen everywhere narrower than the camera's clearance, or a lumen that gave none.
 [[nodiscard]] std::string whyNoCenterline(const PreprocessResult& r);
