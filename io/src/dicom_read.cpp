@@ -693,6 +693,13 @@ LoadedVolume loadDicomFolder(const fs::path& dir, const LoadOptions& options) {
                               "): the first slice's, " + (position.empty() ? "none" : position) + ", is used");
             break;
         }
+    // Not a CT (an MR, a PET, chosen by --series or as the folder's only series): its values are
+    // not Hounsfield units, which the segmentation's thresholds and the transfer functions
+    // assume. Read all the same (a converted or secondary-capture CT may be labelled so), and said.
+    if (!chosen->second.modality.empty() && chosen->second.modality != "CT")
+        a.notes.push_back("the series is " + chosen->second.modality +
+                          ", not CT: its values are read as Hounsfield units, which the segmentation and the "
+                          "transfer functions assume");
     LoadedVolume out{Volume(grid), dir.string(), "dicom", chosen->second, {}, a.notes, position};
     out.series->patientPosition = position;
     for (const auto& e : infos)

@@ -162,8 +162,13 @@ TEST(Dicom, SeveralSeriesShuffledNamesOtherFiles) {
     const LoadedVolume b = loadVolume(dir.path(), opt);
     EXPECT_EQ(b.series->uid, "1.2.3.200");
     EXPECT_EQ(b.volume.dims()[2], 3);
+    for (const std::string& n : l.notes) EXPECT_EQ(n.find("not CT"), std::string::npos) << n;
     opt.seriesUid = "1.2.3.300";
-    EXPECT_EQ(loadVolume(dir.path(), opt).series->modality, "MR");
+    const LoadedVolume mr = loadVolume(dir.path(), opt);
+    EXPECT_EQ(mr.series->modality, "MR");
+    // Its values are read as HU all the same, and a note says it is not a CT.
+    EXPECT_TRUE(std::any_of(mr.notes.begin(), mr.notes.end(),
+                            [](const std::string& n) { return n.find("the series is MR, not CT") != std::string::npos; }));
     opt.seriesUid = "9.9.9";
     const std::string e = dicomError(dir.path(), opt);
     EXPECT_CONTAINS(e, "no series with UID 9.9.9");
