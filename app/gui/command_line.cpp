@@ -46,8 +46,7 @@ CommandLine parseCommandLine(const QStringList& args, bool* help) {
         } else if (a == "--position") {
             c.position = value(i, a).toStdString();
             if (!upFromPatientPosition(c.position))
-                throw InputError("--position: '" + c.position +
-                                 "' is not a patient position (supine, prone, decubitus-right, decubitus-left, HFS, HFP, ...)");
+                throw InputError("--position: '" + c.position + "' is not a patient position (" + patientPositionNames() + ")");
         } else if (a == "--play") {
             c.playPath = value(i, a);
         } else if (a == "--autopilot") {

@@ -520,7 +520,7 @@ void MainWindow::onStudyChanged() {
     for (MprView* m : mpr_) m->setStudy(study, image);
     overview_->setStudy(study, lumenSurface(study->pre.lumen));
     endo_->setPlaceholder(QString());
-    const std::size_t notes = study->notes.size() + study->pre.notes.size();
+    const std::size_t notes = study->allNotes().size();
     const QString more = notes ? tr(" (%n note(s): Ctrl+I)", "", static_cast<int>(notes)) : QString();
     showStatus((study->fromCache ? tr("Opened %1 from the cache in %2 s").arg(study->title).arg(study->preprocessSeconds, 0, 'f', 1)
                                  : tr("Opened %1, preprocessed in %2 s").arg(study->title).arg(study->preprocessSeconds, 0, 'f', 1)) +
@@ -550,10 +550,9 @@ QString MainWindow::studyInfoText() const {
                  .arg(study->pre.centerlineLengthMm, 0, 'f', 0).arg(QString::fromStdString(study->tfName));
     lines << (study->fromCache ? tr("Read from the cache in %1 s").arg(study->preprocessSeconds, 0, 'f', 1)
                                : tr("Loaded and preprocessed in %1 s").arg(study->preprocessSeconds, 0, 'f', 1));
-    if (!study->notes.empty() || !study->pre.notes.empty()) {
+    if (const std::vector<std::string> notes = study->allNotes(); !notes.empty()) {
         lines << QString() << tr("Notes:");
-        for (const auto& n : study->notes) lines << QStringLiteral("- ") + QString::fromStdString(n);
-        for (const auto& n : study->pre.notes) lines << QStringLiteral("- ") + QString::fromStdString(n);
+        for (const auto& n : notes) lines << QStringLiteral("- ") + QString::fromStdString(n);
     }
     return lines.join(QLatin1Char('\n'));
 }

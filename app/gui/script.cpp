@@ -49,8 +49,7 @@ void ScriptRunner::onStudy() {
     flying_ = true;
     // What loading and preprocessing noted (the window shows them under View > Study information).
     if (const auto study = app_.study()) {
-        for (const auto& n : study->notes) std::printf("vcnav: note: %s\n", n.c_str());
-        for (const auto& n : study->pre.notes) std::printf("vcnav: note: %s\n", n.c_str());
+        for (const auto& n : study->allNotes()) std::printf("vcnav: note: %s\n", n.c_str());
         std::fflush(stdout);
     }
     clock_.start();

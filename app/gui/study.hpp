@@ -16,13 +16,21 @@ struct Study {
     QString title;    // what the window title shows
     std::optional<io::SeriesInfo> series;
     std::vector<io::SeriesInfo> otherSeries;
-    std::vector<std::string> notes;
+    std::vector<std::string> notes; // of loading (the series, the patient's position); pre.notes has preprocessing's
     Volume ct;              // HU as loaded (the MPR views show it)
     PreprocessResult pre;   // lumen, render volume and fields for `tf`, centerline
     TransferFunction tf;    // the transfer function pre.renderDistance was computed for
     std::string tfName;
     bool fromCache = false;
     double preprocessSeconds = 0.0; // wall time of loading + preprocessing (or reading the cache)
+
+    // Every note, loading's then preprocessing's: what the window's study information lists and
+    // a scripted run prints.
+    [[nodiscard]] std::vector<std::string> allNotes() const {
+        std::vector<std::string> all = notes;
+        all.insert(all.end(), pre.notes.begin(), pre.notes.end());
+        return all;
+    }
 };
 
 } // namespace vcnav::gui
