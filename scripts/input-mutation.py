@@ -20,7 +20,7 @@ RNG = random.Random(1)
 NX, NY, NZ = 9, 7, 5
 vox = b"".join(struct.pack("<h", (-1000 if (x + y + z) % 3 else 40)) for z in range(NZ) for y in range(NY) for x in range(NX))
 
-def mha(inline=True):
+def mha():
     h = ("ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
          "CompressedData = False\nTransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = -4 -3 -2\n"
          "CenterOfRotation = 0 0 0\nAnatomicalOrientation = RAI\nElementSpacing = 0.7 0.7 1.5\n"
